@@ -1,0 +1,3 @@
+from drake_grasp.cli import main
+
+raise SystemExit(main())
