@@ -9,7 +9,7 @@ Example (``drake_grasp/station/scenarios/default.yaml``)::
     object: {name: bottle1, position: [0.62, 0.0, 0.0]}
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations`: yaml_load_typed reads the field types.
 
 import dataclasses as dc
 import math
@@ -82,7 +82,7 @@ class Scenario:
     # Initial arm configuration (rad); the demo and planners overwrite it.
     iiwa_q0: list[float] = dc.field(default_factory=lambda: [0.0, 0.4, 0.0, -1.4, 0.0, 1.0, 0.0])
 
-    def validate(self) -> "Scenario":
+    def validate(self):
         """Raises InvalidInputError naming the first bad field; returns self."""
         p = self.plant
         _positive("plant.time_step", p.time_step, upper=0.01)
@@ -117,7 +117,7 @@ class Scenario:
         return self
 
 
-def _positive(name: str, value: float, upper: float | None = None) -> None:
+def _positive(name: str, value: float, upper=None) -> None:
     if not math.isfinite(value) or value <= 0 or (upper is not None and value > upper):
         bound = f" and <= {upper}" if upper is not None else ""
         raise InvalidInputError(f"{name} must be > 0{bound}, got {value}")
@@ -131,7 +131,7 @@ def _nonnegative(name: str, value: float) -> None:
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 
-def load_scenario(path: str | Path | None = None, *, overrides: dict | None = None) -> Scenario:
+def load_scenario(path=None, *, overrides=None) -> Scenario:
     """Loads a scenario YAML file (None: the default scenario) and validates it.
 
     Raises:
