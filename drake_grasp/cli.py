@@ -126,9 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not args.verbose:
-        from pydrake.common import set_log_level
+        import logging
 
-        set_log_level("warn")
+        import pydrake.common  # noqa: F401  (installs the "drake" logger, synced with C++)
+
+        logging.getLogger("drake").setLevel(logging.WARNING)
     try:
         return COMMANDS[args.command](args)
     except (InvalidInputError, ModelUnavailableError) as exc:
