@@ -47,3 +47,38 @@ class GravityCompensation(LeafSystem):
             self._tau = -self._plant.CalcGravityGeneralizedForces(self._context)
             self._cache_key = key
         output.SetFromVector(self._select[which] @ self._tau)
+
+
+class InputGuard(LeafSystem):
+    """Passes a command vector through, refusing NaN/inf and clamping to joint limits.
+
+    A NaN on a command port would otherwise travel into the plant and surface much
+    later as a solver failure; this stops it at the port with the port's name.
+
+    Ports:
+        input ``u`` (n), output ``y`` (n): ``y = clip(u, lower, upper)`` on the first
+        ``len(lower)`` entries (positions); the rest pass unchanged.
+    """
+
+    def __init__(self, name: str, size: int, lower=None, upper=None):
+        super().__init__()
+        self._name = name
+        self._lower = None if lower is None else np.asarray(lower, float)
+        self._upper = None if upper is None else np.asarray(upper, float)
+        self._u = self.DeclareVectorInputPort("u", size)
+        self.DeclareVectorOutputPort("y", size, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        u = self._u.Eval(context)
+        if not np.all(np.isfinite(u)):
+            from drake_grasp.errors import InvalidInputError
+
+            bad = np.flatnonzero(~np.isfinite(u)).tolist()
+            raise InvalidInputError(
+                f"station input {self._name!r} holds NaN or inf at entries {bad} (t = {context.get_time():.3f} s)"
+            )
+        y = np.array(u, copy=True)
+        if self._lower is not None:
+            n = len(self._lower)
+            y[:n] = np.clip(y[:n], self._lower, self._upper)
+        output.SetFromVector(y)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.station.control import GravityCompensation
+from drake_grasp.station.control import GravityCompensation, InputGuard
 from drake_grasp.station.models import RobotInstances, add_robot, add_table, object_sdf
 from drake_grasp.station.scenario import Scenario
 
@@ -102,7 +102,7 @@ def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | No
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder, ConstantVectorSource
+    from pydrake.systems.primitives import Adder
 
     scenario.validate()
     p = scenario.plant
@@ -139,9 +139,20 @@ def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | No
     builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
     # The object and the table have no actuators; their ports are zero-sized.
 
-    builder.ExportInput(plant.get_desired_state_input_port(robot.iiwa), "iiwa_state_desired")
-    builder.ExportInput(plant.get_desired_state_input_port(robot.allegro), "hand_state_desired")
-    builder.ExportInput(hand_sum.get_input_port(1), "hand_torque_ff")
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    guards = {
+        "iiwa_state_desired": (plant.get_desired_state_input_port(robot.iiwa), 14, robot.iiwa),
+        "hand_state_desired": (plant.get_desired_state_input_port(robot.allegro), 32, robot.allegro),
+        "hand_torque_ff": (hand_sum.get_input_port(1), 16, None),
+    }
+    for name, (port, size, instance) in guards.items():
+        lo = hi = None
+        if instance is not None:
+            lo = plant.GetPositionsFromArray(instance, lower)
+            hi = plant.GetPositionsFromArray(instance, upper)
+        guard = builder.AddNamedSystem(f"{name}_guard", InputGuard(name, size, lo, hi))
+        builder.Connect(guard.get_output_port(), port)
+        builder.ExportInput(guard.get_input_port(), name)
     builder.ExportOutput(plant.get_state_output_port(robot.iiwa), "iiwa_state_measured")
     builder.ExportOutput(plant.get_state_output_port(robot.allegro), "hand_state_measured")
     builder.ExportOutput(plant.get_state_output_port(obj_instance), "object_state")
@@ -157,7 +168,6 @@ def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | No
         visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration, prefix="station")
         )
-    del ConstantVectorSource
     diagram = builder.Build()
     diagram.set_name("drake_grasp_station")
     return Station(
@@ -202,12 +212,11 @@ def _set_contact_properties(plant, scene_graph, robot, table, obj_instance, scen
         AddContactMaterial,
         AddRigidHydroelasticProperties,
         ProximityProperties,
-        Role,
+        RoleAssign,
     )
     from pydrake.multibody.plant import CoulombFriction
 
     p = scenario.plant
-    inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
     hydro = p.contact_model == "hydroelastic"
     groups = {
@@ -233,8 +242,7 @@ def _set_contact_properties(plant, scene_graph, robot, table, obj_instance, scen
                     elif hydro and (kind == "object" or instance == robot.allegro):
                         AddCompliantHydroelasticProperties(0.005, p.hydroelastic_modulus, props)
                         props.AddProperty("hydroelastic", "hunt_crossley_dissipation", 5.0)
-                    scene_graph.AssignRole(source, gid, props, _replace())
-    del inspector, Role
+                    scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
 
 
 def _filter_wrist_collisions(plant, scene_graph, robot: RobotInstances) -> None:
@@ -246,9 +254,3 @@ def _filter_wrist_collisions(plant, scene_graph, robot: RobotInstances) -> None:
     bodies = [plant.GetBodyByName(n, m) for n, m in names if plant.HasBodyNamed(n, m)]
     geometries = plant.CollectRegisteredGeometries(bodies)
     scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeWithin(geometries))
-
-
-def _replace():
-    from pydrake.geometry import RoleAssign
-
-    return RoleAssign.kReplace

@@ -1,0 +1,89 @@
+"""Reach phase: evidential object recognition and the attractor/repeller Newton field.
+
+Data flow: partial views (:func:`observe`) → shape features → evidential k-NN belief
+functions (:class:`EvidentialClassifier`, combined online with Dempster's rule) →
+minimum-entropy class and class entropies (:func:`disambiguate`) → entropies set the
+strengths of attractors (target) and repellers (obstacle sets) in :class:`ReachField`,
+whose :meth:`ReachField.step` gives the next desired palm position.
+"""
+
+from drake_grasp.reach.classifier import (
+    EvidentialClassifier,
+    default_classifier,
+    evaluate_accuracy,
+    evaluate_catalog,
+)
+from drake_grasp.reach.evidence import (
+    BeliefFunction,
+    Disambiguation,
+    TotalConflictError,
+    class_entropy,
+    combine_all,
+    conflict,
+    default_shares,
+    dempster_combine,
+    disambiguate,
+    discount,
+)
+from drake_grasp.reach.field import (
+    ENTROPY_FLOOR,
+    PAPER_ATTRACTORS,
+    PAPER_REPELLERS,
+    PAPER_SETTINGS,
+    FieldResult,
+    FieldStatus,
+    Reach3DResult,
+    ReachField,
+    gains_from_entropies,
+    pregrasp_point,
+    reach_path_2d,
+    reach_path_3d,
+)
+from drake_grasp.reach.prototypes import CLASSES, OBJECT_CLASSES, catalog_mesh, prototype_mesh
+from drake_grasp.reach.sensing import (
+    FEATURE_NAMES,
+    Observation,
+    SensorModel,
+    observe,
+    random_viewpoint,
+    shape_features,
+)
+
+__all__ = [
+    "CLASSES",
+    "ENTROPY_FLOOR",
+    "FEATURE_NAMES",
+    "OBJECT_CLASSES",
+    "PAPER_ATTRACTORS",
+    "PAPER_REPELLERS",
+    "PAPER_SETTINGS",
+    "BeliefFunction",
+    "Disambiguation",
+    "EvidentialClassifier",
+    "FieldResult",
+    "FieldStatus",
+    "Observation",
+    "Reach3DResult",
+    "ReachField",
+    "SensorModel",
+    "TotalConflictError",
+    "catalog_mesh",
+    "class_entropy",
+    "combine_all",
+    "conflict",
+    "default_classifier",
+    "default_shares",
+    "dempster_combine",
+    "disambiguate",
+    "discount",
+    "evaluate_accuracy",
+    "evaluate_catalog",
+    "gains_from_entropies",
+    "observe",
+    "pregrasp_point",
+    "prototype_mesh",
+    "random_viewpoint",
+    "reach_path_2d",
+    "reach_path_3d",
+    "shape_features",
+]
