@@ -1,0 +1,7 @@
+"""The CLI's subcommands, one module each.
+
+A subcommand module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
+``run(args) -> int``, and is listed in :data:`COMMANDS` (in the order ``--help`` shows).
+"""
+
+COMMANDS = ("demo", "objects")

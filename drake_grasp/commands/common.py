@@ -1,0 +1,57 @@
+"""Argument helpers shared by the CLI's subcommands."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from drake_grasp.errors import InvalidInputError
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def add_object_args(p: argparse.ArgumentParser) -> None:
+    """--object NAME | --mesh FILE --mass KG, and --scenario FILE."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--object", help="a built-in object (see `drake-grasp objects`)")
+    g.add_argument("--mesh", type=Path, help="a user mesh (.obj, .stl or .ply, metres); needs --mass")
+    p.add_argument("--mass", type=finite_float, help="object mass in kg (required with --mesh)")
+    p.add_argument("--scenario", type=Path, help="a scenario YAML file (default: the built-in default)")
+
+
+def scenario_from(args):
+    """The scenario named by --scenario with --object/--mesh/--mass applied, validated.
+
+    A user mesh is loaded once here, so a bad mesh fails before anything is built.
+    """
+    from drake_grasp.station import load_scenario
+
+    overrides = {}
+    if getattr(args, "object", None):
+        from drake_grasp.objects import get_object
+
+        get_object(args.object)  # raises UnknownNameError listing the valid names
+        overrides["object.name"] = args.object
+    if getattr(args, "mesh", None) is not None:
+        if args.mass is None:
+            raise InvalidInputError("--mesh needs --mass KG (the mass of the object, in kg)")
+        overrides["object.mesh"] = str(args.mesh)
+    if getattr(args, "mass", None) is not None:
+        if not args.mass > 0:
+            raise InvalidInputError(f"--mass must be > 0 kg, got {args.mass}")
+        overrides["object.mass"] = args.mass
+    scenario = load_scenario(args.scenario, overrides=overrides)
+    if scenario.object.mesh:
+        from drake_grasp.objects import load_mesh_object
+
+        load_mesh_object(scenario.object.mesh, scenario.object.mass)
+    return scenario
