@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,9 @@ class Station:
     scenario: Scenario
     asset_dir: Path
     visualizer: object = None
+    # Fixed extra objects (``make_station(extra_objects=...)``), in the order given.
+    extra_instances: tuple = ()  # ModelInstanceIndex of each
+    extra_bodies: tuple = ()  # its (welded) body
 
     def plant_context(self, root_context):
         """The plant's context inside the root context of the outermost diagram."""
@@ -91,13 +95,19 @@ def object_pose_on_table(scenario: Scenario, obj=None):
     return RigidTransform(RollPitchYaw(0, 0, o.yaw), np.asarray(o.position, float) + [0, 0, 1e-4])
 
 
-def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | None = None) -> Station:
+def make_station(
+    *, scenario: Scenario, meshcat=None, asset_dir: str | Path | None = None, extra_objects: Sequence = ()
+) -> Station:
     """Builds the station diagram for ``scenario`` (validated here).
 
     Args:
         scenario: the configuration; see :class:`~drake_grasp.station.scenario.Scenario`.
         meshcat: a ``pydrake.geometry.Meshcat`` to draw into, or None.
         asset_dir: where the object's SDF and meshes are written (default: a temp dir).
+        extra_objects: ``(GraspObject, X_WO)`` pairs: further objects *welded* to the
+            world at ``X_WO`` (object frame: bottom-face centre), e.g. the obstacles of a
+            reach scene. Same contact properties as the free object; model instances are
+            named ``extra{i}_{name}``. Fixed, so they neither tip over nor add states.
     """
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
@@ -125,8 +135,17 @@ def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | No
     plant.RenameModelInstance(obj_instance, "object")
     obj_body = plant.GetBodyByName(grasp_object.name, obj_instance)
     plant.SetDefaultFloatingBaseBodyPose(obj_body, object_pose_on_table(scenario))
+    extra_instances, extra_bodies = [], []
+    for i, (extra, X_WO) in enumerate(extra_objects):
+        sdf = object_sdf(extra, asset_dir / f"extra{i}")
+        instance = Parser(plant, f"extra{i}").AddModels(str(sdf))[0]
+        plant.RenameModelInstance(instance, f"extra{i}_{extra.name}")
+        body = plant.GetBodyByName(extra.name, instance)
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
+        extra_instances.append(instance)
+        extra_bodies.append(body)
     _set_gains(plant, robot, scenario)
-    _set_contact_properties(plant, scene_graph, robot, table, obj_instance, scenario)
+    _set_contact_properties(plant, scene_graph, robot, table, [obj_instance, *extra_instances], scenario)
     plant.Finalize()
     _filter_wrist_collisions(plant, scene_graph, robot)
 
@@ -181,6 +200,8 @@ def make_station(*, scenario: Scenario, meshcat=None, asset_dir: str | Path | No
         scenario=scenario,
         asset_dir=asset_dir,
         visualizer=visualizer,
+        extra_instances=tuple(extra_instances),
+        extra_bodies=tuple(extra_bodies),
     )
 
 
@@ -200,7 +221,7 @@ def _set_gains(plant, robot: RobotInstances, scenario: Scenario) -> None:
         a.set_controller_gains(PdControllerGains(p=g.hand_kp, d=g.hand_kd))
 
 
-def _set_contact_properties(plant, scene_graph, robot, table, obj_instance, scenario: Scenario) -> None:
+def _set_contact_properties(plant, scene_graph, robot, table, obj_instances, scenario: Scenario) -> None:
     """One friction coefficient, point stiffness and dissipation for every touching pair.
 
     Drake combines two geometries' friction as 2·mu1·mu2/(mu1+mu2): giving every
@@ -221,7 +242,7 @@ def _set_contact_properties(plant, scene_graph, robot, table, obj_instance, scen
     hydro = p.contact_model == "hydroelastic"
     groups = {
         "robot": [robot.iiwa, robot.allegro],
-        "object": [obj_instance],
+        "object": list(obj_instances),
         "table": [table],
     }
     for kind, instances in groups.items():

@@ -58,7 +58,7 @@ class DemoResult:
     realtime_factor: float
     replay: str | None
     creep_mm: float  # object displacement in the hand frame during the hold
-    min_object_height_gain_m: float
+    tilt_deg: float  # how far the object's vertical axis turned from start to end
 
     def to_json(self) -> dict:
         return dc.asdict(self)
@@ -187,7 +187,11 @@ def run_demo(
     context = diagram.CreateDefaultContext()
     station.set_initial_state(context, iiwa_q=arm_traj.value(0).ravel(), hand_q=hand_traj.value(0).ravel())
     plant, pc = station.plant, station.plant_context(context)
-    z0 = station.object_body.EvalPoseInWorld(pc).translation()[2]
+    def com_height():
+        return float(plant.CalcCenterOfMassPositionInWorld(pc, [station.object_instance])[2])
+
+    z0 = com_height()
+    R0 = station.object_body.EvalPoseInWorld(pc).rotation()
     hand_body = plant.GetBodyByName("hand_root", station.robot.allegro)
 
     def object_in_hand():
@@ -206,7 +210,9 @@ def run_demo(
     simulator.AdvanceTo(timing.total)
     wall = time.perf_counter() - wall
     p_hold_end = object_in_hand()
-    z1 = station.object_body.EvalPoseInWorld(pc).translation()[2]
+    z1 = com_height()
+    R1 = station.object_body.EvalPoseInWorld(pc).rotation()
+    tilt = float(np.degrees(np.arccos(np.clip(R0.col(2) @ R1.col(2), -1.0, 1.0))))
     creep = float(np.linalg.norm(p_hold_end - p_hold_start))
     lifted = float(z1 - z0)
     held = bool(lifted >= 0.8 * lift_height and creep < 0.01 and np.all(np.isfinite(p_hold_end)))
@@ -222,5 +228,5 @@ def run_demo(
         realtime_factor=round(timing.total / wall, 3),
         replay=replay_path,
         creep_mm=round(1000 * creep, 3),
-        min_object_height_gain_m=round(lifted, 4),
+        tilt_deg=round(tilt, 2),
     )

@@ -1,0 +1,346 @@
+"""The minimum-momentum Newton knot iteration and its time parametrisation.
+
+Preshape paper §2.2 (and §4.1 with a Preshape Jacobian):
+
+    q_{k+1} = q_k - J^{-1} G(q_k),       J = dG/dq  (or the Preshape Jacobian J_x),
+
+with ``G`` the finger momentum of :mod:`drake_grasp.enclose.momentum`. The step is
+the Newton step (minimum-norm for a redundant finger), safeguarded by halving until
+``|G|`` decreases and by clipping to the joint limits. With a Preshape Jacobian the
+preshape step is taken whenever it decreases ``|G|``; otherwise that knot falls back to
+the exact Newton step (counted in ``KnotResult.fallbacks``), so the fixed point is
+always the contact. The iteration *returns* a
+:class:`KnotResult` with a status; it never raises on a planning failure and never
+produces NaN.
+
+The knots are turned into a joint trajectory of a given duration by
+:func:`min_momentum_trajectory`: the remaining fingertip path fraction follows
+``(1 - t/T)^p``, so the fingertip speed decreases monotonically to zero at contact.
+:func:`linear_joint_trajectory` and :func:`minimum_jerk_trajectory` are the
+baselines of the same duration.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_grasp.enclose.momentum import PLANAR, SPATIAL, MomentumModel
+from drake_grasp.errors import InvalidInputError
+
+
+class KnotStatus(str, enum.Enum):
+    CONVERGED = "converged"
+    SINGULAR = "singular"
+    UNREACHABLE = "unreachable"
+    MAX_ITER = "max_iter"
+
+
+@dataclass(frozen=True)
+class KnotResult:
+    """Outcome of :func:`plan_knots`.
+
+    Attributes:
+        status: why the iteration stopped.
+        knots: ``(K + 1) x n`` joint knots, ``knots[0] = q0`` (rad). Always finite.
+        errors: ``|r_k|``, fingertip distance to the contact at each knot (m).
+        momenta: ``|G_k|`` at each knot (the last one is the arrival momentum).
+        tips: ``(K + 1) x d`` fingertip positions (m, hand frame).
+        message: a human-readable reason for a non-converged status.
+        fallbacks: knots where the supplied (preshape) Jacobian gave no momentum
+            decrease and the exact Newton step was taken instead.
+    """
+
+    status: KnotStatus
+    knots: np.ndarray
+    errors: np.ndarray
+    momenta: np.ndarray
+    tips: np.ndarray
+    message: str = ""
+    fallbacks: int = 0
+
+    @property
+    def converged(self) -> bool:
+        return self.status is KnotStatus.CONVERGED
+
+    @property
+    def iterations(self) -> int:
+        return len(self.knots) - 1
+
+    @property
+    def arrival_momentum(self) -> float:
+        return float(self.momenta[-1])
+
+
+def default_model(finger) -> MomentumModel:
+    """Planar discrepancy (kappa = 1) for a planar finger, linear+angular momentum with a
+    radial closing field (kappa = 0) for a spatial one."""
+    if finger.dim == 2:
+        return MomentumModel(PLANAR)
+    return MomentumModel(SPATIAL, curl_ratio=0.0)
+
+
+def _inputs(finger, q0, contact):
+    q0 = np.asarray(q0, dtype=float)
+    contact = np.asarray(contact, dtype=float)
+    if q0.shape != (finger.n,) or not np.isfinite(q0).all():
+        raise InvalidInputError(f"q0 must be {finger.n} finite joint angles (rad), got {q0!r}")
+    if contact.shape != (finger.dim,) or not np.isfinite(contact).all():
+        raise InvalidInputError(f"contact must be a finite {finger.dim}-vector (m), got {contact!r}")
+    slack = 1e-9
+    if np.any(q0 < finger.lower - slack) or np.any(q0 > finger.upper + slack):
+        raise InvalidInputError(f"q0 {q0} is outside the joint limits [{finger.lower}, {finger.upper}] (rad)")
+    return q0, contact
+
+
+def newton_step(J: np.ndarray, G: np.ndarray, cond_max: float) -> np.ndarray | None:
+    """``-J^{-1} G`` (minimum-norm for a wide ``J``), or ``None`` if ``J`` is singular."""
+    if not np.isfinite(J).all():
+        return None
+    if J.shape == (2, 2):  # closed form: the planar planner calls this ~35 times per plan
+        a, b, c, d = J[0, 0], J[0, 1], J[1, 0], J[1, 1]
+        det = a * d - b * c
+        fro2 = a * a + b * b + c * c + d * d
+        smax2 = 0.5 * (fro2 + math.sqrt(max(fro2 * fro2 - 4.0 * det * det, 0.0)))
+        if smax2 == 0.0 or det * det <= smax2 * smax2 / (cond_max * cond_max):
+            return None
+        return -np.array([d * G[0] - b * G[1], -c * G[0] + a * G[1]]) / det
+    s = np.linalg.svd(J, compute_uv=False)
+    if s[0] == 0.0 or s[-1] <= s[0] / cond_max:
+        return None
+    if J.shape[0] == J.shape[1]:
+        return -np.linalg.solve(J, G)
+    return -J.T @ np.linalg.solve(J @ J.T, G)
+
+
+def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
+               jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
+               tol: float = 1e-6, max_iter: int = 100, cond_max: float = 1e8,
+               preshape_halvings: int = 4) -> KnotResult:
+    """Knot points from ``q0`` to the configuration where the fingertip touches ``contact``.
+
+    Args:
+        finger: a :class:`~drake_grasp.enclose.chain.PlanarFinger` or ``SerialChain``.
+        q0: start joint angles (rad), inside the joint limits.
+        contact: desired contact point of the fingertip (m, hand frame).
+        model: momentum model; default :func:`default_model`.
+        jacobian: ``q -> J`` replacing ``dG/dq`` (e.g. a Preshape Jacobian).
+        tol: converged when the fingertip is within ``tol`` of the contact (m).
+        max_iter: at most this many knots after ``q0``.
+        cond_max: a Jacobian with condition number above this is singular.
+        preshape_halvings: step halvings tried with ``jacobian`` before falling back to
+            the exact Newton step for that knot.
+
+    Returns:
+        A :class:`KnotResult`; inputs that are not usable raise :class:`InvalidInputError`.
+    """
+    q, contact = _inputs(finger, q0, contact)
+    model = default_model(finger) if model is None else model
+    if model.dim != finger.dim:
+        raise InvalidInputError(f"a {model.kind} momentum model needs a {model.dim}D finger, "
+                                f"got a {finger.dim}D one")
+    lo, hi = finger.lower, finger.upper
+    tip = finger.point(q)
+    r = tip - contact
+    G = model.momentum(r)
+    knots, errors, momenta, tips = [q], [np.linalg.norm(r)], [np.linalg.norm(G)], [tip]
+
+    fallbacks = 0
+
+    def result(status, message=""):
+        return KnotResult(status, np.array(knots), np.array(errors), np.array(momenta),
+                          np.array(tips), message, fallbacks)
+
+    centre, outer, inner = finger.reach_ball()
+    dist = float(np.linalg.norm(contact - centre))
+    if dist > outer * (1 + 1e-12) or dist < inner * (1 - 1e-12):
+        return result(KnotStatus.UNREACHABLE,
+                      f"contact is {dist:.4g} m from the finger base; reachable: [{inner:.4g}, {outer:.4g}] m")
+
+    def exact_jacobian(q, r):
+        return model.gradient(r) @ finger.point_jacobian(q)
+
+    def line_search(dq, g0, halvings):
+        lam = 1.0
+        for _ in range(halvings):
+            qn = np.clip(q + lam * dq, lo, hi)
+            tipn = finger.point(qn)
+            rn = tipn - contact
+            Gn = model.momentum(rn)
+            gn = float(np.linalg.norm(Gn))
+            if np.isfinite(gn) and gn < g0:
+                return qn, tipn, rn, Gn, gn
+            lam *= 0.5
+        return None
+
+    for _ in range(max_iter):
+        if errors[-1] <= tol:
+            return result(KnotStatus.CONVERGED)
+        step = None
+        if jacobian is not None:
+            dq = newton_step(jacobian(q), G, cond_max)
+            if dq is not None:
+                step = line_search(dq, momenta[-1], preshape_halvings)
+            if step is None:
+                fallbacks += 1
+        if step is None:
+            dq = newton_step(exact_jacobian(q, r), G, cond_max)
+            if dq is None:
+                return result(KnotStatus.SINGULAR, f"momentum Jacobian is singular at q = {np.round(q, 6)}")
+            step = line_search(dq, momenta[-1], 40)
+        if step is None:
+            at_limit = np.any(np.isclose(q, lo) | np.isclose(q, hi))
+            if at_limit:
+                return result(KnotStatus.UNREACHABLE,
+                              f"iteration stalled at the joint limits (q = {np.round(q, 6)}): the contact "
+                              "is outside the workspace within the limits")
+            return result(KnotStatus.SINGULAR,
+                          f"no step reduces the momentum at q = {np.round(q, 6)} (singular region)")
+        q, tipn, r, G, gn = step
+        knots.append(q)
+        errors.append(float(np.linalg.norm(r)))
+        momenta.append(gn)
+        tips.append(tipn)
+    if errors[-1] <= tol:
+        return result(KnotStatus.CONVERGED)
+    return result(KnotStatus.MAX_ITER, f"{max_iter} knots without reaching the contact "
+                                       f"(remaining error {errors[-1]:.3g} m)")
+
+
+@dataclass(frozen=True)
+class ConvergenceRate:
+    """``e_{k+1} ~ C e_k^order``; ``ratio`` is ``e_{k+1}/e_k`` over the tail."""
+
+    order: float
+    ratio: float
+
+
+def estimate_convergence(errors, floor: float = 1e-12) -> ConvergenceRate:
+    """Empirical order and ratio of an error sequence (median over the last three steps
+    above ``floor``). NaN fields if there are fewer than three usable errors."""
+    e = np.asarray(errors, dtype=float)
+    e = e[e > floor]
+    if len(e) < 3:
+        return ConvergenceRate(float("nan"), float("nan"))
+    ratios = e[1:] / e[:-1]
+    orders = np.log(e[2:] / e[1:-1]) / np.log(e[1:-1] / e[:-2])
+    return ConvergenceRate(float(np.median(orders[-3:])), float(np.median(ratios[-3:])))
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """Joint positions at increasing times, linearly interpolated between them.
+
+    ``times`` (K,) in s starting at 0; ``positions`` (K x n) in rad. The lead wraps these
+    in a Drake ``PiecewisePolynomial`` (``FirstOrderHold`` reproduces :meth:`value`).
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def value(self, t) -> np.ndarray:
+        t = np.clip(np.asarray(t, dtype=float), self.times[0], self.times[-1])
+        return np.stack([np.interp(t, self.times, self.positions[:, j])
+                         for j in range(self.positions.shape[1])], axis=-1)
+
+    def fingertip_speeds(self, finger, samples: int = 400) -> tuple[np.ndarray, np.ndarray]:
+        """Mid-sample times and fingertip speeds (m/s) along the interpolated path."""
+        t = np.linspace(self.times[0], self.times[-1], samples + 1)
+        p = np.array([finger.point(q) for q in self.value(t)])
+        return 0.5 * (t[1:] + t[:-1]), np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+
+    def arrival_speed(self, finger, window: float = 0.05) -> float:
+        """Mean fingertip speed over the last ``window`` fraction of the duration (m/s)."""
+        t0 = self.duration * (1 - window)
+        p0, p1 = finger.point(self.value(t0)), finger.point(self.positions[-1])
+        return float(np.linalg.norm(p1 - p0) / (self.duration - t0))
+
+
+def _check_duration(duration):
+    if not (np.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"duration must be a positive time (s), got {duration!r}")
+
+
+def min_momentum_trajectory(result: KnotResult, duration: float, arrival_order: float = 3.0) -> JointTrajectory:
+    """Time the knots so the fingertip decelerates to rest at the contact.
+
+    The remaining fraction ``rho`` of the fingertip's knot polyline length follows
+    ``rho(t) = (1 - t/T)^p``, i.e. knot ``k`` is reached at ``t_k = T (1 - rho_k^(1/p))``;
+    the fingertip speed ``p L (1 - t/T)^(p-1) / T`` decreases to zero at ``T``.
+    Knots closer in time than ``1e-9 T`` are merged (the breaks stay strictly increasing).
+    """
+    _check_duration(duration)
+    if not arrival_order >= 1:
+        raise InvalidInputError(f"arrival_order must be >= 1, got {arrival_order!r}")
+    seg = np.linalg.norm(np.diff(result.tips, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if len(s) < 2 or s[-1] <= 0:
+        return JointTrajectory(np.array([0.0, duration]), np.array([result.knots[0], result.knots[-1]]))
+    rho = np.clip(1 - s / s[-1], 0.0, 1.0)
+    t = duration * (1 - rho ** (1.0 / arrival_order))
+    keep = [0]
+    for k in range(1, len(t)):
+        if t[k] - t[keep[-1]] > 1e-9 * duration:
+            keep.append(k)
+    keep[-1] = len(t) - 1
+    t = t[keep]
+    t[-1] = duration
+    return JointTrajectory(t, result.knots[keep])
+
+
+def linear_joint_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:
+    """Baseline: constant joint velocity from ``q0`` to ``q1`` (arrives at full speed)."""
+    _check_duration(duration)
+    tau = np.linspace(0.0, 1.0, samples)
+    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
+    return JointTrajectory(duration * tau, q0 + np.outer(tau, q1 - q0))
+
+
+def minimum_jerk_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:
+    """Baseline: ``q0 + (q1 - q0)(10 tau^3 - 15 tau^4 + 6 tau^5)`` (rest to rest)."""
+    _check_duration(duration)
+    tau = np.linspace(0.0, 1.0, samples)
+    h = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
+    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
+    return JointTrajectory(duration * tau, q0 + np.outer(h, q1 - q0))
+
+
+def time_plan(repeats: int = 200, seed: int = 0) -> dict[str, float]:
+    """Benchmark: median wall time of one :func:`plan_knots` call (s) and mean knot count.
+
+    ``planar``: the papers' unit 2-link finger (planar discrepancy, ~35 knots to 1 µm);
+    ``allegro_index``: the Allegro index finger (spatial momentum, ~5 knots to 1 µm).
+    """
+    from drake_grasp.enclose.allegro_kinematics import allegro_finger
+    from drake_grasp.enclose.chain import PlanarFinger
+
+    rng = np.random.default_rng(seed)
+    out: dict[str, float] = {}
+    planar = PlanarFinger()
+    index = allegro_finger("index")
+    cases = {
+        "planar": (planar, lambda: (np.array([np.pi / 2, 0.0]) + rng.uniform([-0.6, 0.3], [0.6, 1.5]),
+                                    planar.point(np.array([np.pi / 2 + 0.5, 1.2])))),
+        "allegro_index": (index, lambda: (rng.uniform(index.lower, index.upper),
+                                          index.point(rng.uniform(index.lower, index.upper)))),
+    }
+    for name, (finger, draw) in cases.items():
+        times, iters = [], []
+        for _ in range(repeats):
+            q0, c = draw()
+            t0 = time.perf_counter()
+            res = plan_knots(finger, q0, c)
+            times.append(time.perf_counter() - t0)
+            iters.append(res.iterations)
+        out[f"{name}_s"] = float(np.median(times))
+        out[f"{name}_knots"] = float(np.mean(iters))
+    return out

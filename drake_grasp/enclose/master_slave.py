@@ -1,0 +1,156 @@
+"""Master–slave enclose planning (preshape paper §1, §4.1, §6) and an inter-finger
+collision check on the numpy finger models.
+
+The master's knots come from the Newton iteration with the preshape's Preshape
+Jacobian; each slave's fingertip target at knot ``k`` follows from the coupling,
+``x_i^k = x_i^0 + P_i (p_d(q_m^k) - p_d(q_m^0))`` (the integrated form of
+``v_i = P_i J_d w_m``), and its joints from a damped least-squares IK warm-started at
+knot ``k - 1``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_grasp.enclose.knots import KnotResult, KnotStatus, plan_knots
+from drake_grasp.enclose.momentum import MomentumModel
+from drake_grasp.enclose.preshape import Preshape, preshape_jacobian
+
+
+def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 50,
+             damping: float = 1e-6) -> tuple[np.ndarray, float]:
+    """Joints placing ``finger``'s tip at ``target`` (damped least squares, clipped to the
+    joint limits), warm-started at ``q_start``. Returns ``(q, remaining error in m)``."""
+    q = np.asarray(q_start, dtype=float).copy()
+    e = target - finger.point(q)
+    err = float(np.linalg.norm(e))
+    for _ in range(max_iter):
+        if err <= tol:
+            break
+        J = finger.point_jacobian(q)
+        dq = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(J.shape[0]), e)
+        for _ in range(20):
+            qn = np.clip(q + dq, finger.lower, finger.upper)
+            en = target - finger.point(qn)
+            errn = float(np.linalg.norm(en))
+            if errn < err:
+                break
+            dq = 0.5 * dq
+        else:
+            break
+        q, e, err = qn, en, errn
+    return q, err
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    """Knots for every finger (master first), the master's :class:`KnotResult`, and the
+    largest slave coupling violation along the path (m)."""
+
+    status: KnotStatus
+    master: KnotResult
+    knots: tuple[np.ndarray, ...]
+    constraint_error: float
+    message: str = ""
+
+    @property
+    def converged(self) -> bool:
+        return self.status is KnotStatus.CONVERGED
+
+
+def plan_grasp(master, contact, preshape: Preshape, model: MomentumModel | None = None, *,
+               use_preshape_jacobian: bool = True, tol: float = 1e-6, max_iter: int = 200,
+               slave_tol: float = 1e-7) -> GraspPlan:
+    """Plan the enclose motion of all fingers.
+
+    Args:
+        master: the master finger; it starts at ``preshape.q_master0``.
+        contact: the master fingertip's contact point (m, hand frame).
+        preshape: couplings and coefficients (:mod:`.preshape2d`, :mod:`.preshape3d`).
+        model: momentum model (default per finger dimension).
+        use_preshape_jacobian: iterate with ``J_x`` (True) or the master's ``dG/dq``.
+        slave_tol: a slave that misses its coupled target by more than this (m) makes
+            the plan ``unreachable``.
+    """
+    from drake_grasp.enclose.knots import default_model
+
+    model = default_model(master) if model is None else model
+    contact = np.asarray(contact, dtype=float)
+    jac = (lambda q: preshape_jacobian(master, q, contact, model, preshape)) if use_preshape_jacobian else None
+    res = plan_knots(master, preshape.q_master0, contact, model, jacobian=jac, tol=tol, max_iter=max_iter)
+    all_knots = [res.knots]
+    worst = 0.0
+    status, message = res.status, res.message
+    for i, c in enumerate(preshape.couplings, start=1):
+        x0 = c.finger.point(c.q0)
+        p0 = master.point(preshape.q_master0, c.driver)
+        q = c.q0
+        ks = [q]
+        for qm in res.knots[1:]:
+            target = x0 + c.P @ (master.point(qm, c.driver) - p0)
+            q, err = solve_ik(c.finger, q, target, tol=0.1 * slave_tol)
+            worst = max(worst, err)
+            ks.append(q)
+        all_knots.append(np.array(ks))
+        if worst > slave_tol and status is KnotStatus.CONVERGED:
+            status = KnotStatus.UNREACHABLE
+            message = f"slave {i} ({c.finger.name}) cannot follow its coupling (miss {worst:.3g} m)"
+    return GraspPlan(status, res, tuple(all_knots), worst, message)
+
+
+def segment_distance(p1, q1, p2, q2) -> float:
+    """Smallest distance between segments ``p1 q1`` and ``p2 q2`` (Ericson, RTCD §5.1.9)."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e, f = d1 @ d1, d2 @ d2, d2 @ r
+    eps = 1e-18
+    if a <= eps and e <= eps:
+        return float(np.linalg.norm(r))
+    if a <= eps:
+        s, t = 0.0, np.clip(f / e, 0.0, 1.0)
+    else:
+        c = d1 @ r
+        if e <= eps:
+            s, t = np.clip(-c / a, 0.0, 1.0), 0.0
+        else:
+            b = d1 @ d2
+            den = a * e - b * b
+            s = np.clip((b * f - c * e) / den, 0.0, 1.0) if den > eps else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = np.clip(-c / a, 0.0, 1.0), 0.0
+            elif t > 1.0:
+                s, t = np.clip((b - c) / a, 0.0, 1.0), 1.0
+    return float(np.linalg.norm(p1 + d1 * s - (p2 + d2 * t)))
+
+
+def finger_clearance(fingers, qs, *, link_radius: float, tip_radius: float) -> float:
+    """Smallest gap (m) between the link capsules and tip spheres of different fingers;
+    negative means interpenetration."""
+    polys = [f.segments(np.asarray(q, float)) for f, q in zip(fingers, qs)]
+    best = np.inf
+    for a, b in itertools.combinations(range(len(polys)), 2):
+        pa, pb = polys[a], polys[b]
+        for i in range(len(pa) - 1):
+            for j in range(len(pb) - 1):
+                best = min(best, segment_distance(pa[i], pa[i + 1], pb[j], pb[j + 1]) - 2 * link_radius)
+        for tip, other in ((pa[-1], pb), (pb[-1], pa)):
+            for j in range(len(other) - 1):
+                best = min(best, segment_distance(tip, tip, other[j], other[j + 1]) - tip_radius - link_radius)
+        best = min(best, float(np.linalg.norm(pa[-1] - pb[-1])) - 2 * tip_radius)
+    return float(best)
+
+
+def plan_clearance(fingers, plan: GraspPlan, *, link_radius: float, tip_radius: float,
+                   substeps: int = 4) -> float:
+    """Smallest :func:`finger_clearance` over the knots and ``substeps`` points between them."""
+    best = np.inf
+    K = len(plan.knots[0])
+    for k in range(K):
+        for s in range(substeps if k < K - 1 else 1):
+            w = s / substeps
+            qs = [kn[k] if w == 0 else (1 - w) * kn[k] + w * kn[k + 1] for kn in plan.knots]
+            best = min(best, finger_clearance(fingers, qs, link_radius=link_radius, tip_radius=tip_radius))
+    return best

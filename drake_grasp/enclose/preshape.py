@@ -1,0 +1,223 @@
+"""Hand flux, hand curl and the Preshape Jacobian, for any number of fingers
+(preshape paper §3, §4.1, §5). The planar and Allegro preshapes are built in
+:mod:`.preshape2d` and :mod:`.preshape3d`; the derivation is in ``docs/enclose.md``.
+
+**Coupling.** Finger 0 is the master; slave ``i`` is driven by a point of the master —
+its fingertip (``driver=None``) or the origin of master joint ``j`` (``driver=j``) —
+through a constant map ``P_i``:
+
+    x_i(q_m) = x_i(q_i0) + P_i (p_d(q_m) - p_d(q_m0)),     v_i = P_i J_d(q_m) w_m,
+
+where ``w_m = J_m^+ v_m`` is the master's joint velocity at the knot and ``v_m = V r_m``
+its knot velocity (:mod:`.momentum`).
+
+**Fields and gradients.** Every finger's position field ``r_i`` and velocity field ``v_i``
+is a function of the master's joints, hence of the master fingertip position ``x_m``;
+``nabla`` is the gradient with respect to ``x_m`` (the variable of the dyadic
+expansion ``(dr_m . nabla) G``): ``A_i = (d f_i / d q_m) J_m^+``. Divergence is the trace,
+curl the antisymmetric part (a scalar in the plane, a vector in space).
+
+**Hand flux and curl** (preshape paper §4.1):
+
+    (div v)^H = sum_i s^d_i div v_i,   (curl v)^H = sum_i s^v_i curl v_i,
+    (curl r)^H = sum_i s^r_i curl r_i,         -1 <= s <= 1.
+
+**Preshape momentum differential.** ``dG = G_r dr + G_v dv`` with ``dr = R dx_m``,
+``dv = L dx_m``; a gradient splits exactly as ``A = (div A / d) I + W(curl A) + sym0(A)``
+(this is the dyadic expansion's grouping into divergence, curl and gradient terms).
+Replacing the master's flux and curl by the hand's:
+
+    L^H = ((div v)^H / d) I + W((curl v)^H) + sym0(sum_i C_i A^v_i),
+    R^H = (div r_m / d) I   + W((curl r)^H) + sym0(sum_i C_i A^r_i),
+    dG_x = (G_r R^H + G_v L^H) dx_m,     J_x = (G_r R^H + G_v L^H) J_m,
+
+with shear weights ``C_i`` (master only in the plane; the capping-surface weights of
+the fingertip grasp in 3D). With the master alone (``s = (1, 0, ...)``, ``C = (I, 0, ...)``)
+``J_x`` is exactly ``dG_m/dq_m``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_grasp.enclose.momentum import MomentumModel, skew
+from drake_grasp.errors import InvalidInputError
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """How slave finger ``finger`` (start ``q0``) follows the master (see module doc)."""
+
+    finger: object
+    q0: np.ndarray
+    P: np.ndarray
+    driver: int | None = None
+
+
+@dataclass(frozen=True)
+class Preshape:
+    """A hand preshape: coefficients per finger (master first) and the slave couplings.
+
+    Attributes:
+        name: e.g. ``"pinch"``.
+        sigma_div, sigma_curl_v, sigma_curl_r: the coefficients ``s`` (one per finger).
+        shear_weights: ``C_i`` (``d x d``, one per finger).
+        couplings: one :class:`Coupling` per slave.
+        q_master0: the master's start configuration (``p_d(q_m0)`` in the coupling).
+    """
+
+    name: str
+    sigma_div: tuple[float, ...]
+    sigma_curl_v: tuple[float, ...]
+    sigma_curl_r: tuple[float, ...]
+    shear_weights: tuple[np.ndarray, ...]
+    couplings: tuple[Coupling, ...]
+    q_master0: np.ndarray
+
+    def __post_init__(self):
+        m = 1 + len(self.couplings)
+        for label in ("sigma_div", "sigma_curl_v", "sigma_curl_r", "shear_weights"):
+            if len(getattr(self, label)) != m:
+                raise InvalidInputError(f"preshape {self.name!r}: {label} needs {m} entries (master + slaves)")
+        for label in ("sigma_div", "sigma_curl_v", "sigma_curl_r"):
+            if any(abs(s) > 1 for s in getattr(self, label)):
+                raise InvalidInputError(f"preshape {self.name!r}: {label} must lie in [-1, 1]")
+
+    @property
+    def fingers(self) -> int:
+        return 1 + len(self.couplings)
+
+
+def divergence(A: np.ndarray) -> float:
+    return float(np.trace(A))
+
+
+def curl(A: np.ndarray):
+    """Curl of a field with gradient ``A``: ``A_yx - A_xy`` in 2D, a 3-vector in 3D."""
+    if A.shape == (2, 2):
+        return float(A[1, 0] - A[0, 1])
+    return np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
+
+
+def spin(c, d: int) -> np.ndarray:
+    """The antisymmetric matrix ``W`` whose curl is ``c``."""
+    if d == 2:
+        return np.array([[0.0, -0.5 * c], [0.5 * c, 0.0]])
+    return 0.5 * skew(np.asarray(c, dtype=float))
+
+
+def sym0(A: np.ndarray) -> np.ndarray:
+    """Symmetric trace-free part of ``A``."""
+    d = A.shape[0]
+    return 0.5 * (A + A.T) - np.trace(A) / d * np.eye(d)
+
+
+def pinv_and_derivatives(J: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``J^+`` of a full-row-rank ``J`` and ``d(J^+)/dq_l`` from ``D[l] = dJ/dq_l``.
+
+    ``J^+ = J^T K``, ``K = (J J^T)^{-1}``:
+    ``d J^+ = dJ^T K - J^T K (dJ J^T + J dJ^T) K`` (``= -J^-1 dJ J^-1`` for square ``J``).
+    """
+    K = np.linalg.inv(J @ J.T)
+    Jp = J.T @ K
+    dJp = np.empty((D.shape[0],) + Jp.shape)
+    for l in range(D.shape[0]):
+        dJ = D[l]
+        dJp[l] = dJ.T @ K - Jp @ (dJ @ J.T + J @ dJ.T) @ K
+    return Jp, dJp
+
+
+@dataclass(frozen=True)
+class FieldGradients:
+    """Gradients w.r.t. the master fingertip position, one pair per finger (master first)."""
+
+    A_r: tuple[np.ndarray, ...]
+    A_v: tuple[np.ndarray, ...]
+
+
+def field_derivatives(master, q, contact, model: MomentumModel, preshape: Preshape):
+    """``(J_m, J_m^+, [(dr_i/dq_m, dv_i/dq_m)])`` — analytic, from the FK Hessians."""
+    q = np.asarray(q, dtype=float)
+    J = master.point_jacobian(q)
+    Jp, dJp = pinv_and_derivatives(J, master.point_jacobian_derivative(q))
+    V = model.V
+    v = V @ (master.point(q) - contact)
+    w = Jp @ v
+    dw = np.stack([dJp[l] @ v + Jp @ (V @ J[:, l]) for l in range(master.n)], axis=1)
+    out = [(J, V @ J)]
+    for c in preshape.couplings:
+        if c.driver is None:
+            Jd, Dd = J, master.point_jacobian_derivative(q)
+        else:
+            Jd, Dd = master.point_jacobian(q, c.driver), master.point_jacobian_derivative(q, c.driver)
+        dv = np.stack([c.P @ (Dd[l] @ w + Jd @ dw[:, l]) for l in range(master.n)], axis=1)
+        out.append((c.P @ Jd, dv))
+    return J, Jp, out
+
+
+def slave_fields(master, q, contact, model: MomentumModel, preshape: Preshape):
+    """Values ``[(r_i, v_i)]`` of every finger's fields at master joints ``q`` (for checks).
+
+    ``r_i`` is measured from the slave's start position (the gradient does not depend on
+    the slave's contact point).
+    """
+    q = np.asarray(q, dtype=float)
+    J = master.point_jacobian(q)
+    r = master.point(q) - contact
+    v = model.V @ r
+    w = np.linalg.pinv(J) @ v
+    out = [(r, v)]
+    for c in preshape.couplings:
+        p0 = master.point(preshape.q_master0, c.driver)
+        p = master.point(q, c.driver)
+        out.append((c.P @ (p - p0), c.P @ master.point_jacobian(q, c.driver) @ w))
+    return out
+
+
+def field_gradients(master, q, contact, model: MomentumModel, preshape: Preshape) -> FieldGradients:
+    """Gradients ``A^r_i, A^v_i`` of every finger's fields w.r.t. the master fingertip."""
+    _, Jp, ders = field_derivatives(master, q, contact, model, preshape)
+    return FieldGradients(tuple(dr @ Jp for dr, _ in ders), tuple(dv @ Jp for _, dv in ders))
+
+
+@dataclass(frozen=True)
+class HandFluxCurl:
+    """``(div v)^H`` (1/s), ``(curl v)^H`` (1/s) and ``(curl r)^H`` (dimensionless)."""
+
+    div_v: float
+    curl_v: object
+    curl_r: object
+
+
+def hand_flux_curl(grads: FieldGradients, preshape: Preshape) -> HandFluxCurl:
+    """The preshape-weighted sums of the fingers' divergence and curls (§4.1)."""
+    div_v = sum(s * divergence(A) for s, A in zip(preshape.sigma_div, grads.A_v))
+    curl_v = sum(s * curl(A) for s, A in zip(preshape.sigma_curl_v, grads.A_v))
+    curl_r = sum(s * curl(A) for s, A in zip(preshape.sigma_curl_r, grads.A_r))
+    return HandFluxCurl(float(div_v), curl_v, curl_r)
+
+
+def preshape_gradients(grads: FieldGradients, preshape: Preshape) -> tuple[np.ndarray, np.ndarray]:
+    """``(R^H, L^H)``: the master's gradients with the hand's flux and curl substituted."""
+    d = grads.A_r[0].shape[0]
+    h = hand_flux_curl(grads, preshape)
+    shear_v = sum(C @ A for C, A in zip(preshape.shear_weights, grads.A_v))
+    shear_r = sum(C @ A for C, A in zip(preshape.shear_weights, grads.A_r))
+    L = h.div_v / d * np.eye(d) + spin(h.curl_v, d) + sym0(shear_v)
+    R = divergence(grads.A_r[0]) / d * np.eye(d) + spin(h.curl_r, d) + sym0(shear_r)
+    return R, L
+
+
+def assemble_preshape_jacobian(master, q, contact, model, preshape, grads: FieldGradients) -> np.ndarray:
+    R, L = preshape_gradients(grads, preshape)
+    r = master.point(q) - contact
+    G_r, G_v = model.partials(r)
+    return (G_r @ R + G_v @ L) @ master.point_jacobian(q)
+
+
+def preshape_jacobian(master, q, contact, model: MomentumModel, preshape: Preshape) -> np.ndarray:
+    """The Preshape Jacobian ``J_x`` (``d x n``) with ``J_x dq_m = dG_x`` (§4.1)."""
+    grads = field_gradients(master, q, contact, model, preshape)
+    return assemble_preshape_jacobian(master, q, contact, model, preshape, grads)
