@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.station.control import GravityCompensation, InputGuard
+from drake_grasp.station.control import InputGuard, actuation_selector
 from drake_grasp.station.models import RobotInstances, add_robot, add_table, object_sdf
 from drake_grasp.station.scenario import Scenario
 
@@ -109,52 +109,34 @@ def make_station(
             reach scene. Same contact properties as the free object; model instances are
             named ``extra{i}_{name}``. Fixed, so they neither tip over nor add states.
     """
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.controllers import InverseDynamics
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder
+    from pydrake.systems.primitives import Adder, MatrixGain
 
     scenario.validate()
-    p = scenario.plant
     grasp_object = _object_for(scenario)
     asset_dir = Path(asset_dir) if asset_dir else Path(tempfile.mkdtemp(prefix="drake_grasp_"))
 
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(
-        time_step=p.time_step,
-        discrete_contact_approximation=p.discrete_contact_approximation,
-        contact_model="point" if p.contact_model == "point" else "hydroelastic_with_fallback",
+    plant, scene_graph, robot, obj_instance, extra_instances = add_station_plant(
+        builder, scenario, grasp_object, asset_dir, extra_objects
     )
-    plant, scene_graph = AddMultibodyPlant(config, builder)
-    plant.mutable_gravity_field().set_gravity_vector([0, 0, -p.gravity])
-    parser = Parser(plant)
-    table = add_table(parser)
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table_top", table))
-    robot = add_robot(plant, parser, scenario.models)
-    obj_instance = parser.AddModels(str(object_sdf(grasp_object, asset_dir)))[0]
-    plant.RenameModelInstance(obj_instance, "object")
     obj_body = plant.GetBodyByName(grasp_object.name, obj_instance)
-    plant.SetDefaultFloatingBaseBodyPose(obj_body, object_pose_on_table(scenario))
-    extra_instances, extra_bodies = [], []
-    for i, (extra, X_WO) in enumerate(extra_objects):
-        sdf = object_sdf(extra, asset_dir / f"extra{i}")
-        instance = Parser(plant, f"extra{i}").AddModels(str(sdf))[0]
-        plant.RenameModelInstance(instance, f"extra{i}_{extra.name}")
-        body = plant.GetBodyByName(extra.name, instance)
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
-        extra_instances.append(instance)
-        extra_bodies.append(body)
-    _set_gains(plant, robot, scenario)
-    _set_contact_properties(plant, scene_graph, robot, table, [obj_instance, *extra_instances], scenario)
-    plant.Finalize()
-    _filter_wrist_collisions(plant, scene_graph, robot)
+    extra_bodies = [plant.GetBodyByName(extra.name, inst) for (extra, _), inst in zip(extra_objects, extra_instances)]
 
-    # Gravity compensation + feedforward into the per-instance actuation inputs.
-    gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant, robot.iiwa, robot.allegro))
-    builder.Connect(plant.get_state_output_port(), gravity.get_input_port(0))
-    builder.Connect(gravity.GetOutputPort("iiwa_gravity"), plant.get_actuation_input_port(robot.iiwa))
+    # Gravity compensation (Drake's C++ InverseDynamics, so it costs no Python call per
+    # step) + feedforward into the per-instance actuation inputs. It acts on the robot's
+    # own links: the free object is not part of the arm's kinematic tree.
+    gravity = builder.AddNamedSystem(
+        "gravity_compensation",
+        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
+    )
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
     hand_sum = builder.AddNamedSystem("hand_torque_sum", Adder(2, 16))
-    builder.Connect(gravity.GetOutputPort("hand_gravity"), hand_sum.get_input_port(0))
+    for name, instance, target in (("iiwa", robot.iiwa, None), ("hand", robot.allegro, hand_sum.get_input_port(0))):
+        select = builder.AddNamedSystem(f"{name}_gravity", MatrixGain(actuation_selector(plant, instance)))
+        builder.Connect(gravity.get_output_port_generalized_force(), select.get_input_port())
+        builder.Connect(select.get_output_port(), target or plant.get_actuation_input_port(instance))
     builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
     # The object and the table have no actuators; their ports are zero-sized.
 
@@ -203,6 +185,47 @@ def make_station(
         extra_instances=tuple(extra_instances),
         extra_bodies=tuple(extra_bodies),
     )
+
+
+def add_station_plant(builder, scenario: Scenario, grasp_object, asset_dir: Path, extra_objects: Sequence = ()):
+    """Adds the station's MultibodyPlant + SceneGraph (table, robot, object, welded
+    extra objects, PD gains, contact properties, collision filters) to ``builder``,
+    finalized, with no controllers around it.
+
+    Returns:
+        (plant, scene_graph, robot, object_instance, extra_instances)
+    """
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+
+    p = scenario.plant
+    config = MultibodyPlantConfig(
+        time_step=p.time_step,
+        discrete_contact_approximation=p.discrete_contact_approximation,
+        contact_model="point" if p.contact_model == "point" else "hydroelastic_with_fallback",
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.mutable_gravity_field().set_gravity_vector([0, 0, -p.gravity])
+    parser = Parser(plant)
+    table = add_table(parser)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("table_top", table))
+    robot = add_robot(plant, parser, scenario.models)
+    obj_instance = parser.AddModels(str(object_sdf(grasp_object, asset_dir)))[0]
+    plant.RenameModelInstance(obj_instance, "object")
+    obj_body = plant.GetBodyByName(grasp_object.name, obj_instance)
+    plant.SetDefaultFloatingBaseBodyPose(obj_body, object_pose_on_table(scenario))
+    extra_instances = []
+    for i, (extra, X_WO) in enumerate(extra_objects):
+        sdf = object_sdf(extra, Path(asset_dir) / f"extra{i}")
+        instance = Parser(plant, f"extra{i}").AddModels(str(sdf))[0]
+        plant.RenameModelInstance(instance, f"extra{i}_{extra.name}")
+        plant.WeldFrames(plant.world_frame(), plant.GetBodyByName(extra.name, instance).body_frame(), X_WO)
+        extra_instances.append(instance)
+    _set_gains(plant, robot, scenario)
+    _set_contact_properties(plant, scene_graph, robot, table, [obj_instance, *extra_instances], scenario)
+    plant.Finalize()
+    _filter_wrist_collisions(plant, scene_graph, robot)
+    return plant, scene_graph, robot, obj_instance, extra_instances
 
 
 def _set_gains(plant, robot: RobotInstances, scenario: Scenario) -> None:

@@ -148,28 +148,10 @@ def plan_demo(scenario: Scenario, grasp_object, timing: DemoTiming, lift_height:
     return arm, hand
 
 
-def run_demo(
-    scenario: Scenario,
-    *,
-    timing: DemoTiming | None = None,
-    lift_height: float = 0.10,
-    out_dir: str | Path | None = "out",
-    replay: bool = True,
-    dot: bool = True,
-) -> DemoResult:
-    """Builds the station, runs the scripted grasp and returns what happened."""
-    from pydrake.systems.analysis import Simulator
+def build_demo_diagram(station, arm_traj, hand_traj):
+    """The station driven by the arm and hand trajectories (zero torque feedforward)."""
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
-
-    from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
-
-    timing = timing or DemoTiming()
-    out = Path(out_dir) if out_dir else None
-    meshcat = start_meshcat() if replay else None
-    station = make_station(scenario=scenario, meshcat=meshcat, asset_dir=(out / "assets") if out else None)
-    kin = RobotKinematics(scenario.models)
-    arm_traj, hand_traj = plan_demo(scenario, station.grasp_object, timing, lift_height, kin)
 
     builder = DiagramBuilder()
     st = builder.AddNamedSystem("station", station.diagram)
@@ -181,6 +163,34 @@ def run_demo(
     builder.Connect(zero_ff.get_output_port(), st.GetInputPort("hand_torque_ff"))
     diagram = builder.Build()
     diagram.set_name("demo")
+    return diagram
+
+
+def run_demo(
+    scenario: Scenario,
+    *,
+    timing: DemoTiming | None = None,
+    lift_height: float = 0.10,
+    out_dir: str | Path | None = "out",
+    replay: bool = True,
+    dot: bool = True,
+) -> DemoResult:
+    """Builds the station, runs the scripted grasp and returns what happened."""
+    from pydrake.systems.analysis import Simulator
+
+    from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
+
+    timing = timing or DemoTiming()
+    out = Path(out_dir) if out_dir else None
+    meshcat = start_meshcat() if replay else None
+    station = make_station(scenario=scenario, meshcat=meshcat, asset_dir=(out / "assets") if out else None)
+    kin = RobotKinematics(scenario.models)
+    if meshcat is not None:
+        p_obj = np.asarray(scenario.object.position, float)
+        meshcat.SetCameraPose(p_obj + [0.55, -0.75, 0.45], p_obj + [0, 0, 0.1])
+    arm_traj, hand_traj = plan_demo(scenario, station.grasp_object, timing, lift_height, kin)
+
+    diagram = build_demo_diagram(station, arm_traj, hand_traj)
     if out and dot:
         save_diagram(diagram, out / "demo_diagram.dot")
 
