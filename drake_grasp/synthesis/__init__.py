@@ -6,6 +6,16 @@ Data flow: an object mesh -> :func:`fingertip_space` (fingertip units, Eqs. 1–
 Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1).
 """
 
+from drake_grasp.synthesis.fingertip_space import (
+    FINGERTIP_RADIUS,
+    FingertipSpace,
+    fingertip_space,
+    logistic_penalty,
+    sample_surface,
+    surface_curvature,
+)
+from drake_grasp.synthesis.hfts_graph import FINGERS, HFTSGraph, HFTSNode
+from drake_grasp.synthesis.hierarchy import Hierarchy, build_hierarchy
 from drake_grasp.synthesis.quality import (
     contact_wrenches,
     epsilon,
@@ -15,9 +25,20 @@ from drake_grasp.synthesis.quality import (
 )
 
 __all__ = [
+    "FINGERS",
+    "FINGERTIP_RADIUS",
+    "FingertipSpace",
+    "HFTSGraph",
+    "HFTSNode",
+    "Hierarchy",
+    "build_hierarchy",
     "contact_wrenches",
     "epsilon",
     "epsilon_exact",
+    "fingertip_space",
     "force_closure",
+    "logistic_penalty",
+    "sample_surface",
+    "surface_curvature",
     "tangent_frames",
 ]
