@@ -9,6 +9,8 @@ Inputs:
     ``hand_state_desired`` (32): Allegro joint positions and velocities, same scheme.
     ``hand_torque_ff`` (16, N·m): extra Allegro joint torques (the impedance controller
         of the adaptation phase drives this); zero if left unconnected.
+    ``applied_spatial_force`` (abstract, list of ExternallyAppliedSpatialForce): external
+        wrenches on bodies (disturbance tests); none if left unconnected.
 Outputs:
     ``iiwa_state_measured`` (14), ``hand_state_measured`` (32),
     ``object_state`` (13: quaternion wxyz, position (m), angular and linear velocity in
@@ -154,6 +156,7 @@ def make_station(
         guard = builder.AddNamedSystem(f"{name}_guard", InputGuard(name, size, lo, hi))
         builder.Connect(guard.get_output_port(), port)
         builder.ExportInput(guard.get_input_port(), name)
+    builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
     builder.ExportOutput(plant.get_state_output_port(robot.iiwa), "iiwa_state_measured")
     builder.ExportOutput(plant.get_state_output_port(robot.allegro), "hand_state_measured")
     builder.ExportOutput(plant.get_state_output_port(obj_instance), "object_state")
