@@ -8,7 +8,7 @@ Inputs:
         tracked by the in-plant PD (plus gravity compensation).
     ``hand_state_desired`` (32): Allegro joint positions and velocities, same scheme.
     ``hand_torque_ff`` (16, N·m): extra Allegro joint torques (the impedance controller
-        of the adaptation phase drives this); zero if left unconnected.
+        of the adaptation phase drives this); connect it or fix it to zeros.
     ``applied_spatial_force`` (abstract, list of ExternallyAppliedSpatialForce): external
         wrenches on bodies (disturbance tests); none if left unconnected.
 Outputs:
