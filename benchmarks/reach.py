@@ -1,4 +1,5 @@
-"""Reach-phase timings: one Newton step, a full 2D reach, a full 3D reach, one classification.
+"""Reach-phase timings: one Newton step, a full 2D reach, a full 3D reach, one classification,
+and a full simulated reach of the default scene (sim time vs wall time; skip with --no-sim).
 
 Median over repeats; prints a table and writes JSON to ``--out`` (default
 ``out/bench/reach.json``).
@@ -45,6 +46,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=Path("out/bench/reach.json"))
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-sim", action="store_true", help="skip the simulated reach")
     args = parser.parse_args(argv)
 
     field2 = ReachField(PAPER_ATTRACTORS, PAPER_REPELLERS, PAPER_SETTINGS["T"])
@@ -67,6 +69,19 @@ def main(argv=None) -> int:
     }
     iterations = {"reach_2d_iterations": field2.run(x2).iterations,
                   "reach_3d_iterations": reach_path_3d(x3, [0.0, 0.0, 0.1], OBSTACLES_3D, (0.2, (0.5, 1.0)), 0.08).field.iterations}
+    if not args.no_sim:
+        from drake_grasp.reach.classifier import default_classifier as _warm
+        from drake_grasp.reach.scene import load_scene
+        from drake_grasp.tasks.reach import run_reach
+
+        _warm()  # prototypes are built once per process; not part of a reach
+        result = run_reach(load_scene(), seed=args.seed, out_dir=None, replay=False)
+        rows.update(
+            sim_reach_sim_time_s=result.sim_time_s,
+            sim_reach_wall_time_s=result.wall_time_s,
+            sim_reach_realtime_factor=result.realtime_factor,
+        )
+        iterations["sim_reach_success"] = int(result.success)
     for name, value in rows.items():
         print(f"{name:>26} {value:10.2f}")
     for name, value in iterations.items():

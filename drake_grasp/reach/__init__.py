@@ -5,6 +5,11 @@ functions (:class:`EvidentialClassifier`, combined online with Dempster's rule) 
 minimum-entropy class and class entropies (:func:`disambiguate`) → entropies set the
 strengths of attractors (target) and repellers (obstacle sets) in :class:`ReachField`,
 whose :meth:`ReachField.step` gives the next desired palm position.
+
+Drake systems (import from their modules): :mod:`~drake_grasp.reach.system`
+(``ReachFieldController``), :mod:`~drake_grasp.reach.perception` (``ReachPerception``),
+:mod:`~drake_grasp.reach.diff_ik` (``PalmDiffIK``), :mod:`~drake_grasp.reach.monitor`
+(``ClearanceMonitor``, ``BodyPoseSelector``); scenes in :mod:`~drake_grasp.reach.scene`.
 """
 
 from drake_grasp.reach.classifier import (
@@ -40,6 +45,7 @@ from drake_grasp.reach.field import (
     reach_path_3d,
 )
 from drake_grasp.reach.prototypes import CLASSES, OBJECT_CLASSES, catalog_mesh, prototype_mesh
+from drake_grasp.reach.scene import ReachScene, SceneObject, load_scene
 from drake_grasp.reach.sensing import (
     FEATURE_NAMES,
     Observation,
@@ -48,6 +54,7 @@ from drake_grasp.reach.sensing import (
     random_viewpoint,
     shape_features,
 )
+from drake_grasp.reach.targets import ReachTargets, repeller_points, targets_from_beliefs
 
 __all__ = [
     "CLASSES",
@@ -65,6 +72,9 @@ __all__ = [
     "Observation",
     "Reach3DResult",
     "ReachField",
+    "ReachScene",
+    "ReachTargets",
+    "SceneObject",
     "SensorModel",
     "TotalConflictError",
     "catalog_mesh",
@@ -79,11 +89,14 @@ __all__ = [
     "evaluate_accuracy",
     "evaluate_catalog",
     "gains_from_entropies",
+    "load_scene",
     "observe",
     "pregrasp_point",
     "prototype_mesh",
     "random_viewpoint",
     "reach_path_2d",
     "reach_path_3d",
+    "repeller_points",
     "shape_features",
+    "targets_from_beliefs",
 ]
