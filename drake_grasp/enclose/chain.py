@@ -108,6 +108,13 @@ class PlanarFinger:
         return self.base.copy(), self.l1 + self.l2, abs(self.l1 - self.l2)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Broadcasting cross product over the last axis (``np.cross`` is slow on tiny arrays)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix about a unit ``axis`` by ``angle`` (rad), Rodrigues' formula."""
     x, y, z = axis
@@ -151,9 +158,27 @@ class SerialChain:
         self.lower = np.asarray(lower, dtype=float).reshape(self.n)
         self.upper = np.asarray(upper, dtype=float).reshape(self.n)
         self.name = name
+        # Rodrigues: R_k(q) = I + sin q K_k + (1 - cos q) K_k^2, with constant K_k = [a_k x]
+        self._K = [np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]) for a in self.axes]
+        self._K2 = [K @ K for K in self._K]
+        self._I = np.eye(3)
+        self._cache_key: bytes | None = None
+        self._cache = None
 
     def frames(self, q):
-        """Joint origins (``n x 3``), world joint axes (``n x 3``) and the fingertip (3,)."""
+        """Joint origins (``n x 3``), world joint axes (``n x 3``) and the fingertip (3,).
+
+        The last result is cached (the planner asks for positions, Jacobians and their
+        derivatives at the same ``q``); treat the returned arrays as read-only.
+        """
+        key = np.asarray(q, dtype=float).tobytes()
+        if key == self._cache_key:
+            return self._cache
+        out = self._frames(q)
+        self._cache_key, self._cache = key, out
+        return out
+
+    def _frames(self, q):
         R = self.base_R
         p = self.base_p
         origins = np.empty((self.n, 3))
@@ -162,12 +187,12 @@ class SerialChain:
             p = p + R @ self.offsets[k]
             origins[k] = p
             zs[k] = R @ self.axes[k]
-            R = R @ rotation(self.axes[k], q[k])
+            R = R @ (self._I + math.sin(q[k]) * self._K[k] + (1.0 - math.cos(q[k])) * self._K2[k])
         return origins, zs, p + R @ self.tip
 
     def point(self, q, j: int | None = None) -> np.ndarray:
         origins, _, tip = self.frames(q)
-        return tip if j is None else origins[j]
+        return (tip if j is None else origins[j]).copy()
 
     def point_jacobian(self, q, j: int | None = None) -> np.ndarray:
         origins, zs, tip = self.frames(q)
@@ -176,7 +201,7 @@ class SerialChain:
     def _jac(self, origins, zs, p, upto):
         J = np.zeros((3, self.n))
         if upto:
-            J[:, :upto] = np.cross(zs[:upto], p - origins[:upto]).T
+            J[:, :upto] = _cross(zs[:upto], p - origins[:upto]).T
         return J
 
     def point_jacobian_derivative(self, q, j: int | None = None) -> np.ndarray:
@@ -189,17 +214,13 @@ class SerialChain:
         upto = self.n if j is None else j
         p = tip if j is None else origins[j]
         J = self._jac(origins, zs, p, upto)
-        D = np.zeros((self.n, 3, self.n))
-        for l in range(self.n):
-            for k in range(upto):
-                if l < k:
-                    dz = np.cross(zs[l], zs[k])
-                    do = np.cross(zs[l], origins[k] - origins[l])
-                else:
-                    dz = np.zeros(3)
-                    do = np.zeros(3)
-                D[l, :, k] = np.cross(dz, p - origins[k]) + np.cross(zs[k], J[:, l] - do)
-        return D
+        before = np.tri(self.n, k=-1, dtype=bool).T[:, :, None]  # [l, k] = l < k
+        zl, zk = zs[:, None, :], zs[None, :, :]
+        dz = np.where(before, _cross(zl, zk), 0.0)
+        do = np.where(before, _cross(zl, origins[None, :, :] - origins[:, None, :]), 0.0)
+        terms = _cross(dz, (p - origins)[None, :, :]) + _cross(zk, J.T[:, None, :] - do)  # [l, k, :]
+        terms[:, upto:, :] = 0.0
+        return np.transpose(terms, (0, 2, 1))
 
     def segments(self, q) -> np.ndarray:
         """Polyline base → joint origins → fingertip (``(n + 2) x 3``), m."""

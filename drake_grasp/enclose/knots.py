@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_grasp.enclose.momentum import PLANAR, SPATIAL, MomentumModel
-from drake_grasp.errors import InvalidInputError
+from drake_grasp.errors import InvalidInputError, SingularJacobianError
 
 
 class KnotStatus(str, enum.Enum):
@@ -129,7 +129,8 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
         q0: start joint angles (rad), inside the joint limits.
         contact: desired contact point of the fingertip (m, hand frame).
         model: momentum model; default :func:`default_model`.
-        jacobian: ``q -> J`` replacing ``dG/dq`` (e.g. a Preshape Jacobian).
+        jacobian: ``q -> J`` replacing ``dG/dq`` (e.g. a Preshape Jacobian); it may raise
+            :class:`SingularJacobianError`, which counts as a fallback.
         tol: converged when the fingertip is within ``tol`` of the contact (m).
         max_iter: at most this many knots after ``q0``.
         cond_max: a Jacobian with condition number above this is singular.
@@ -183,7 +184,10 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
             return result(KnotStatus.CONVERGED)
         step = None
         if jacobian is not None:
-            dq = newton_step(jacobian(q), G, cond_max)
+            try:
+                dq = newton_step(jacobian(q), G, cond_max)
+            except SingularJacobianError:
+                dq = None
             if dq is not None:
                 step = line_search(dq, momenta[-1], preshape_halvings)
             if step is None:
@@ -220,16 +224,17 @@ class ConvergenceRate:
     ratio: float
 
 
-def estimate_convergence(errors, floor: float = 1e-12) -> ConvergenceRate:
-    """Empirical order and ratio of an error sequence (median over the last three steps
-    above ``floor``). NaN fields if there are fewer than three usable errors."""
+def estimate_convergence(errors, floor: float = 1e-12, tail: int = 3) -> ConvergenceRate:
+    """Empirical order and ratio of an error sequence: the median over the last ``tail``
+    steps above ``floor`` (errors at round-off level would spoil the order). NaN fields
+    if there are fewer than three usable errors."""
     e = np.asarray(errors, dtype=float)
     e = e[e > floor]
     if len(e) < 3:
         return ConvergenceRate(float("nan"), float("nan"))
     ratios = e[1:] / e[:-1]
     orders = np.log(e[2:] / e[1:-1]) / np.log(e[1:-1] / e[:-2])
-    return ConvergenceRate(float(np.median(orders[-3:])), float(np.median(ratios[-3:])))
+    return ConvergenceRate(float(np.median(orders[-tail:])), float(np.median(ratios[-tail:])))
 
 
 @dataclass(frozen=True)
@@ -270,31 +275,53 @@ def _check_duration(duration):
         raise InvalidInputError(f"duration must be a positive time (s), got {duration!r}")
 
 
-def min_momentum_trajectory(result: KnotResult, duration: float, arrival_order: float = 3.0) -> JointTrajectory:
-    """Time the knots so the fingertip decelerates to rest at the contact.
+def min_momentum_trajectory(result: KnotResult, duration: float, *, finger=None, arrival_order: float = 3.0,
+                            samples: int = 200) -> JointTrajectory:
+    """Time the knot path so the fingertip decelerates to rest at the contact.
 
-    The remaining fraction ``rho`` of the fingertip's knot polyline length follows
-    ``rho(t) = (1 - t/T)^p``, i.e. knot ``k`` is reached at ``t_k = T (1 - rho_k^(1/p))``;
-    the fingertip speed ``p L (1 - t/T)^(p-1) / T`` decreases to zero at ``T``.
-    Knots closer in time than ``1e-9 T`` are merged (the breaks stay strictly increasing).
+    The remaining fraction ``rho`` of the fingertip path length follows
+    ``rho(t) = (1 - t/T)^p`` (``p = arrival_order``), so the fingertip speed
+    ``p L (1 - t/T)^(p-1) / T`` decreases monotonically to zero at ``T``.
+
+    Without ``finger`` each knot is timed by this law (``t_k = T (1 - rho_k^(1/p))``),
+    which suits the planar iteration's many geometrically shrinking knots. With
+    ``finger`` the path (joint-linear between knots, resampled by fingertip length) is
+    sampled at ``samples + 1`` equally spaced times, so the law also holds inside long
+    knot intervals (the spatial momentum converges in a few). Points closer in time
+    than ``1e-9 T`` are merged so the breaks stay strictly increasing.
     """
     _check_duration(duration)
     if not arrival_order >= 1:
         raise InvalidInputError(f"arrival_order must be >= 1, got {arrival_order!r}")
-    seg = np.linalg.norm(np.diff(result.tips, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if len(s) < 2 or s[-1] <= 0:
-        return JointTrajectory(np.array([0.0, duration]), np.array([result.knots[0], result.knots[-1]]))
-    rho = np.clip(1 - s / s[-1], 0.0, 1.0)
-    t = duration * (1 - rho ** (1.0 / arrival_order))
-    keep = [0]
-    for k in range(1, len(t)):
-        if t[k] - t[keep[-1]] > 1e-9 * duration:
-            keep.append(k)
-    keep[-1] = len(t) - 1
-    t = t[keep]
-    t[-1] = duration
-    return JointTrajectory(t, result.knots[keep])
+    knots, tips = result.knots, result.tips
+    seg = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    if len(seg) == 0 or seg.sum() <= 0:
+        return JointTrajectory(np.array([0.0, duration]), np.array([knots[0], knots[-1]]))
+    if finger is None:
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        t = duration * (1 - np.clip(1 - s / s[-1], 0.0, 1.0) ** (1.0 / arrival_order))
+        keep = [0]
+        for k in range(1, len(t)):
+            if t[k] - t[keep[-1]] > 1e-9 * duration:
+                keep.append(k)
+        keep[-1] = len(t) - 1
+        t = t[keep]
+        t[-1] = duration
+        return JointTrajectory(t, knots[keep])
+    per = np.maximum(1, np.ceil(samples * seg / seg.sum()).astype(int))
+    qs = [knots[0]]
+    for k, m in enumerate(per):
+        for w in np.arange(1, m + 1) / m:
+            qs.append((1 - w) * knots[k] + w * knots[k + 1])
+    qs = np.array(qs)
+    d = np.linalg.norm(np.diff(np.array([finger.point(q) for q in qs]), axis=0), axis=1)
+    keep = np.concatenate([[True], d > 0])
+    qs, s = qs[keep], np.concatenate([[0.0], np.cumsum(d[d > 0])])
+    t = np.linspace(0.0, duration, samples + 1)
+    target = s[-1] * (1 - (1 - t / duration) ** arrival_order)
+    q = np.stack([np.interp(target, s, qs[:, j]) for j in range(qs.shape[1])], axis=1)
+    q[-1] = knots[-1]
+    return JointTrajectory(t, q)
 
 
 def linear_joint_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:
@@ -315,32 +342,77 @@ def minimum_jerk_trajectory(q0, q1, duration: float, samples: int = 201) -> Join
 
 
 def time_plan(repeats: int = 200, seed: int = 0) -> dict[str, float]:
-    """Benchmark: median wall time of one :func:`plan_knots` call (s) and mean knot count.
+    """Benchmark: median wall time (s) of one plan and the mean number of knots.
 
-    ``planar``: the papers' unit 2-link finger (planar discrepancy, ~35 knots to 1 µm);
-    ``allegro_index``: the Allegro index finger (spatial momentum, ~5 knots to 1 µm).
+    * ``planar``: :func:`plan_knots` on the papers' unit 2-link finger (planar
+      discrepancy, ~34 knots to 1 µm, i.e. 1e-6 of the finger length);
+    * ``allegro_index``: :func:`plan_knots` on the Allegro index finger (spatial momentum,
+      quadratic convergence, to 1 µm);
+    * ``pinch_2d``: :func:`~drake_grasp.enclose.master_slave.plan_grasp` of the planar
+      pinch (Preshape Jacobian at every knot + slave IK), two fingers;
+    * ``cylindrical_allegro``: ``plan_grasp`` of the Allegro cylindrical grasp, three fingers.
+
+    Divide the ``plan_grasp`` times by the number of fingers for a per-finger figure.
+    """
+    from drake_grasp.enclose.allegro_kinematics import allegro_finger
+    from drake_grasp.enclose.chain import PlanarFinger
+    from drake_grasp.enclose.master_slave import plan_grasp
+    from drake_grasp.enclose.preshape2d import pinch, planar_hand
+    from drake_grasp.enclose.preshape3d import cylindrical_grasp
+
+    rng = np.random.default_rng(seed)
+    planar = PlanarFinger()
+    index, middle, ring = (allegro_finger(n) for n in ("index", "middle", "ring"))
+    f1, f2 = planar_hand()
+
+    def planar_case():
+        q0 = np.array([np.pi / 2, 0.0]) + rng.uniform([-0.6, 0.3], [0.6, 1.5])
+        c = planar.point(np.array([np.pi / 2 + 0.5, 1.2]))
+        return lambda: plan_knots(planar, q0, c).iterations
+
+    def index_case():
+        q0, qc = rng.uniform(index.lower, index.upper), rng.uniform(index.lower, index.upper)
+        return lambda: plan_knots(index, q0, index.point(qc)).iterations
+
+    def pinch_case():
+        q0 = rng.uniform([1.0, 0.6], [1.3, 1.0])
+        c = f1.point(rng.uniform([1.0, 0.6], [1.3, 1.0]))
+        return lambda: plan_grasp(f1, c, pinch(f2, q0, q0)).master.iterations
+
+    def cylindrical_case():
+        q0 = np.array([0.0, 0.6, 0.5, 0.4]) + rng.uniform(-0.1, 0.1, 4)
+        c = index.point(np.array([0.0, 0.85, 0.7, 0.6]) + rng.uniform(-0.1, 0.1, 4))
+        ps = cylindrical_grasp([(middle, q0), (ring, q0)], q0)
+        return lambda: plan_grasp(index, c, ps).master.iterations
+
+    out: dict[str, float] = {}
+    for name, make in (("planar", planar_case), ("allegro_index", index_case),
+                       ("pinch_2d", pinch_case), ("cylindrical_allegro", cylindrical_case)):
+        times, iters = [], []
+        for _ in range(repeats):
+            run = make()
+            t0 = time.perf_counter()
+            iters.append(run())
+            times.append(time.perf_counter() - t0)
+        out[f"{name}_s"] = float(np.median(times))
+        out[f"{name}_knots"] = float(np.mean(iters))
+    return out
+
+
+def convergence_report() -> dict[str, ConvergenceRate]:
+    """Measured convergence of the knot iteration on fixed reference problems.
+
+    ``planar``: the planar discrepancy on the unit 2-link finger (expected order 1,
+    position ratio 2/3); ``spatial``: ``G3`` on the Allegro index finger (order 2).
     """
     from drake_grasp.enclose.allegro_kinematics import allegro_finger
     from drake_grasp.enclose.chain import PlanarFinger
 
-    rng = np.random.default_rng(seed)
-    out: dict[str, float] = {}
     planar = PlanarFinger()
     index = allegro_finger("index")
-    cases = {
-        "planar": (planar, lambda: (np.array([np.pi / 2, 0.0]) + rng.uniform([-0.6, 0.3], [0.6, 1.5]),
-                                    planar.point(np.array([np.pi / 2 + 0.5, 1.2])))),
-        "allegro_index": (index, lambda: (rng.uniform(index.lower, index.upper),
-                                          index.point(rng.uniform(index.lower, index.upper)))),
-    }
-    for name, (finger, draw) in cases.items():
-        times, iters = [], []
-        for _ in range(repeats):
-            q0, c = draw()
-            t0 = time.perf_counter()
-            res = plan_knots(finger, q0, c)
-            times.append(time.perf_counter() - t0)
-            iters.append(res.iterations)
-        out[f"{name}_s"] = float(np.median(times))
-        out[f"{name}_knots"] = float(np.mean(iters))
-    return out
+    res_p = plan_knots(planar, [1.2, 0.8], planar.point(np.array([1.9, 1.1])), tol=1e-9)
+    res_s = plan_knots(index, [0.0, 0.4, 0.4, 0.3], index.point(np.array([0.1, 0.9, 0.8, 0.6])), tol=1e-12)
+    # the spatial iteration reaches round-off in 7 knots: rate from its last clean step
+    return {"planar": estimate_convergence(res_p.errors),
+            "spatial": estimate_convergence(res_s.errors, floor=1e-13, tail=1)}
+

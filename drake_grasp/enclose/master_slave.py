@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_grasp.enclose.knots import KnotResult, KnotStatus, plan_knots
+from drake_grasp.enclose.knots import KnotResult, KnotStatus, default_model, plan_knots
 from drake_grasp.enclose.momentum import MomentumModel
 from drake_grasp.enclose.preshape import Preshape, preshape_jacobian
 
 
-def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 50,
+def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 30,
              damping: float = 1e-6) -> tuple[np.ndarray, float]:
     """Joints placing ``finger``'s tip at ``target`` (damped least squares, clipped to the
     joint limits), warm-started at ``q_start``. Returns ``(q, remaining error in m)``."""
@@ -41,7 +41,10 @@ def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 50,
             dq = 0.5 * dq
         else:
             break
+        stalled = errn > 0.9 * err and not np.array_equal(qn, q + dq)  # clipped and creeping
         q, e, err = qn, en, errn
+        if stalled:
+            break
     return q, err
 
 
@@ -75,8 +78,6 @@ def plan_grasp(master, contact, preshape: Preshape, model: MomentumModel | None 
         slave_tol: a slave that misses its coupled target by more than this (m) makes
             the plan ``unreachable``.
     """
-    from drake_grasp.enclose.knots import default_model
-
     model = default_model(master) if model is None else model
     contact = np.asarray(contact, dtype=float)
     jac = (lambda q: preshape_jacobian(master, q, contact, model, preshape)) if use_preshape_jacobian else None

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_grasp.enclose.momentum import MomentumModel, skew
-from drake_grasp.errors import InvalidInputError
+from drake_grasp.errors import InvalidInputError, SingularJacobianError
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,15 @@ class Preshape:
         for label in ("sigma_div", "sigma_curl_v", "sigma_curl_r"):
             if any(abs(s) > 1 for s in getattr(self, label)):
                 raise InvalidInputError(f"preshape {self.name!r}: {label} must lie in [-1, 1]")
+        d = np.shape(self.shear_weights[0])[0]
+        for M in list(self.shear_weights) + [c.P for c in self.couplings]:
+            if np.shape(M) != (d, d) or not np.isfinite(M).all():
+                raise InvalidInputError(f"preshape {self.name!r}: shear weights and coupling maps must be "
+                                        f"finite {d}x{d} matrices, got shape {np.shape(M)}")
+        for c in self.couplings:
+            if c.driver is not None and not 0 < c.driver < len(self.q_master0):
+                raise InvalidInputError(f"preshape {self.name!r}: coupling driver must be a master joint in "
+                                        f"1..{len(self.q_master0) - 1} or None (fingertip), got {c.driver}")
 
     @property
     def fingers(self) -> int:
@@ -120,7 +129,15 @@ def pinv_and_derivatives(J: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.n
     ``J^+ = J^T K``, ``K = (J J^T)^{-1}``:
     ``d J^+ = dJ^T K - J^T K (dJ J^T + J dJ^T) K`` (``= -J^-1 dJ J^-1`` for square ``J``).
     """
-    K = np.linalg.inv(J @ J.T)
+    JJt = J @ J.T
+    d = JJt.shape[0]
+    scale = np.trace(JJt) / d
+    # det(J J^T) / (tr/d)^d is the product of squared singular values over their mean^d:
+    # scale-invariant, and zero exactly when J loses rank
+    if not np.isfinite(scale) or scale <= 0 or np.linalg.det(JJt) <= 1e-20 * scale ** d:
+        raise SingularJacobianError(
+            f"finger Jacobian {np.round(J, 6).tolist()} is singular; the master fingertip gradient is undefined")
+    K = np.linalg.inv(JJt)
     Jp = J.T @ K
     dJp = np.empty((D.shape[0],) + Jp.shape)
     for l in range(D.shape[0]):
@@ -141,7 +158,8 @@ def field_derivatives(master, q, contact, model: MomentumModel, preshape: Presha
     """``(J_m, J_m^+, [(dr_i/dq_m, dv_i/dq_m)])`` — analytic, from the FK Hessians."""
     q = np.asarray(q, dtype=float)
     J = master.point_jacobian(q)
-    Jp, dJp = pinv_and_derivatives(J, master.point_jacobian_derivative(q))
+    D = master.point_jacobian_derivative(q)
+    Jp, dJp = pinv_and_derivatives(J, D)
     V = model.V
     v = V @ (master.point(q) - contact)
     w = Jp @ v
@@ -149,7 +167,7 @@ def field_derivatives(master, q, contact, model: MomentumModel, preshape: Presha
     out = [(J, V @ J)]
     for c in preshape.couplings:
         if c.driver is None:
-            Jd, Dd = J, master.point_jacobian_derivative(q)
+            Jd, Dd = J, D
         else:
             Jd, Dd = master.point_jacobian(q, c.driver), master.point_jacobian_derivative(q, c.driver)
         dv = np.stack([c.P @ (Dd[l] @ w + Jd @ dw[:, l]) for l in range(master.n)], axis=1)
@@ -191,22 +209,33 @@ class HandFluxCurl:
     curl_r: object
 
 
+def _curls(A: np.ndarray) -> np.ndarray:
+    """Curls of a stack of gradients (``M x d x d``): ``M`` scalars (2D) or ``M x 3`` (3D)."""
+    if A.shape[1] == 2:
+        return A[:, 1, 0] - A[:, 0, 1]
+    return np.stack([A[:, 2, 1] - A[:, 1, 2], A[:, 0, 2] - A[:, 2, 0], A[:, 1, 0] - A[:, 0, 1]], axis=1)
+
+
 def hand_flux_curl(grads: FieldGradients, preshape: Preshape) -> HandFluxCurl:
     """The preshape-weighted sums of the fingers' divergence and curls (§4.1)."""
-    div_v = sum(s * divergence(A) for s, A in zip(preshape.sigma_div, grads.A_v))
-    curl_v = sum(s * curl(A) for s, A in zip(preshape.sigma_curl_v, grads.A_v))
-    curl_r = sum(s * curl(A) for s, A in zip(preshape.sigma_curl_r, grads.A_r))
-    return HandFluxCurl(float(div_v), curl_v, curl_r)
+    A_v, A_r = np.asarray(grads.A_v), np.asarray(grads.A_r)
+    div_v = float(np.asarray(preshape.sigma_div) @ np.trace(A_v, axis1=1, axis2=2))
+    curl_v = np.asarray(preshape.sigma_curl_v) @ _curls(A_v)
+    curl_r = np.asarray(preshape.sigma_curl_r) @ _curls(A_r)
+    if A_v.shape[1] == 2:
+        curl_v, curl_r = float(curl_v), float(curl_r)
+    return HandFluxCurl(div_v, curl_v, curl_r)
 
 
 def preshape_gradients(grads: FieldGradients, preshape: Preshape) -> tuple[np.ndarray, np.ndarray]:
     """``(R^H, L^H)``: the master's gradients with the hand's flux and curl substituted."""
     d = grads.A_r[0].shape[0]
     h = hand_flux_curl(grads, preshape)
-    shear_v = sum(C @ A for C, A in zip(preshape.shear_weights, grads.A_v))
-    shear_r = sum(C @ A for C, A in zip(preshape.shear_weights, grads.A_r))
+    C = np.asarray(preshape.shear_weights)
+    shear_v = np.einsum("mij,mjk->ik", C, np.asarray(grads.A_v))
+    shear_r = np.einsum("mij,mjk->ik", C, np.asarray(grads.A_r))
     L = h.div_v / d * np.eye(d) + spin(h.curl_v, d) + sym0(shear_v)
-    R = divergence(grads.A_r[0]) / d * np.eye(d) + spin(h.curl_r, d) + sym0(shear_r)
+    R = np.trace(grads.A_r[0]) / d * np.eye(d) + spin(h.curl_r, d) + sym0(shear_r)
     return R, L
 
 
@@ -218,6 +247,10 @@ def assemble_preshape_jacobian(master, q, contact, model, preshape, grads: Field
 
 
 def preshape_jacobian(master, q, contact, model: MomentumModel, preshape: Preshape) -> np.ndarray:
-    """The Preshape Jacobian ``J_x`` (``d x n``) with ``J_x dq_m = dG_x`` (§4.1)."""
+    """The Preshape Jacobian ``J_x`` (``d x n``) with ``J_x dq_m = dG_x`` (§4.1).
+
+    Raises:
+        SingularJacobianError: the master finger is at a kinematic singularity.
+    """
     grads = field_gradients(master, q, contact, model, preshape)
     return assemble_preshape_jacobian(master, q, contact, model, preshape, grads)

@@ -11,7 +11,7 @@ preshape           slave 2 follows                      s_div         s_curl (v 
 =================  ===================================  ============  ==================
 unilateral pinch   nothing (static opposing finger)     (1, 0)        (1, 0)
 pinch              mirror of the master fingertip       (1, 1)        (0, 0): hand curl 0
-hook               x-mirror of master joint ``j``       (1, 1)        (-1, 1)
+hook               x-mirror of master joint ``j``       (1, 1)        (1, -1)
 =================  ===================================  ============  ==================
 
 With the unilateral pinch the Preshape Jacobian is the master's own momentum Jacobian
@@ -21,6 +21,15 @@ curl-free as a function of the master's position, so the pinch Jacobian is the m
 with the curling part of its velocity gradient removed. The hook couples the slave
 fingertip to master joint ``j`` (``r_2x = r_jx``, ``r_2y = -r_jy``, §4.3), which makes its
 flux and curls configuration dependent.
+
+**Curl signs.** The paper writes the hook's hand curl as ``curl_2 - curl_1``. The
+orientation of the hand's link slice is a convention; we keep the paper's *relative*
+sign (slave against master) and orient the hand curl with the master's own curl, so
+that the Preshape Jacobian reduces to the finger's when the slave contribution
+vanishes: ``s = (1, -1)`` for (master, slave). With the paper's overall sign the hand
+curl turns the master's Newton direction against its own curl: on 40 random problems
+the preshape step then fails to decrease the momentum at 28 % of the knots (11 % with
+ours) and the master needs twice as many knots (``docs/enclose.md`` §5).
 """
 
 from __future__ import annotations
@@ -61,6 +70,6 @@ def pinch(slave: PlanarFinger, q_master0, q_slave0) -> Preshape:
 
 def hook(slave: PlanarFinger, q_master0, q_slave0, joint: int = 1) -> Preshape:
     """Hook: slave fingertip coupled to master joint ``joint`` (default the last, N-1)."""
-    return Preshape("hook", (1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0), (_I2, _Z2),
+    return Preshape("hook", (1.0, 1.0), (1.0, -1.0), (1.0, -1.0), (_I2, _Z2),
                     (Coupling(slave, np.asarray(q_slave0, float), MIRROR_X_AXIS, joint),),
                     np.asarray(q_master0, float))

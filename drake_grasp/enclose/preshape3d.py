@@ -13,7 +13,8 @@ coefficients of the paper's three 3D preshapes:
   ``C_i = R_cap diag(cos alpha_i, cos alpha_i, 1) R_cap^T`` are the paper's ``phi`` rows
   (``J_V^H = d phi / dx``).
 * **cylindrical grasp** (§5.3): parallel velocities ``v_1 // v_2 // v_3`` (``P_i = I``),
-  ``J_V^H = J_V1 + J_V2 + J_V3`` (``C_i = I``), curls (-1, 1, 1).
+  ``J_V^H = J_V1 + J_V2 + J_V3`` (``C_i = I``); the paper's curls ``curl_3 + curl_2 - curl_1``
+  oriented with the master's curl (as for the planar hook, :mod:`.preshape2d`): (1, -1, -1).
 * **hook grasp** (§5.4): as the cylindrical grasp, but slave fingertips 2 and 3 follow
   master joint ``N - 1`` (the origin of the last joint, the distal slice).
 """
@@ -59,7 +60,7 @@ def fingertip_grasp(slaves, q_master0, alpha: float, beta: float,
 def cylindrical_grasp(slaves, q_master0) -> Preshape:
     """Cylindrical grasp: all fingertip velocities parallel."""
     (f2, q2), (f3, q3) = _slaves(slaves)
-    return Preshape("cylindrical", (1.0, 1.0, 1.0), (-1.0, 1.0, 1.0), (-1.0, 1.0, 1.0), (_I3, _I3, _I3),
+    return Preshape("cylindrical", (1.0, 1.0, 1.0), (1.0, -1.0, -1.0), (1.0, -1.0, -1.0), (_I3, _I3, _I3),
                     (Coupling(f2, q2, _I3), Coupling(f3, q3, _I3)), np.asarray(q_master0, float))
 
 
@@ -69,7 +70,7 @@ def hook_grasp(master, slaves, q_master0, joint: int | None = None) -> Preshape:
     if not 0 < joint < master.n:
         raise InvalidInputError(f"hook joint must be in 1..{master.n - 1}, got {joint}")
     (f2, q2), (f3, q3) = _slaves(slaves)
-    return Preshape("hook", (1.0, 1.0, 1.0), (-1.0, 1.0, 1.0), (-1.0, 1.0, 1.0), (_I3, _I3, _I3),
+    return Preshape("hook", (1.0, 1.0, 1.0), (1.0, -1.0, -1.0), (1.0, -1.0, -1.0), (_I3, _I3, _I3),
                     (Coupling(f2, q2, _I3, joint), Coupling(f3, q3, _I3, joint)), np.asarray(q_master0, float))
 
 

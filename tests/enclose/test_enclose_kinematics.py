@@ -8,7 +8,12 @@ from drake_grasp.enclose import (FINGER_JOINTS, FINGER_NAMES, PlanarFinger, alle
 from drake_grasp.enclose.preshape import pinv_and_derivatives
 from drake_grasp.errors import UnknownNameError
 
-from .conftest import central_fd
+
+
+def central_fd(f, q, h=1e-6):
+    """Central finite-difference Jacobian of ``f`` at ``q`` (last axis = joint)."""
+    q = np.asarray(q, dtype=float)
+    return np.stack([(f(q + h * e) - f(q - h * e)) / (2 * h) for e in np.eye(len(q))], axis=-1)
 
 angles = st.floats(-3.0, 3.0, allow_nan=False)
 
