@@ -41,6 +41,7 @@ class PlantSettings:
     point_stiffness: float = 3.0e4
     dissipation_time: float = 0.01
     hydroelastic_modulus: float = 2.0e6
+    sap_near_rigid_threshold: float = 1.0
     gravity: float = 9.81
 
 
@@ -94,6 +95,7 @@ class Scenario:
         _positive("plant.point_stiffness", p.point_stiffness)
         _positive("plant.dissipation_time", p.dissipation_time)
         _positive("plant.hydroelastic_modulus", p.hydroelastic_modulus)
+        _nonnegative("plant.sap_near_rigid_threshold", p.sap_near_rigid_threshold)
         _nonnegative("plant.gravity", p.gravity)
         if self.models not in MODEL_SETS:
             raise UnknownNameError("model set", self.models, MODEL_SETS)

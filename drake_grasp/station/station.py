@@ -206,6 +206,7 @@ def add_station_plant(builder, scenario: Scenario, grasp_object, asset_dir: Path
         time_step=p.time_step,
         discrete_contact_approximation=p.discrete_contact_approximation,
         contact_model="point" if p.contact_model == "point" else "hydroelastic_with_fallback",
+        sap_near_rigid_threshold=p.sap_near_rigid_threshold,
     )
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.mutable_gravity_field().set_gravity_vector([0, 0, -p.gravity])
