@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.station.control import InputGuard, actuation_selector
+from drake_grasp.station.control import actuation_selector
 from drake_grasp.station.models import RobotInstances, add_robot, add_table, object_sdf
 from drake_grasp.station.scenario import Scenario
 
@@ -113,7 +113,7 @@ def make_station(
     """
     from pydrake.systems.controllers import InverseDynamics
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder, MatrixGain
+    from pydrake.systems.primitives import Adder, MatrixGain, Saturation
 
     scenario.validate()
     grasp_object = _object_for(scenario)
@@ -142,20 +142,18 @@ def make_station(
     builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
     # The object and the table have no actuators; their ports are zero-sized.
 
+    # Desired positions are clamped to the joint limits (a target past a limit would
+    # make the PD push against it forever). C++ Saturation keeps this off the Python
+    # path; NaN on any command port is caught by the plant itself ("... contains NaN").
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    guards = {
-        "iiwa_state_desired": (plant.get_desired_state_input_port(robot.iiwa), 14, robot.iiwa),
-        "hand_state_desired": (plant.get_desired_state_input_port(robot.allegro), 32, robot.allegro),
-        "hand_torque_ff": (hand_sum.get_input_port(1), 16, None),
-    }
-    for name, (port, size, instance) in guards.items():
-        lo = hi = None
-        if instance is not None:
-            lo = plant.GetPositionsFromArray(instance, lower)
-            hi = plant.GetPositionsFromArray(instance, upper)
-        guard = builder.AddNamedSystem(f"{name}_guard", InputGuard(name, size, lo, hi))
-        builder.Connect(guard.get_output_port(), port)
-        builder.ExportInput(guard.get_input_port(), name)
+    for name, instance in (("iiwa_state_desired", robot.iiwa), ("hand_state_desired", robot.allegro)):
+        n = plant.num_positions(instance)
+        lo = np.r_[plant.GetPositionsFromArray(instance, lower), np.full(n, -np.inf)]
+        hi = np.r_[plant.GetPositionsFromArray(instance, upper), np.full(n, np.inf)]
+        clamp = builder.AddNamedSystem(f"{name}_limits", Saturation(lo, hi))
+        builder.Connect(clamp.get_output_port(), plant.get_desired_state_input_port(instance))
+        builder.ExportInput(clamp.get_input_port(), name)
+    builder.ExportInput(hand_sum.get_input_port(1), "hand_torque_ff")
     builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
     builder.ExportOutput(plant.get_state_output_port(robot.iiwa), "iiwa_state_measured")
     builder.ExportOutput(plant.get_state_output_port(robot.allegro), "hand_state_measured")

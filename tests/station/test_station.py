@@ -108,10 +108,13 @@ def test_object_mass_changes_during_simulation(station):
         station.set_object_mass(ctx, float("nan"))
 
 
-def test_nan_command_raises_clear_error(station):
+@pytest.mark.parametrize("port, size", [("hand_torque_ff", 16), ("hand_state_desired", 32), ("iiwa_state_desired", 14)])
+def test_nan_command_raises_clear_error(station, port, size):
     ctx = _context(station)
-    station.diagram.GetInputPort("hand_torque_ff").FixValue(ctx, np.full(16, np.nan))
-    with pytest.raises(InvalidInputError, match="hand_torque_ff"):
+    value = station.diagram.GetInputPort(port).Eval(ctx).copy()
+    value[size // 4] = np.nan
+    station.diagram.GetInputPort(port).FixValue(ctx, value)
+    with pytest.raises(RuntimeError, match="contains NaN"):
         Simulator(station.diagram, ctx).AdvanceTo(0.01)
 
 
