@@ -1,0 +1,243 @@
+"""Whole-hand enclose plans for the Allegro: a preshape type, the measured hand
+configuration and the master's desired contact in, a 16-joint trajectory out.
+
+This is the core the ``EncloseKnotPlanner`` system (:mod:`.system`) calls; it is pure
+numpy. The index finger is always the master (finger 1 of the papers).
+
+=============  ===========================  ==========================================
+preshape       slaves                       coupling (``v_i = P_i J_d w_m``)
+=============  ===========================  ==========================================
+pinch          thumb                        opposed fingertip velocity, ``P = -I``
+                                            (the 3D form of the planar pinch mirror);
+                                            hand curls zero, flux of both fingers
+fingertip      middle (alpha = 0),          :func:`~.preshape3d.fingertip_grasp`,
+               thumb (beta = pi)            capping surface normal to the palm (delta = pi/2)
+cylindrical    middle, ring                 parallel velocities (``P = I``)
+hook           middle, ring                 slave tips follow master joint N-1
+=============  ===========================  ==========================================
+
+Fingers that take no part keep their measured configuration. The master's knots come
+from :func:`~.master_slave.plan_grasp`; the minimum-momentum profile times the master's
+knot path by ``(1 - t/T)^p`` and, at every sample, places each slave on its coupled
+target by a warm-started IK, so the coupling holds at every sample of the output (not
+only at the knots). The baselines ``linear`` (constant joint velocity) and
+``minimum_jerk`` go from the same start to the same final configuration of every
+finger in the same duration ``T``.
+
+Hand joint order: index 0-3, middle 4-7, ring 8-11, thumb 12-15 (rad).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_grasp.enclose.allegro_kinematics import FINGER_NAMES, allegro_finger
+from drake_grasp.enclose.knots import (
+    JointTrajectory,
+    KnotResult,
+    KnotStatus,
+    linear_joint_trajectory,
+    min_momentum_trajectory,
+    minimum_jerk_trajectory,
+)
+from drake_grasp.enclose.master_slave import GraspPlan, plan_grasp, solve_ik
+from drake_grasp.enclose.preshape import Coupling, Preshape
+from drake_grasp.enclose.preshape3d import cylindrical_grasp, fingertip_grasp, hook_grasp
+from drake_grasp.errors import InvalidInputError, UnknownNameError
+
+PRESHAPE_TYPES = ("pinch", "fingertip", "cylindrical", "hook")  # integer code = index
+PROFILES = ("min_momentum", "linear", "minimum_jerk")
+MASTER = "index"
+SLAVES = {"pinch": ("thumb",), "fingertip": ("middle", "thumb"),
+          "cylindrical": ("middle", "ring"), "hook": ("middle", "ring")}
+FINGER_SLICES = {name: slice(4 * k, 4 * k + 4) for k, name in enumerate(FINGER_NAMES)}
+
+_I3 = np.eye(3)
+_Z3 = np.zeros((3, 3))
+
+
+def preshape_name(kind) -> str:
+    """The preshape name for a name or its integer code (index in :data:`PRESHAPE_TYPES`)."""
+    if isinstance(kind, (int, np.integer)) and not isinstance(kind, bool):
+        if 0 <= int(kind) < len(PRESHAPE_TYPES):
+            return PRESHAPE_TYPES[int(kind)]
+        raise InvalidInputError(f"preshape code must be 0..{len(PRESHAPE_TYPES) - 1} "
+                                f"({', '.join(PRESHAPE_TYPES)}), got {kind}")
+    if kind not in PRESHAPE_TYPES:
+        raise UnknownNameError("preshape", str(kind), PRESHAPE_TYPES)
+    return kind
+
+
+def allegro_pinch(slave, q_slave0, q_master0) -> Preshape:
+    """Two-finger pinch: the slave's fingertip velocity opposes the master's (``P = -I``).
+
+    As the planar pinch (:func:`~.preshape2d.pinch`): flux of both fingers, hand curls
+    zero, shear of the master only.
+    """
+    return Preshape("pinch", (1.0, 1.0), (0.0, 0.0), (0.0, 0.0), (_I3, _Z3),
+                    (Coupling(slave, np.asarray(q_slave0, float), -_I3, None),),
+                    np.asarray(q_master0, float))
+
+
+def make_preshape(kind, hand_q) -> Preshape:
+    """The :class:`Preshape` of type ``kind`` starting at hand configuration ``hand_q`` (16, rad)."""
+    kind = preshape_name(kind)
+    q = _check_hand_q(hand_q)
+    qm = q[FINGER_SLICES[MASTER]]
+    slaves = [(allegro_finger(n), q[FINGER_SLICES[n]]) for n in SLAVES[kind]]
+    if kind == "pinch":
+        (f, qs), = slaves
+        return allegro_pinch(f, qs, qm)
+    if kind == "fingertip":
+        return fingertip_grasp(slaves, qm, 0.0, np.pi, 0.0, np.pi / 2)
+    if kind == "cylindrical":
+        return cylindrical_grasp(slaves, qm)
+    return hook_grasp(allegro_finger(MASTER), slaves, qm)
+
+
+def _check_hand_q(hand_q) -> np.ndarray:
+    q = np.asarray(hand_q, dtype=float)
+    if q.shape != (16,) or not np.isfinite(q).all():
+        raise InvalidInputError(f"hand configuration must be 16 finite joint angles (rad), got {hand_q!r}")
+    return q
+
+
+@dataclass(frozen=True)
+class HandPlan:
+    """One enclose plan of the whole hand.
+
+    Attributes:
+        status: the master/slave plan's status (``converged`` when usable).
+        message: why, for any other status.
+        preshape, profile: what was planned.
+        fingers: the moving fingers, master first.
+        grasp: the knot plan (:class:`GraspPlan`), every moving finger's knots.
+        trajectory: 16-joint trajectory from the start configuration (rad, s from 0).
+        constraint_error: largest slave coupling miss over the trajectory's samples (m);
+            for the baselines, over their samples too (they do not keep the coupling).
+        plan_time_s: wall time of the knot plan (:func:`plan_grasp`) alone (s).
+        total_time_s: wall time including timing and slave sampling (s).
+    """
+
+    status: KnotStatus
+    message: str
+    preshape: str
+    profile: str
+    fingers: tuple[str, ...]
+    grasp: GraspPlan
+    trajectory: JointTrajectory
+    constraint_error: float
+    plan_time_s: float
+    total_time_s: float
+
+    @property
+    def converged(self) -> bool:
+        return self.status is KnotStatus.CONVERGED
+
+    @property
+    def final(self) -> np.ndarray:
+        return self.trajectory.positions[-1]
+
+
+class _Prefix:
+    """A view of the master finger on stacked joint vectors (master joints first)."""
+
+    def __init__(self, finger):
+        self.finger, self.n = finger, finger.n
+
+    def point(self, q):
+        return self.finger.point(q[:self.n])
+
+
+def coupling_targets(master, preshape: Preshape, qm) -> list[np.ndarray]:
+    """Each slave's fingertip target at master joints ``qm`` (m, hand frame)."""
+    out = []
+    for c in preshape.couplings:
+        p0 = master.point(preshape.q_master0, c.driver)
+        out.append(c.finger.point(c.q0) + c.P @ (master.point(qm, c.driver) - p0))
+    return out
+
+
+def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str = "min_momentum",
+                 samples: int = 100, arrival_order: float = 3.0, tol: float = 1e-6,
+                 max_iter: int = 200) -> HandPlan:
+    """Plan the enclose motion of preshape ``kind`` from ``hand_q`` to the master contact.
+
+    Args:
+        kind: a name in :data:`PRESHAPE_TYPES` or its integer code.
+        hand_q: the measured hand configuration (16, rad).
+        contact: the master (index) fingertip-sphere centre at contact (m, hand frame H).
+        duration: ``T`` (s).
+        profile: ``min_momentum`` (the knot path, ``(1 - t/T)^p``), ``linear`` or
+            ``minimum_jerk`` (joint-space baselines to the same final configuration).
+        samples: trajectory samples after ``t = 0``.
+
+    Returns:
+        A :class:`HandPlan`. A plan that does not converge holds the start configuration
+        (its trajectory is constant), so it is safe to send to the hand.
+    """
+    t_start = time.perf_counter()
+    kind = preshape_name(kind)
+    if profile not in PROFILES:
+        raise UnknownNameError("enclose profile", profile, PROFILES)
+    q0 = _check_hand_q(hand_q)
+    contact = np.asarray(contact, dtype=float)
+    if contact.shape != (3,) or not np.isfinite(contact).all():
+        raise InvalidInputError(f"master contact must be a finite 3-vector (m, hand frame), got {contact!r}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise InvalidInputError(f"duration must be a positive time (s), got {duration!r}")
+    lo = np.concatenate([allegro_finger(n).lower for n in FINGER_NAMES])
+    hi = np.concatenate([allegro_finger(n).upper for n in FINGER_NAMES])
+    q0 = np.clip(q0, lo, hi)  # a measured state may sit a hair outside its limits
+    master = allegro_finger(MASTER)
+    preshape = make_preshape(kind, q0)
+    fingers = (MASTER,) + SLAVES[kind]
+    grasp = plan_grasp(master, contact, preshape, tol=tol, max_iter=max_iter)
+    plan_time = time.perf_counter() - t_start
+    if not grasp.converged:
+        hold = JointTrajectory(np.array([0.0, duration]), np.array([q0, q0]))
+        return HandPlan(grasp.status, grasp.message or grasp.master.message, kind, profile, fingers, grasp,
+                        hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start)
+    qf = q0.copy()
+    for name, knots in zip(fingers, grasp.knots):
+        qf[FINGER_SLICES[name]] = knots[-1]
+    if profile == "min_momentum":
+        stacked = np.hstack(grasp.knots)
+        res = KnotResult(grasp.status, stacked, grasp.master.errors, grasp.master.momenta, grasp.master.tips)
+        timed = min_momentum_trajectory(res, duration, finger=_Prefix(master), samples=samples,
+                                        arrival_order=arrival_order)
+        qm_path = timed.positions[:, :master.n]
+        slave_qs = [[c.q0] for c in preshape.couplings]
+        for qm in qm_path[1:]:
+            for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm))):
+                q, _ = solve_ik(c.finger, slave_qs[i][-1], target, tol=1e-9)
+                slave_qs[i].append(q)
+        for i in range(len(slave_qs)):
+            slave_qs[i][-1] = grasp.knots[i + 1][-1]
+        positions = np.repeat(q0[None, :], len(timed.times), axis=0)
+        positions[:, FINGER_SLICES[MASTER]] = qm_path
+        for name, qs in zip(fingers[1:], slave_qs):
+            positions[:, FINGER_SLICES[name]] = np.array(qs)
+        traj = JointTrajectory(timed.times, positions)
+    elif profile == "linear":
+        traj = linear_joint_trajectory(q0, qf, duration, samples + 1)
+    else:
+        traj = minimum_jerk_trajectory(q0, qf, duration, samples + 1)
+    err = path_constraint_error(preshape, traj.positions)
+    return HandPlan(grasp.status, "", kind, profile, fingers, grasp, traj, err, plan_time,
+                    time.perf_counter() - t_start)
+
+
+def path_constraint_error(preshape: Preshape, hand_qs) -> float:
+    """Largest slave coupling miss (m) over hand configurations ``hand_qs`` (K x 16)."""
+    master = allegro_finger(MASTER)
+    names = {id(allegro_finger(n)): n for n in FINGER_NAMES}
+    worst = 0.0
+    for q in np.asarray(hand_qs, float):
+        for c, target in zip(preshape.couplings, coupling_targets(master, preshape, q[FINGER_SLICES[MASTER]])):
+            tip = c.finger.point(q[FINGER_SLICES[names[id(c.finger)]]])
+            worst = max(worst, float(np.linalg.norm(tip - target)))
+    return worst

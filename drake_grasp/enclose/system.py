@@ -1,0 +1,167 @@
+"""``EncloseKnotPlanner``: the enclose planner as a Drake ``LeafSystem``.
+
+The system only declares ports and state and calls :func:`~.hand_plan.plan_enclose`;
+the algorithm is in the pure-numpy modules of this folder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_grasp.enclose.collision import FingerCollisionChecker
+from drake_grasp.enclose.hand_plan import PRESHAPE_TYPES, PROFILES, HandPlan, plan_enclose, preshape_name
+from drake_grasp.enclose.knots import KnotStatus
+from drake_grasp.errors import InvalidInputError, UnknownNameError
+
+COLLISION = "collision"  # EnclosePlanStatus.status when the Drake check rejects a plan
+
+
+class EnclosePlanStatus:
+    """What the planner last did: the :class:`HandPlan` (or None before the first plan),
+    its status string (a :class:`KnotStatus` value, or ``"collision"``), a message, the
+    plan's start time (s) and the inter-finger clearance along it (m)."""
+
+    def __init__(self, plan: HandPlan | None = None, status: str = "none", message: str = "",
+                 start_time: float = 0.0, clearance: float = float("inf")):
+        self.plan, self.status, self.message = plan, status, message
+        self.start_time, self.clearance = start_time, clearance
+
+    @property
+    def ok(self) -> bool:
+        return self.status == KnotStatus.CONVERGED.value
+
+    def __repr__(self) -> str:
+        return f"EnclosePlanStatus({self.status!r}, t0={self.start_time:.3f}, {self.message!r})"
+
+
+class EncloseKnotPlanner(LeafSystem):
+    """Plans the enclose motion when its inputs change and plays it to the hand.
+
+    Input ports (in declaration order):
+        ``preshape`` (abstract ``str``): one of ``pinch``, ``fingertip``, ``cylindrical``,
+            ``hook`` (or its integer code 0-3 as a Python ``int``).
+        ``master_contact`` (3, m): the master (index) fingertip-sphere centre at contact,
+            in the hand frame H (``hand_root``), e.g. from grasp synthesis.
+        ``hand_state`` (32): measured Allegro joint positions (rad) and velocities
+            (rad/s); its positions are the start of every new plan.
+
+    Output ports (in declaration order):
+        ``hand_trajectory`` (abstract ``PiecewisePolynomial``, 16 rows, rad): the planned
+            joint trajectory in simulation time (breaks from the plan's start time;
+            first-order hold of the samples). Before the first plan, a constant at zero.
+        ``hand_state_desired`` (32): the trajectory's position (rad) and its derivative
+            (rad/s) at the current time; the final position at rest after the end. Feed
+            it to the station's ``hand_state_desired``.
+        ``plan_status`` (abstract :class:`EnclosePlanStatus`).
+
+    State: one abstract state holding ``(preshape, contact, EnclosePlanStatus,
+    PiecewisePolynomial)``, changed only by unrestricted updates — at initialization and
+    every ``period`` s, where a new plan is made if the preshape changed or the contact
+    moved by more than ``replan_tol``. A plan that does not converge, or whose path
+    brings two fingers closer than ``collision_margin`` (Drake signed distance, checked
+    when ``check_collisions``), is rejected: the hand holds its configuration at that
+    moment and ``plan_status`` says why.
+
+    Args:
+        duration: ``T`` of each plan (s).
+        profile: ``min_momentum`` (default), or the baselines ``linear`` / ``minimum_jerk``.
+        period: how often the inputs are checked (s).
+    """
+
+    def __init__(self, *, duration: float = 0.5, profile: str = "min_momentum", period: float = 0.01,
+                 replan_tol: float = 1e-4, check_collisions: bool = True, collision_margin: float = 0.0,
+                 samples: int = 100):
+        super().__init__()
+        if profile not in PROFILES:
+            raise UnknownNameError("enclose profile", profile, PROFILES)
+        if not (np.isfinite(duration) and duration > 0 and np.isfinite(period) and period > 0):
+            raise InvalidInputError(f"duration and period must be positive times (s), got {duration}, {period}")
+        self._duration, self._profile, self._samples = float(duration), profile, int(samples)
+        self._replan_tol, self._margin = float(replan_tol), float(collision_margin)
+        self._checker = FingerCollisionChecker() if check_collisions else None
+
+        self._preshape = self.DeclareAbstractInputPort("preshape", AbstractValue.Make(PRESHAPE_TYPES[2]))
+        self._contact = self.DeclareVectorInputPort("master_contact", 3)
+        self._hand_state = self.DeclareVectorInputPort("hand_state", 32)
+
+        self._state = self.DeclareAbstractState(AbstractValue.Make(self._hold(np.zeros(16), 0.0, "", None)))
+        self.DeclareAbstractOutputPort("hand_trajectory", lambda: AbstractValue.Make(self._constant(np.zeros(16), 0.0)),
+                                       self._calc_trajectory,
+                                       prerequisites_of_calc={self.abstract_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("hand_state_desired", 32, self._calc_desired,
+                                     prerequisites_of_calc={self.abstract_state_ticket(self._state),
+                                                            self.time_ticket()})
+        self.DeclareAbstractOutputPort("plan_status", lambda: AbstractValue.Make(EnclosePlanStatus()),
+                                       self._calc_status,
+                                       prerequisites_of_calc={self.abstract_state_ticket(self._state)})
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+
+    @staticmethod
+    def _constant(q, t0):
+        from pydrake.trajectories import PiecewisePolynomial
+
+        return PiecewisePolynomial.FirstOrderHold([t0, t0 + 1.0], np.column_stack([q, q]))
+
+    def _hold(self, q, t0, kind, contact, status: EnclosePlanStatus | None = None):
+        return (kind, contact, status or EnclosePlanStatus(start_time=t0), self._constant(q, t0))
+
+    def _inputs(self, context):
+        kind = self._preshape.Eval(context)
+        try:
+            kind = preshape_name(kind)
+        except (InvalidInputError, TypeError) as exc:
+            raise InvalidInputError(f"EncloseKnotPlanner input 'preshape': {exc}") from None
+        contact = np.asarray(self._contact.Eval(context), float)
+        if not np.isfinite(contact).all():
+            raise InvalidInputError(f"EncloseKnotPlanner input 'master_contact' holds NaN or inf: {contact}")
+        x = np.asarray(self._hand_state.Eval(context), float)
+        if not np.isfinite(x).all():
+            raise InvalidInputError("EncloseKnotPlanner input 'hand_state' holds NaN or inf")
+        return kind, contact, x[:16]
+
+    def _update(self, context, state):
+        kind, contact, q = self._inputs(context)
+        old_kind, old_contact, _, _ = context.get_abstract_state(0).get_value()
+        if kind == old_kind and old_contact is not None and np.linalg.norm(contact - old_contact) <= self._replan_tol:
+            return
+        t0 = context.get_time()
+        state.get_mutable_abstract_state(0).set_value(self.plan(kind, contact, q, t0))
+
+    def plan(self, kind, contact, hand_q, t0: float = 0.0):
+        """One plan from ``hand_q`` at time ``t0``: ``(kind, contact, status, trajectory)``."""
+        from pydrake.trajectories import PiecewisePolynomial
+
+        plan = plan_enclose(kind, hand_q, contact, duration=self._duration, profile=self._profile,
+                            samples=self._samples)
+        if not plan.converged:
+            return self._hold(hand_q, t0, kind, contact,
+                              EnclosePlanStatus(plan, plan.status.value, plan.message, t0))
+        clearance = float("inf")
+        if self._checker is not None:
+            stride = max(1, self._samples // 25)
+            c = self._checker.path_clearance(plan.trajectory.positions[::stride])
+            clearance = c.distance
+            if c.collides(self._margin):
+                msg = (f"fingers {c.pair[0]} and {c.pair[1]} come {1e3 * c.distance:.1f} mm close "
+                       f"(margin {1e3 * self._margin:.1f} mm) at {100 * c.index * stride / self._samples:.0f}% of the path")
+                return self._hold(hand_q, t0, kind, contact, EnclosePlanStatus(plan, COLLISION, msg, t0, clearance))
+        traj = PiecewisePolynomial.FirstOrderHold(t0 + plan.trajectory.times, plan.trajectory.positions.T)
+        return kind, contact, EnclosePlanStatus(plan, plan.status.value, "", t0, clearance), traj
+
+    def _calc_trajectory(self, context, output):
+        output.set_value(context.get_abstract_state(0).get_value()[3])
+
+    def _calc_desired(self, context, output: BasicVector):
+        traj = context.get_abstract_state(0).get_value()[3]
+        t = context.get_time()
+        if t >= traj.end_time():
+            output.SetFromVector(np.concatenate([traj.value(traj.end_time()).ravel(), np.zeros(16)]))
+            return
+        t = max(t, traj.start_time())
+        output.SetFromVector(np.concatenate([traj.value(t).ravel(), traj.EvalDerivative(t, 1).ravel()]))
+
+    def _calc_status(self, context, output):
+        output.set_value(context.get_abstract_state(0).get_value()[2])

@@ -1,0 +1,138 @@
+"""EncloseKnotPlanner on fixed inputs, the whole-hand plan and the Drake inter-finger check."""
+
+import numpy as np
+import pytest
+
+from drake_grasp.enclose import allegro_finger
+from drake_grasp.enclose.collision import FingerCollisionChecker
+from drake_grasp.enclose.hand_plan import FINGER_SLICES, PRESHAPE_TYPES, make_preshape, path_constraint_error, \
+    plan_enclose
+from drake_grasp.errors import InvalidInputError, UnknownNameError
+
+INDEX = allegro_finger("index")
+Q0 = np.array([0.0, 0.6, 0.5, 0.4] * 3 + [0.42, 1.07, 0.71, 1.56])
+CONTACT = INDEX.point(np.array([0.0, 0.85, 0.7, 0.6]))
+
+
+@pytest.fixture(scope="module")
+def checker():
+    return FingerCollisionChecker()
+
+
+def _planner(**kw):
+    from drake_grasp.enclose.system import EncloseKnotPlanner
+
+    return EncloseKnotPlanner(**kw)
+
+
+def _initialized(system, kind, contact, q0):
+    from pydrake.systems.analysis import Simulator
+
+    ctx = system.CreateDefaultContext()
+    system.GetInputPort("preshape").FixValue(ctx, kind)
+    system.GetInputPort("master_contact").FixValue(ctx, np.asarray(contact, float))
+    system.GetInputPort("hand_state").FixValue(ctx, np.concatenate([q0, np.zeros(16)]))
+    sim = Simulator(system, ctx)
+    sim.Initialize()
+    return sim, ctx
+
+
+def test_planner_ports_in_declared_order():
+    s = _planner()
+    assert [s.get_input_port(i).get_name() for i in range(s.num_input_ports())] == \
+        ["preshape", "master_contact", "hand_state"]
+    assert [s.get_output_port(i).get_name() for i in range(s.num_output_ports())] == \
+        ["hand_trajectory", "hand_state_desired", "plan_status"]
+
+
+def test_planner_output_reaches_contact_at_rest():
+    s = _planner(duration=0.4)
+    sim, ctx = _initialized(s, "cylindrical", CONTACT, Q0)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.ok, status.message
+    traj = s.GetOutputPort("hand_trajectory").Eval(ctx)
+    assert traj.rows() == 16 and traj.end_time() == pytest.approx(0.4)
+    x0 = s.GetOutputPort("hand_state_desired").Eval(ctx)
+    np.testing.assert_allclose(x0[:16], Q0, atol=1e-12)
+    sim.AdvanceTo(0.45)
+    x = s.GetOutputPort("hand_state_desired").Eval(ctx)
+    np.testing.assert_allclose(INDEX.point(x[:4]), CONTACT, atol=1e-6)
+    assert np.all(x[16:] == 0)  # at rest after the end
+    assert np.all(x[12:16] == Q0[12:16])  # the thumb takes no part in a cylindrical grasp
+
+
+def test_planner_replans_only_when_inputs_change():
+    s = _planner(duration=0.3)
+    sim, ctx = _initialized(s, "hook", CONTACT, Q0)
+    sim.AdvanceTo(0.05)
+    assert s.GetOutputPort("plan_status").Eval(ctx).start_time == 0.0
+    s.GetInputPort("master_contact").FixValue(ctx, CONTACT + [0.0, 0.0, 0.003])
+    sim.AdvanceTo(0.1)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.ok and 0.05 <= status.start_time <= 0.1
+
+
+def test_planner_holds_on_unreachable_contact_and_rejects_nan():
+    s = _planner()
+    sim, ctx = _initialized(s, "cylindrical", [0.0, 0.0, 1.0], Q0)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.status == "unreachable" and "reachable" in status.message
+    x = s.GetOutputPort("hand_state_desired").Eval(ctx)
+    np.testing.assert_allclose(x[:16], Q0)
+    assert np.isfinite(x).all()
+    with pytest.raises(InvalidInputError, match="master_contact"):
+        _initialized(_planner(), "cylindrical", [np.nan, 0.0, 0.1], Q0)
+    with pytest.raises(InvalidInputError, match="preshape"):
+        _initialized(_planner(), "fist", CONTACT, Q0)
+
+
+def test_preshape_codes_and_names():
+    assert make_preshape(3, Q0).name == "hook"
+    with pytest.raises(UnknownNameError, match="cylindrical"):
+        make_preshape("power", Q0)
+    with pytest.raises(InvalidInputError):
+        make_preshape(7, Q0)
+
+
+@pytest.mark.parametrize("kind", ["cylindrical", "hook", "fingertip"])
+def test_slave_constraints_hold_along_the_planned_path(kind):
+    plan = plan_enclose(kind, Q0, CONTACT, samples=60)
+    assert plan.converged, plan.message
+    assert plan.constraint_error < 1e-6
+    again = path_constraint_error(make_preshape(kind, Q0), plan.trajectory.positions)
+    assert again == pytest.approx(plan.constraint_error)
+    # the baselines end where the knots end, but do not keep the coupling on the way
+    lin = plan_enclose(kind, Q0, CONTACT, profile="linear", samples=60)
+    np.testing.assert_allclose(lin.final, plan.final, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["fingertip", "cylindrical"])
+def test_planned_grasp_has_no_inter_finger_collision(kind, checker):
+    plan = plan_enclose(kind, Q0, CONTACT, samples=40)
+    assert plan.converged, plan.message
+    clear = checker.path_clearance(plan.trajectory.positions)
+    assert not clear.collides(), clear
+
+
+def test_collision_checker_finds_crossed_fingers(checker):
+    q = Q0.copy()
+    q[FINGER_SLICES["index"]] = [-0.47, 0.3, 0.3, 0.3]
+    q[FINGER_SLICES["middle"]] = [0.47, 0.3, 0.3, 0.3]
+    clear = checker.clearance(q)
+    assert clear.collides() and set(clear.pair) <= {f"link_{k}" for k in range(8)}
+
+
+def test_planner_rejects_colliding_plan_with_status():
+    q = Q0.copy()
+    q[FINGER_SLICES["middle"]] = [0.47, 0.6, 0.5, 0.4]  # middle leaning onto the index
+    s = _planner(collision_margin=0.05)
+    _, ctx = _initialized(s, "cylindrical", CONTACT, q)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.status == "collision" and "mm close" in status.message
+
+
+@pytest.mark.parametrize("kind", PRESHAPE_TYPES)
+def test_every_preshape_plans_or_says_why(kind):
+    plan = plan_enclose(kind, Q0, CONTACT, samples=10)
+    assert plan.converged or plan.message
+    assert np.isfinite(plan.trajectory.positions).all()
