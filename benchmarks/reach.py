@@ -1,5 +1,6 @@
 """Reach-phase timings: one Newton step, a full 2D reach, a full 3D reach, one classification,
-and a full simulated reach of the default scene (sim time vs wall time; skip with --no-sim).
+and full simulated reaches of the default and cluttered scenes (sim time vs wall time; skip
+with --no-sim).
 
 Median over repeats; prints a table and writes JSON to ``--out`` (default
 ``out/bench/reach.json``).
@@ -75,13 +76,19 @@ def main(argv=None) -> int:
         from drake_grasp.tasks.reach import run_reach
 
         _warm()  # prototypes are built once per process; not part of a reach
-        result = run_reach(load_scene(), seed=args.seed, out_dir=None, replay=False)
-        rows.update(
-            sim_reach_sim_time_s=result.sim_time_s,
-            sim_reach_wall_time_s=result.wall_time_s,
-            sim_reach_realtime_factor=result.realtime_factor,
-        )
-        iterations["sim_reach_success"] = int(result.success)
+        from drake_grasp.reach.scene import SCENE_DIR
+
+        for key, path in (("sim_reach", None), ("sim_cluttered", SCENE_DIR / "cluttered.yaml")):
+            result = run_reach(load_scene(path), seed=args.seed, out_dir=None, replay=False)
+            rows.update(
+                {
+                    f"{key}_sim_time_s": result.sim_time_s,
+                    f"{key}_wall_time_s": result.wall_time_s,
+                    f"{key}_realtime_factor": result.realtime_factor,
+                    f"{key}_path_deviation_m": result.path_deviation_m,
+                }
+            )
+            iterations[f"{key}_success"] = int(result.success)
     for name, value in rows.items():
         print(f"{name:>26} {value:10.2f}")
     for name, value in iterations.items():

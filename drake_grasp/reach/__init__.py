@@ -8,7 +8,8 @@ whose :meth:`ReachField.step` gives the next desired palm position.
 
 Drake systems (import from their modules): :mod:`~drake_grasp.reach.system`
 (``ReachFieldController``), :mod:`~drake_grasp.reach.perception` (``ReachPerception``),
-:mod:`~drake_grasp.reach.diff_ik` (``PalmDiffIK``), :mod:`~drake_grasp.reach.monitor`
+:mod:`~drake_grasp.reach.diff_ik` (``PalmDiffIK``, with the collision dampers of
+:mod:`~drake_grasp.reach.clearance`), :mod:`~drake_grasp.reach.monitor`
 (``ClearanceMonitor``, ``BodyPoseSelector``); scenes in :mod:`~drake_grasp.reach.scene`.
 """
 

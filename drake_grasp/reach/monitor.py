@@ -38,7 +38,9 @@ class ClearanceMonitor(LeafSystem):
     """Robot-to-object clearance (m) for each watched object.
 
     Pairs farther apart than ``max_distance`` are not computed; their clearance reads
-    ``max_distance``.
+    ``max_distance``. The station's query also returns every robot-robot and robot-table
+    pair within that distance (~450 pairs at 0.2 m, ~1800 at 0.5 m, each a Python object
+    to look at), so the cap sets the monitor's cost: 0.2 m keeps it near 2 ms a sample.
 
     Ports:
         input ``query_object`` (abstract QueryObject): the station's.
@@ -50,7 +52,7 @@ class ClearanceMonitor(LeafSystem):
         bodies: the watched bodies (e.g. the target and each obstacle).
     """
 
-    def __init__(self, plant, robot_instances, bodies, max_distance: float = 0.5):
+    def __init__(self, plant, robot_instances, bodies, max_distance: float = 0.2):
         super().__init__()
         robot = set()
         for instance in robot_instances:
@@ -68,13 +70,12 @@ class ClearanceMonitor(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         out = np.full(self._n, self._max)
+        robot, owner = self._robot, self._owner
         for pair in self._query.Eval(context).ComputeSignedDistancePairwiseClosestPoints(self._max):
             a, b = pair.id_A, pair.id_B
-            if a in self._robot and b in self._owner:
-                k = self._owner[b]
-            elif b in self._robot and a in self._owner:
-                k = self._owner[a]
-            else:
-                continue
-            out[k] = min(out[k], pair.distance)
+            k = owner.get(b) if a in robot else owner.get(a) if b in robot else None
+            if k is not None:
+                d = pair.distance
+                if d < out[k]:
+                    out[k] = d
         output.SetFromVector(out)

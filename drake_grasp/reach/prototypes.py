@@ -1,7 +1,9 @@
 """Prototype shapes of the object classes of the reach phase (reach paper §2.1).
 
 Classes: ``PYRD`` (square pyramid), ``LSHP`` (L-shaped prism), ``HNDL`` (handle: a
-torus segment, bare or on a mug-like body), ``CYL`` (cylinder), ``BOX`` (cuboid). Every
+torus segment, bare or on a mug-like body, or a jug-sized round body with an arc
+handle), ``CYL`` (cylinder, and sometimes a ball), ``BOX`` (cuboid, sometimes with a
+carton's gable top). Every
 mesh stands on the table plane z = 0 with z up; sizes in m, drawn at random from ranges
 typical of graspable objects (5–25 cm). The catalog objects of
 :mod:`drake_grasp.objects` map onto these classes through :data:`OBJECT_CLASSES`.
@@ -78,7 +80,32 @@ def _torus_segment(major: float, minor: float, sweep: float, n_u: int = 32, n_v:
     return trimesh.Trimesh(np.vstack([pts, ends]), np.array(faces), process=True)
 
 
+def _jug_like(rng: np.random.Generator) -> trimesh.Trimesh:
+    """A big round body with a real handle on its side, in the proportions of the catalog
+    jug (body radius R, height 3-5 R; handle arc out to ~1.9 R, half the body high)."""
+    from drake_grasp.objects import shapes
+
+    r = rng.uniform(0.035, 0.06)
+    h = r * rng.uniform(3.0, 5.0)
+    shoulder = rng.uniform(0.7, 0.85)
+    body = shapes.revolved(
+        [(0.0, 0.9 * r), (0.03 * h, r), (shoulder * h, r), (h, rng.uniform(0.55, 0.75) * r)], segments=32
+    )
+    handle = shapes.arc_handle(
+        center_xz=(rng.uniform(0.5, 0.7) * r, rng.uniform(0.45, 0.6) * h),
+        semi_axes_xz=(rng.uniform(1.1, 1.4) * r, rng.uniform(0.22, 0.32) * h),
+        angles=(-np.pi / 2 - 0.3, np.pi / 2 + 0.3),
+        width=rng.uniform(0.35, 0.5) * r,
+        thickness=rng.uniform(0.3, 0.4) * r,
+        n_segments=10,
+        section_sides=8,
+    )
+    return trimesh.boolean.union(body + handle, engine="manifold")
+
+
 def _handle(rng: np.random.Generator) -> trimesh.Trimesh:
+    if rng.uniform() < 0.5:
+        return _jug_like(rng)
     major = rng.uniform(0.03, 0.06)
     minor = major * rng.uniform(0.15, 0.3)
     handle = _torus_segment(major, minor, rng.uniform(np.radians(200), np.radians(260)))
@@ -96,6 +123,11 @@ def _handle(rng: np.random.Generator) -> trimesh.Trimesh:
 
 
 def _cylinder(rng: np.random.Generator) -> trimesh.Trimesh:
+    if rng.uniform() < 0.3:
+        # Round bodies grasped with a wrap, a ball included (the catalog sphere maps here).
+        mesh = trimesh.creation.icosphere(subdivisions=3, radius=rng.uniform(0.025, 0.06))
+        mesh.apply_translation((0, 0, -mesh.bounds[0, 2]))
+        return mesh
     r = rng.uniform(0.02, 0.05)
     mesh = trimesh.creation.cylinder(radius=r, height=r * rng.uniform(2.0, 6.0), sections=48)
     mesh.apply_translation((0, 0, -mesh.bounds[0, 2]))
@@ -104,9 +136,16 @@ def _cylinder(rng: np.random.Generator) -> trimesh.Trimesh:
 
 def _box(rng: np.random.Generator) -> trimesh.Trimesh:
     base = rng.uniform(0.04, 0.1)
-    size = (base, base * rng.uniform(0.5, 1.0), base * rng.uniform(0.6, 3.0))
+    size = (base, base * rng.uniform(0.5, 1.0), base * rng.uniform(0.6, 3.5))
     mesh = trimesh.creation.box(size)
     mesh.apply_translation((0, 0, size[2] / 2))
+    if rng.uniform() < 0.3:
+        # A gable top, as on a milk carton.
+        from drake_grasp.objects import shapes
+
+        a, b, top = size[0] / 2, size[1] / 2, size[2]
+        roof = shapes.prism_xz([(-a, top), (a, top), (0.0, top + rng.uniform(0.2, 0.5) * a)], -b, b)
+        mesh = trimesh.boolean.union([mesh, roof], engine="manifold")
     return mesh
 
 

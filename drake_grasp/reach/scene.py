@@ -41,6 +41,26 @@ class SceneObject:
 
 
 @dc.dataclass
+class ArmClearanceSettings:
+    """Collision limits of the reach's differential IK (:mod:`drake_grasp.reach.clearance`).
+
+    Attributes:
+        enabled: add the velocity dampers to the diff IK QP.
+        influence_distance: ``d_i`` (m): robot-object pairs closer than this are constrained.
+        safety_distance: ``d_s`` (m) to the obstacles.
+        target_safety_distance: ``d_s`` (m) to the target (smaller: the pre-grasp pose is
+            near it by design).
+        gain: ``k``, the fraction of ``d - d_s`` that may close per control period.
+    """
+
+    enabled: bool = True
+    influence_distance: float = 0.06
+    safety_distance: float = 0.015
+    target_safety_distance: float = 0.005
+    gain: float = 0.1
+
+
+@dc.dataclass
 class ReachScene:
     """A reach task: what is on the table, where the arm starts, how fast it may move.
 
@@ -53,6 +73,7 @@ class ReachScene:
         duration: simulated time limit of the reach (s).
         view_period: time between two classification views of every object (s);
             0 switches classification off (all entropies 1).
+        arm_clearance: the diff IK's collision limits.
         plant, gains: the station's physics and PD gains.
     """
 
@@ -69,6 +90,7 @@ class ReachScene:
     max_palm_speed: float = 0.25
     duration: float = 5.0
     view_period: float = 0.5
+    arm_clearance: ArmClearanceSettings = dc.field(default_factory=ArmClearanceSettings)
     plant: PlantSettings = dc.field(default_factory=PlantSettings)
     gains: Gains = dc.field(default_factory=Gains)
 
@@ -115,6 +137,15 @@ class ReachScene:
                 raise InvalidInputError(f"{name} must be finite and > 0, got {value}")
         if not (math.isfinite(self.view_period) and self.view_period >= 0):
             raise InvalidInputError(f"view_period must be >= 0 s (0: no classification), got {self.view_period}")
+        c = self.arm_clearance
+        d_s = (c.safety_distance, c.target_safety_distance)
+        if not (math.isfinite(c.influence_distance) and all(math.isfinite(x) and 0 <= x < c.influence_distance for x in d_s)):
+            raise InvalidInputError(
+                f"arm_clearance needs 0 <= safety distances < influence_distance (m), got "
+                f"{list(d_s)} and {c.influence_distance}"
+            )
+        if not (math.isfinite(c.gain) and 0 < c.gain <= 1):
+            raise InvalidInputError(f"arm_clearance.gain must be in (0, 1], got {c.gain}")
         return self
 
 

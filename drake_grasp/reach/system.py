@@ -15,6 +15,7 @@ positions of C.
 from __future__ import annotations
 
 import dataclasses as dc
+import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -42,6 +43,7 @@ class _ControllerState:
     targets: ReachTargets | None = None
     field: ReachField | None = None
     rebuilds: int = 0  # how many times the field was (re)built
+    speed: float = 0.0  # speed of the desired palm point over the last step (m/s)
 
 
 class ReachFieldController(LeafSystem):
@@ -51,15 +53,24 @@ class ReachFieldController(LeafSystem):
     new field, rebuild the :class:`~drake_grasp.reach.field.ReachField` (step limit
     ``max_palm_speed * period``); if the measured palm point has fallen more than
     ``resync_distance`` behind the desired one, restart from the measured point; then take
-    one Newton step. The orientation is the slerp from the measured start orientation to
-    the pre-grasp orientation, parameterised by the fraction of the distance to the
-    attractor already covered (non-decreasing, at most ``max_angular_speed``).
+    one Newton step, shortened so that the palm point speeds up by at most
+    ``a = max_palm_acceleration`` (m/s^2) and brakes to rest at the attractor (speed at
+    most ``sqrt(2 a d)``, ``d`` the distance left). The orientation is the slerp from the
+    measured start orientation to the pre-grasp orientation, parameterised by the
+    fraction of the distance to the attractor already covered (non-decreasing, at most
+    ``max_angular_speed``).
 
     Why the field steps from the desired, not the measured, palm point: a step from the
     measured point puts the command one step ahead of a lagging palm, so the PD's lag
     would slow the reach, and near the attractor Newton's full step would act as a
     feedback gain of 1/period on the position error. The measured point starts the field
-    and takes over whenever tracking is lost.
+    and takes over whenever tracking is lost (also when the diff IK's collision dampers
+    push the palm off the field's path).
+
+    Why the braking: Newton's step stays at the speed limit until the last step, which
+    lands on the attractor, so the commanded palm speed fell from ``max_palm_speed`` to 0
+    in one period. That deceleration (25 m/s^2) is far beyond the arm's joint
+    acceleration limits, and was the one tick with no diff IK solution of the reach.
 
     Ports (in declaration order):
         input ``palm_pose_measured`` (abstract RigidTransform): X_WH, the measured pose of
@@ -81,6 +92,7 @@ class ReachFieldController(LeafSystem):
         period: float = 0.01,
         max_palm_speed: float = 0.25,
         max_angular_speed: float = 1.0,
+        max_palm_acceleration: float = 2.0,
         p_HC=P_HC_DEFAULT,
         influence_radius: float = 0.15,
         obstacle_radius: float = 0.05,
@@ -92,6 +104,7 @@ class ReachFieldController(LeafSystem):
             ("period", period),
             ("max_palm_speed", max_palm_speed),
             ("max_angular_speed", max_angular_speed),
+            ("max_palm_acceleration", max_palm_acceleration),
             ("resync_distance", resync_distance),
         ):
             if not (np.isfinite(value) and value > 0):
@@ -99,6 +112,7 @@ class ReachFieldController(LeafSystem):
         self._period = float(period)
         self._max_step = float(max_palm_speed) * self._period
         self._max_turn = float(max_angular_speed) * self._period
+        self._max_accel = float(max_palm_acceleration)
         self._p_HC = np.asarray(p_HC, float)
         if self._p_HC.shape != (3,) or not np.all(np.isfinite(self._p_HC)):
             raise InvalidInputError(f"p_HC must be 3 finite numbers (m), got {p_HC!r}")
@@ -173,6 +187,15 @@ class ReachFieldController(LeafSystem):
         if np.linalg.norm(p - p_meas) > self._resync:
             p = p_meas
         p_next = field.step(p)
+        # Speed ramp and braking (see the class docstring); the step keeps its direction.
+        step = p_next - p
+        length = float(np.linalg.norm(step))
+        d_left = float(np.linalg.norm(p - targets.pregrasp_position))
+        a, dt = self._max_accel, self._period
+        allowed = min(s.speed + a * dt, math.sqrt(2.0 * a * d_left)) * dt
+        if length > allowed:
+            p_next = p + step * (allowed / length)
+            length = allowed
         # Orientation: slerp by the fraction of the distance covered, never backwards.
         d = float(np.linalg.norm(p_next - targets.pregrasp_position))
         goal = 1.0 - d / d_start if d_start > field.tol else 1.0
@@ -188,7 +211,7 @@ class ReachFieldController(LeafSystem):
         w = s.R_WH.InvertAndCompose(R_next).ToAngleAxis()
         omega = s.R_WH.multiply(w.axis() * w.angle()) / self._period
         V = np.r_[omega, (p_H1 - p_H0) / self._period]
-        new = _ControllerState(p_next, R_next, V, R_start, d_start, progress, targets, field, rebuilds)
+        new = _ControllerState(p_next, R_next, V, R_start, d_start, progress, targets, field, rebuilds, length / dt)
         state.get_mutable_abstract_state(self._state).set_value(new)
 
     # -- outputs ------------------------------------------------------------------

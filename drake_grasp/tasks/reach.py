@@ -29,6 +29,18 @@ LOG_PERIOD = 0.01  # s, clearance sampling
 ARRIVE_POSITION_TOL = 0.01  # m, measured palm point to the pre-grasp point
 ARRIVE_ANGLE_TOL = 0.05  # rad
 ARRIVE_DWELL = 0.2  # s within tolerance before the reach counts as done
+PATH_PERIOD = 0.025  # s, palm path sampling (and arrival checks)
+
+
+def path_deviation(path: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
+    """``(|goal - path[0]|, max distance of the path's points from the segment path[0]-goal)`` (m)."""
+    start, goal = np.asarray(path[0], float), np.asarray(goal, float)
+    u = goal - start
+    length = float(np.linalg.norm(u))
+    if length < 1e-12:
+        return 0.0, float(np.max(np.linalg.norm(path - start, axis=1)))
+    t = np.clip((path - start) @ u / length**2, 0.0, 1.0)
+    return length, float(np.max(np.linalg.norm(path - (start + t[:, None] * u), axis=1)))
 
 
 @dc.dataclass
@@ -49,14 +61,21 @@ class ReachResult:
     field_rebuilds: int
     diff_ik_failures: int
     classification_history: list
+    straight_distance_m: float = 0.0  # |pre-grasp point - start palm point|
+    path_length_m: float = 0.0  # of the measured palm point
+    path_deviation_m: float = 0.0  # largest distance of the palm point from the straight segment
+    diff_ik_constrained_ticks: int = 0  # ticks where limits or collision dampers cut the palm velocity
+    min_clearance_commanded_m: dict = dc.field(default_factory=dict)  # diff IK's own (commanded q)
     replay: str | None = None
+    palm_path: np.ndarray | None = dc.field(default=None, repr=False)  # (k, 3) palm point (m), not in JSON
 
     @property
     def success(self) -> bool:
         return self.arrived and not self.touched
 
     def to_json(self) -> dict:
-        return {**dc.asdict(self), "success": self.success}
+        out = {f.name: getattr(self, f.name) for f in dc.fields(self) if f.name != "palm_path"}
+        return {**out, "success": self.success}
 
 
 @dc.dataclass
@@ -68,6 +87,7 @@ class ReachDiagram:
     diff_ik: object
     clearance_log: object
     status_log: object
+    commanded_clearance_log: object | None
     X_pre: object  # RigidTransform, hand_root at the pre-grasp pose
     p_HC: np.ndarray
     hand_q: np.ndarray
@@ -82,6 +102,32 @@ def pregrasp_pose(scene: ReachScene, grasp_object):
     X_grasp = grasp_frame(station_scenario(scene), grasp_object)
     approach = X_grasp.rotation().col(0)
     return RigidTransform(X_grasp.rotation(), X_grasp.translation() - scene.standoff * approach)
+
+
+def arm_clearance(scene: ReachScene, station, hand_q):
+    """The diff IK's :class:`~drake_grasp.reach.clearance.ArmClearance`: obstacles and target.
+
+    None when ``scene.arm_clearance.enabled`` is false. The target is held at its initial
+    pose (it is free in the station, but a reach that moves it has failed anyway).
+    """
+    from drake_grasp.reach.clearance import ArmClearance, obstacles_from_station
+
+    c = scene.arm_clearance
+    if not c.enabled:
+        return None
+    target = station.object_body
+    obstacles = obstacles_from_station(
+        station, [*station.extra_bodies, target], safety_distance={target.name(): c.target_safety_distance}
+    )
+    return ArmClearance(
+        obstacles,
+        hand_q,
+        model_set=station.scenario.models,
+        influence_distance=c.influence_distance,
+        safety_distance=c.safety_distance,
+        gain=c.gain,
+        period=CONTROL_PERIOD,
+    )
 
 
 def build_reach_diagram(scene: ReachScene, *, seed: int = 0, meshcat=None, asset_dir=None) -> ReachDiagram:
@@ -132,7 +178,10 @@ def build_reach_diagram(scene: ReachScene, *, seed: int = 0, meshcat=None, asset
     controller = b.AddNamedSystem(
         "reach_field", ReachFieldController(period=CONTROL_PERIOD, max_palm_speed=scene.max_palm_speed, p_HC=p_HC)
     )
-    diff_ik = b.AddNamedSystem("diff_ik", PalmDiffIK(kin, hand_q, scene.iiwa_q0, period=CONTROL_PERIOD))
+    clearance = arm_clearance(scene, station, hand_q)
+    diff_ik = b.AddNamedSystem(
+        "diff_ik", PalmDiffIK(kin, hand_q, scene.iiwa_q0, period=CONTROL_PERIOD, clearance=clearance)
+    )
     hand = b.AddNamedSystem("hand_preshape", ConstantVectorSource(np.r_[hand_q, np.zeros(16)]))
     zero_ff = b.AddNamedSystem("hand_torque_ff_zero", ConstantVectorSource(np.zeros(16)))
     watched = [station.object_body, *station.extra_bodies]
@@ -152,9 +201,14 @@ def build_reach_diagram(scene: ReachScene, *, seed: int = 0, meshcat=None, asset
     b.Connect(st.GetOutputPort("query_object"), monitor.get_input_port())
     clearance_log = LogVectorOutput(monitor.get_output_port(), b, LOG_PERIOD)
     status_log = LogVectorOutput(diff_ik.GetOutputPort("status"), b, CONTROL_PERIOD)
+    commanded_log = (
+        LogVectorOutput(diff_ik.GetOutputPort("clearance"), b, CONTROL_PERIOD) if clearance is not None else None
+    )
     diagram = b.Build()
     diagram.set_name("reach")
-    return ReachDiagram(diagram, station, controller, perception, diff_ik, clearance_log, status_log, X_pre, p_HC, hand_q)
+    return ReachDiagram(
+        diagram, station, controller, perception, diff_ik, clearance_log, status_log, commanded_log, X_pre, p_HC, hand_q
+    )
 
 
 def run_reach(
@@ -183,9 +237,12 @@ def run_reach(
     hand_body = plant.GetBodyByName("hand_root", station.robot.allegro)
     p_pre = rd.X_pre.multiply(rd.p_HC)
 
+    path = []
+
     def errors():
         X = hand_body.EvalPoseInWorld(pc)
-        dp = float(np.linalg.norm(X.multiply(rd.p_HC) - p_pre))
+        path.append(X.multiply(rd.p_HC))
+        dp = float(np.linalg.norm(path[-1] - p_pre))
         da = float(X.rotation().InvertAndCompose(rd.X_pre.rotation()).ToAngleAxis().angle())
         return dp, da
 
@@ -195,11 +252,12 @@ def run_reach(
         station.visualizer.StartRecording(False)
     wall = time.perf_counter()
     simulator.Initialize()
+    errors()
     horizon = scene.duration if duration is None else float(duration)
     inside_since = None
     t = 0.0
     while t < horizon - 1e-9:
-        t = min(horizon, t + 0.05)
+        t = min(horizon, t + PATH_PERIOD)
         simulator.AdvanceTo(t)
         dp, da = errors()
         if dp <= ARRIVE_POSITION_TOL and da <= ARRIVE_ANGLE_TOL:
@@ -210,6 +268,7 @@ def run_reach(
             inside_since = None
     wall = time.perf_counter() - wall
     dp, da = errors()
+    path = np.asarray(path)
     clearance = rd.clearance_log.FindLog(context).data()
     min_clear = clearance.min(axis=1) if clearance.size else np.full(1 + len(scene.obstacles), np.inf)
     statuses = rd.status_log.FindLog(context).data()
@@ -219,6 +278,12 @@ def run_reach(
     if meshcat is not None and out is not None:
         replay_path = str(save_replay(meshcat, station.visualizer, out / "reach.html"))
     names = [f"{i}:{o.name}" for i, o in enumerate(scene.obstacles)]
+    commanded = {}
+    if rd.commanded_clearance_log is not None:
+        data = rd.commanded_clearance_log.FindLog(context).data()
+        labels = [*names, "target"]  # ArmClearance order: obstacles, then the target
+        commanded = {n: round(float(c), 4) for n, c in zip(labels, data.min(axis=1))} if data.size else {}
+    straight, deviation = path_deviation(path, p_pre)
     sim_time = float(context.get_time())
     return ReachResult(
         target=scene.target.name,
@@ -235,5 +300,11 @@ def run_reach(
         field_rebuilds=int(controller_state.rebuilds),
         diff_ik_failures=int(np.sum(statuses == 1.0)),
         classification_history=history,
+        straight_distance_m=round(straight, 4),
+        path_length_m=round(float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))), 4),
+        path_deviation_m=round(deviation, 4),
+        diff_ik_constrained_ticks=int(np.sum(statuses == 2.0)),
+        min_clearance_commanded_m=commanded,
         replay=replay_path,
+        palm_path=path,
     )

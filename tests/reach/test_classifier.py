@@ -67,7 +67,7 @@ def test_online_update_sharpens_belief(clf):
 
 def test_accuracy_is_good_near_and_drops_with_noise(clf):
     acc = evaluate_accuracy((0.5, 3.0), n_views=12, seed=1, classifier=clf)
-    assert acc[0.5] >= 0.7
+    assert acc[0.5] >= 0.9  # measured 0.97
     assert acc[3.0] < acc[0.5] - 0.2
 
 
@@ -85,3 +85,12 @@ def test_object_mapping_covers_catalog():
     objects = pytest.importorskip("drake_grasp.objects")
     assert set(OBJECT_CLASSES) == set(objects.object_names())
     assert set(OBJECT_CLASSES.values()) <= set(CLASSES)
+
+
+def test_catalog_jug_box_and_sphere_are_recognised_at_half_a_metre(clf):
+    # Before the jug-like HNDL, carton BOX and ball CYL prototypes: jug 0.17 (always CYL),
+    # box 0.5, sphere 0.17. Measured now: jug 1.0, box 1.0, sphere 1.0, milk 0.92.
+    from drake_grasp.reach import evaluate_catalog
+
+    acc = evaluate_catalog(0.5, n_views=12, seed=2, classifier=clf, names=["jug", "box", "sphere", "milk"])
+    assert acc["jug"] >= 0.9 and acc["box"] >= 0.9 and acc["sphere"] >= 0.9 and acc["milk"] >= 0.8

@@ -21,7 +21,7 @@ def test_reach_arrives_among_obstacles_without_contact(default_reach):
     assert len(r.min_clearance_m) == 3
     assert all(0.0 < c < 0.5 for c in r.min_clearance_m.values())
     assert 0.0 < r.min_clearance_target_m
-    assert r.sim_time_s < 3.0 and r.diff_ik_failures <= 2
+    assert r.sim_time_s < 3.0 and r.diff_ik_failures == 0
 
 
 def test_reach_records_a_classification_history(default_reach):
@@ -33,6 +33,35 @@ def test_reach_records_a_classification_history(default_reach):
     # The hand approaches the target, so later views of it are closer.
     assert h[-1]["objects"][0]["distance_m"] < h[0]["objects"][0]["distance_m"]
     assert default_reach.field_rebuilds >= 2  # new evidence changed the field on line
+
+
+@pytest.fixture(scope="module")
+def cluttered():
+    from drake_grasp.reach.scene import SCENE_DIR
+    from drake_grasp.tasks.reach import run_reach
+
+    scene = load_scene(SCENE_DIR / "cluttered.yaml")
+    free = run_reach(scene, seed=0, out_dir=None, duration=3.0)
+    scene.arm_clearance.enabled = False
+    unguarded = run_reach(scene, seed=0, out_dir=None, duration=3.0)
+    return free, unguarded
+
+
+def test_cluttered_reach_bends_around_the_box_without_contact(cluttered):
+    r, _ = cluttered
+    assert r.success and r.diff_ik_failures == 0
+    # The straight line start -> pre-grasp runs through the box; the measured path
+    # leaves it by 8 cm (measured 0.080 m) and is ~25 % longer.
+    assert r.path_deviation_m > 0.06
+    assert r.path_length_m > 1.15 * r.straight_distance_m
+    # The dampers (safety distance 15 mm) hold the arm off the box and the wrist off the bottle.
+    assert r.min_clearance_m["0:box"] > 0.01 and r.min_clearance_m["1:bottle1"] > 0.01
+    assert r.diff_ik_constrained_ticks > 0
+
+
+def test_without_the_collision_dampers_the_arm_touches_the_box(cluttered):
+    _, r = cluttered
+    assert r.touched and r.min_clearance_m["0:box"] < 0.0
 
 
 def write(tmp_path, text):

@@ -56,6 +56,19 @@ def test_desired_palm_point_moves_to_the_pregrasp_point_within_the_speed_limit()
     assert dist == pytest.approx(d[-1])
 
 
+def test_desired_palm_point_ramps_up_and_brakes_to_rest():
+    # Without braking the commanded palm speed fell from the limit to 0 in one tick at
+    # the attractor, beyond the arm's acceleration limits (the old diff IK's failure).
+    a = 2.0
+    _, _, path, _ = run_controller(t_end=1.5, max_palm_speed=0.25, max_palm_acceleration=a)
+    speed = np.linalg.norm(np.diff(path, axis=0), axis=1) / 0.01
+    assert speed[0] <= a * 0.01 + 1e-9
+    assert np.all(np.diff(speed) <= a * 0.01 + 1e-9)  # never speeds up faster than a
+    d = np.linalg.norm(path[:-1] - PRE, axis=1)
+    assert np.all(speed <= np.sqrt(2 * a * d) + 1e-9)  # can always stop at a before the attractor
+    assert np.max(speed) == pytest.approx(0.25)
+
+
 def test_new_targets_rebuild_the_field_on_line():
     moved = targets(obstacle=OBSTACLE + [0.0, -0.05, -0.03], entropy=0.1)
     ctrl, context, changed, _ = run_controller(t_end=0.6, change=(20, moved))
