@@ -51,6 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     except DrakeGraspError as exc:
         print(f"drake-grasp {args.command}: failed: {exc}", file=sys.stderr)
         return EXIT_FAILED
+    except BrokenPipeError:  # e.g. `drake-grasp objects | head`: not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":
