@@ -114,7 +114,11 @@ def add_table(parser):
     return parser.AddModels(str(models_dir() / "table" / "table.sdf"))[0]
 
 
-def object_sdf(obj, folder: Path) -> Path:
+OBJECT_RGBA = (0.2, 0.55, 0.85, 1.0)  # the free object: blue
+OBSTACLE_RGBA = (0.75, 0.38, 0.32, 1.0)  # welded extra objects (obstacles): brick red
+
+
+def object_sdf(obj, folder: Path, rgba=OBJECT_RGBA) -> Path:
     """Writes an SDF of a :class:`~drake_grasp.objects.GraspObject` (visual mesh + convex parts).
 
     The collision geometry is the object's convex parts, each declared convex, so the
@@ -146,7 +150,7 @@ def object_sdf(obj, folder: Path) -> Path:
       </inertial>
       <visual name="visual">
         <geometry><mesh><uri>{Path(assets["visual"]).name}</uri></mesh></geometry>
-        <material><diffuse>0.2 0.55 0.85 1</diffuse></material>
+        <material><diffuse>{" ".join(f"{c:.3g}" for c in rgba)}</diffuse></material>
       </visual>
 {collisions}    </link>
   </model>

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.station.control import actuation_selector
-from drake_grasp.station.models import RobotInstances, add_robot, add_table, object_sdf
+from drake_grasp.station.models import OBSTACLE_RGBA, RobotInstances, add_robot, add_table, object_sdf
 from drake_grasp.station.scenario import Scenario
 
 HAND_Q_OPEN = np.zeros(16)
@@ -218,7 +218,7 @@ def add_station_plant(builder, scenario: Scenario, grasp_object, asset_dir: Path
     plant.SetDefaultFloatingBaseBodyPose(obj_body, object_pose_on_table(scenario))
     extra_instances = []
     for i, (extra, X_WO) in enumerate(extra_objects):
-        sdf = object_sdf(extra, Path(asset_dir) / f"extra{i}")
+        sdf = object_sdf(extra, Path(asset_dir) / f"extra{i}", rgba=OBSTACLE_RGBA)
         instance = Parser(plant, f"extra{i}").AddModels(str(sdf))[0]
         plant.RenameModelInstance(instance, f"extra{i}_{extra.name}")
         plant.WeldFrames(plant.world_frame(), plant.GetBodyByName(extra.name, instance).body_frame(), X_WO)

@@ -227,6 +227,9 @@ def run_reach(
 
     out = Path(out_dir) if out_dir else None
     meshcat = start_meshcat() if replay else None
+    if meshcat is not None:
+        p = np.asarray(scene.target.position, float)
+        meshcat.SetCameraPose(p + [0.35, -1.0, 0.65], p + [-0.15, 0, 0.1])
     rd = build_reach_diagram(scene, seed=seed, meshcat=meshcat, asset_dir=(out / "assets") if out else None)
     station = rd.station
     if out and dot:
