@@ -3,7 +3,10 @@
 Data flow: an object mesh -> :func:`fingertip_space` (fingertip units, Eqs. 1–2) ->
 :func:`build_hierarchy` (surrogate levels and sibling edges, Eqs. 3–5) ->
 :class:`HFTSGraph` (the lazily explored product graph over three fingertips,
-Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1).
+Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1); the reachability
+table (:func:`load_or_build_table`, Eqs. 10–12, on a numpy Allegro FK) and
+:class:`HFTSPlanner` (Alg. 1, Eqs. 13–16, with the palm pose, finger refinement and the
+hand-vs-object/table checks); :class:`RandomContactPlanner` is the benchmark baseline.
 """
 
 from drake_grasp.synthesis.fingertip_space import (
@@ -15,6 +18,7 @@ from drake_grasp.synthesis.fingertip_space import (
     surface_curvature,
 )
 from drake_grasp.synthesis.hfts_graph import FINGERS, HFTSGraph, HFTSNode
+from drake_grasp.synthesis.hfts_planner import GraspCandidate, HFTSPlanner, PlannerSettings, SynthesisResult
 from drake_grasp.synthesis.hierarchy import Hierarchy, build_hierarchy
 from drake_grasp.synthesis.quality import (
     contact_wrenches,
@@ -23,11 +27,27 @@ from drake_grasp.synthesis.quality import (
     force_closure,
     tangent_frames,
 )
+from drake_grasp.synthesis.random_planner import RandomContactPlanner
+from drake_grasp.synthesis.reachability import (
+    ReachabilityTable,
+    build_reachability_table,
+    encode_contacts,
+    load_or_build_table,
+)
 
 __all__ = [
     "FINGERS",
     "FINGERTIP_RADIUS",
     "FingertipSpace",
+    "GraspCandidate",
+    "HFTSPlanner",
+    "PlannerSettings",
+    "RandomContactPlanner",
+    "ReachabilityTable",
+    "SynthesisResult",
+    "build_reachability_table",
+    "encode_contacts",
+    "load_or_build_table",
     "HFTSGraph",
     "HFTSNode",
     "Hierarchy",

@@ -1,0 +1,190 @@
+"""Vectorised forward kinematics of the Allegro fingers in the hand frame (numpy only).
+
+The kinematic numbers are read from ``models/generate.py`` (``FINGERS``: base pose,
+joint offsets, axes, limits), the single source of the SDF the station loads, so this
+chain and the plant agree by construction; ``tests/synthesis/test_allegro_fk.py``
+checks it against :meth:`RobotKinematics.fingertips_in_hand`.
+
+Frames (SDF semantics): the first link of a finger sits at ``base_xyz, base_rpy`` in
+``hand_root`` (H: x out of the palm, z along the straight fingers), link k+1 at
+``offsets[k]`` in link k with no rotation, and every joint turns its child link about
+``axes[k]`` (child frame). The fingertip frame ``<finger>_tip`` is the sphere centre at
+``offsets[3]`` in the distal link.
+
+Fingertip **pad direction** d: the unit vector along which the tip centre moves when
+the distal joint flexes, ``axis_3 × z_3`` in H (it is +x of the distal link for every
+finger, thumb included, since all distal axes are +y). It is the direction the pad
+faces: a contact on an object with outward normal n is made with the sphere point
+c + r d, and a well-placed fingertip has d ≈ -n.
+
+Finger order here: ``thumb, index, middle`` (the synthesis order of
+:data:`drake_grasp.synthesis.hfts_graph.FINGERS`); ring is kept at a fixed
+configuration. Hand joint vectors (16,) use the plant's order: index j0–3, middle
+j4–7, ring j8–11, thumb j12–15 (rad).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import importlib.util
+import sys
+
+import numpy as np
+
+from drake_grasp.errors import InvalidInputError
+from drake_grasp.paths import REPO_DIR, models_dir
+
+__all__ = ["FINGER_SLICES", "RING_OPEN", "SYNTHESIS_FINGERS", "Finger", "allegro_fingers",
+           "cross", "finger_fk", "finger_jacobian", "finger_state", "hand_q_from_fingers", "TIP_RADIUS"]
+
+TIP_RADIUS = 0.012  # m, fingertip sphere radius (models/generate.py TIP_RADIUS)
+SYNTHESIS_FINGERS = ("thumb", "index", "middle")
+FINGER_SLICES = {"index": slice(0, 4), "middle": slice(4, 8), "ring": slice(8, 12), "thumb": slice(12, 16)}
+RING_OPEN = np.zeros(4)  # rad; the ring finger stays straight during synthesis
+
+
+@dataclasses.dataclass(frozen=True)
+class Finger:
+    """One finger's chain: base pose in H, joint offsets and axes, limits (rad)."""
+
+    name: str
+    R_base: np.ndarray  # (3, 3) rotation of link 0 in H
+    p_base: np.ndarray  # (3,) m
+    offsets: np.ndarray  # (4, 3) m: joint k+1 (k < 3) / tip centre (k = 3) in link k
+    axes: np.ndarray  # (4, 3) unit joint axes in the child link frames
+    lower: np.ndarray  # (4,) rad
+    upper: np.ndarray  # (4,) rad
+
+
+def _rpy(r: float, p: float, y: float) -> np.ndarray:
+    """SDF roll-pitch-yaw: R = Rz(y) Ry(p) Rx(r)."""
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+@functools.lru_cache(maxsize=1)
+def _load_generate():
+    for root in (models_dir(), REPO_DIR / "models"):
+        path = root / "generate.py"
+        if path.is_file():
+            spec = importlib.util.spec_from_file_location("_drake_grasp_models_generate", path)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[spec.name] = module  # dataclasses look their module up here
+            spec.loader.exec_module(module)
+            return module
+    raise FileNotFoundError(f"models/generate.py not found under {models_dir()} or {REPO_DIR / 'models'}")
+
+
+@functools.lru_cache(maxsize=1)
+def allegro_fingers() -> dict[str, Finger]:
+    """The four finger chains keyed by name (read once from ``models/generate.py``)."""
+    gen = _load_generate()
+    out = {}
+    for spec in gen.FINGERS:
+        out[spec.name] = Finger(
+            name=spec.name,
+            R_base=_rpy(*spec.base_rpy),
+            p_base=np.asarray(spec.base_xyz, float),
+            offsets=np.asarray(spec.offsets, float),
+            axes=np.asarray(spec.axes, float),
+            lower=np.array([lo for lo, _ in spec.limits], float),
+            upper=np.array([hi for _, hi in spec.limits], float),
+        )
+    return out
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis; several times faster than ``np.cross`` on small arrays."""
+    a, b = np.asarray(a), np.asarray(b)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _axis_rotations(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rodrigues: (N, 3, 3) rotations by angles q (N,) about one unit axis."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
+    return np.eye(3) + s * k + (1 - c) * (k @ k)
+
+
+def _chain(finger: Finger, q: np.ndarray):
+    """Per joint (world-of-H) rotation of each link and position of each joint origin."""
+    n = len(q)
+    R = np.broadcast_to(finger.R_base, (n, 3, 3))
+    p = np.broadcast_to(finger.p_base, (n, 3))
+    rotations, origins = [], []
+    for k in range(4):
+        origins.append(p)
+        R = R @ _axis_rotations(finger.axes[k], q[:, k])
+        rotations.append(R)
+        p = p + R @ finger.offsets[k]
+    return rotations, origins, p
+
+
+def _check_q(q, name: str) -> tuple[np.ndarray, bool]:
+    q = np.asarray(q, float)
+    single = q.ndim == 1
+    q = np.atleast_2d(q)
+    if q.shape[1] != 4 or q.ndim != 2:
+        raise InvalidInputError(f"{name} joint angles must have shape (4,) or (N, 4); got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise InvalidInputError(f"{name} joint angles must be finite")
+    return q, single
+
+
+def finger_fk(name: str, q) -> tuple[np.ndarray, np.ndarray]:
+    """Fingertip sphere centre (m) and pad direction in H for joint angles q (rad).
+
+    Args:
+        name: ``thumb``, ``index``, ``middle`` or ``ring``.
+        q: (4,) or (N, 4) joint angles of that finger (rad).
+
+    Returns:
+        centres (N, 3) and unit pad directions (N, 3) (or (3,) each for a single q).
+    """
+    finger = _finger(name)
+    q, single = _check_q(q, name)
+    rotations, _, tip = _chain(finger, q)
+    pad = rotations[3] @ np.cross(finger.axes[3], [0.0, 0.0, 1.0])
+    return (tip[0], pad[0]) if single else (tip, pad)
+
+
+def finger_jacobian(name: str, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fingertip centre, pad direction and the (N, 3, 4) translational Jacobian d centre / d q (m/rad)."""
+    tip, pad, jac, _ = finger_state(name, q)
+    return tip, pad, jac
+
+
+def finger_state(name: str, q):
+    """Like :func:`finger_jacobian`, plus the (N, 4, 3) joint axes in H (rad-free unit vectors)."""
+    finger = _finger(name)
+    q, single = _check_q(q, name)
+    rotations, origins, tip = _chain(finger, q)
+    axes = np.stack([rotations[k] @ finger.axes[k] for k in range(4)], axis=1)
+    jac = np.stack([cross(axes[:, k], tip - origins[k]) for k in range(4)], axis=2)
+    pad = rotations[3] @ np.cross(finger.axes[3], [0.0, 0.0, 1.0])
+    return (tip[0], pad[0], jac[0], axes[0]) if single else (tip, pad, jac, axes)
+
+
+def hand_q_from_fingers(q_fingers, ring=RING_OPEN) -> np.ndarray:
+    """A 16-joint Allegro vector from (…, 12) angles ordered thumb, index, middle (4 each)."""
+    q_fingers = np.asarray(q_fingers, float)
+    out = np.zeros(q_fingers.shape[:-1] + (16,))
+    for k, name in enumerate(SYNTHESIS_FINGERS):
+        out[..., FINGER_SLICES[name]] = q_fingers[..., 4 * k:4 * k + 4]
+    out[..., FINGER_SLICES["ring"]] = ring
+    return out
+
+
+def _finger(name: str) -> Finger:
+    fingers = allegro_fingers()
+    if name not in fingers:
+        from drake_grasp.errors import UnknownNameError
+
+        raise UnknownNameError("finger", name, fingers)
+    return fingers[name]

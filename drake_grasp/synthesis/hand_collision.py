@@ -1,0 +1,157 @@
+"""Hand-versus-object and hand-versus-table checks on the Allegro's collision boxes (numpy).
+
+The hand is the boxes of ``models/generate.py`` (palm, every finger segment, the thumb's
+base bracket, the mount plate as a box around its cylinder) plus a box standing in for
+the iiwa wrist behind the mount (0.10 x 0.10 x 0.12 m; the arm links are cylinders of
+radius <= 0.06 m there), and the tip spheres of the fingers that take no contact. The
+object is its sampled surface and its convex parts (``GraspObject.parts``).
+
+A hand pose collides when
+
+* an object surface sample lies inside a box shrunk by ``tolerance`` (m), or
+* a box vertex or centre lies inside a convex part by more than ``tolerance``
+  (catches boxes that a sparse surface sample would miss), or
+* a free fingertip sphere holds a surface sample.
+
+The contact fingers' tip spheres touch by design, and so do the ends of their distal
+boxes (the box corners stand 4.9 mm out of the 12 mm sphere): surface samples within
+1.5 r of a contact fingertip centre are ignored for that finger's distal box. The table
+is the plane z = 0 of the object frame (objects stand on it): every box vertex and
+sphere must be ``table_clearance`` above it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from drake_grasp.synthesis.allegro_fk import (
+    FINGER_SLICES,
+    SYNTHESIS_FINGERS,
+    TIP_RADIUS,
+    _axis_rotations,
+    _load_generate,
+    allegro_fingers,
+)
+
+__all__ = ["HandBoxes", "HandCollisionChecker", "hand_boxes"]
+
+_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+WRIST_BOX = (np.array([0.10, 0.10, 0.12]), np.array([0.0, 0.0, -0.02 - 0.06]))
+
+
+@dataclasses.dataclass(frozen=True)
+class HandBoxes:
+    """Boxes in H at one hand configuration: rotations (k, 3, 3), centres (k, 3), half sizes (k, 3),
+    the finger each belongs to ('' for palm/mount/wrist), whether it is a distal link, and the
+    four tip-sphere centres (index, middle, ring, thumb order of ``names``)."""
+
+    rotations: np.ndarray
+    centres: np.ndarray
+    half: np.ndarray
+    finger: tuple[str, ...]
+    distal: np.ndarray
+    tips: dict
+
+
+def hand_boxes(hand_q: np.ndarray) -> HandBoxes:
+    """The hand's collision boxes in H for a 16-joint configuration (rad)."""
+    gen = _load_generate()
+    hand_q = np.asarray(hand_q, float)
+    rots, cens, halves, owner, distal, tips = [], [], [], [], [], {}
+    palm_size, palm_centre = gen.PALM_BOX
+    a = gen.ADAPTER
+    for size, centre in ((palm_size, palm_centre),
+                         ((2 * a["radius"], 2 * a["radius"], a["length"]), (0, 0, -a["length"] / 2)),
+                         WRIST_BOX):
+        rots.append(np.eye(3))
+        cens.append(np.asarray(centre, float))
+        halves.append(np.asarray(size, float) / 2)
+        owner.append("")
+        distal.append(False)
+    section = np.asarray(gen.SEGMENT_SECTION, float)
+    for name, f in allegro_fingers().items():
+        q = hand_q[FINGER_SLICES[name]]
+        R, p = f.R_base, f.p_base
+        for k in range(4):
+            R = R @ _axis_rotations(f.axes[k], np.array([q[k]]))[0]
+            seg = f.offsets[k]
+            if name == "thumb" and k == 0:
+                size, centre = np.array([0.03, 0.03, 0.04]), seg / 2
+            else:
+                length = float(np.linalg.norm(seg))
+                size, centre = np.array([section[0], section[1], length]), np.array([0, 0, length / 2])
+            rots.append(R)
+            cens.append(p + R @ centre)
+            halves.append(size / 2)
+            owner.append(name)
+            distal.append(k == 3)
+            p = p + R @ seg
+        tips[name] = p
+    return HandBoxes(np.array(rots), np.array(cens), np.array(halves), tuple(owner), np.array(distal), tips)
+
+
+class HandCollisionChecker:
+    """Collision and table checks of hand poses against one object.
+
+    Args:
+        surface_points: (n, 3) object surface samples, object frame (m).
+        parts: convex parts (``trimesh.Trimesh``) of the object, same frame.
+        tolerance: allowed penetration (m).
+        table_clearance: required height of the hand above the table plane z = 0 (m).
+    """
+
+    def __init__(self, surface_points: np.ndarray, parts=(), *, tolerance: float = 0.001,
+                 table_clearance: float = 0.005):
+        self.surface = np.asarray(surface_points, float)
+        self.tolerance = float(tolerance)
+        self.table_clearance = float(table_clearance)
+        self._planes = []
+        for part in parts:
+            normals = np.asarray(part.face_normals, float)
+            offsets = np.einsum("ij,ij->i", normals, np.asarray(part.triangles_center, float))
+            self._planes.append((normals, offsets))
+
+    def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
+              contact_fingers=SYNTHESIS_FINGERS) -> dict:
+        """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
+
+        Returns:
+            dict with ``object_clear``, ``table_clear`` (bools), ``penetration`` (m, the
+            deepest surface sample inside a box beyond the tolerance, 0 if none) and
+            ``lowest`` (m, the lowest hand point above the table).
+        """
+        boxes = hand_boxes(hand_q)
+        # Object samples in H.
+        pts_H = (self.surface - p_OH) @ R_OH
+        tips_H = {k: v for k, v in boxes.tips.items()}
+        worst = 0.0
+        for i in range(len(boxes.centres)):
+            local = (pts_H - boxes.centres[i]) @ boxes.rotations[i]
+            depth = np.min(boxes.half[i] - np.abs(local), axis=1)  # > 0 inside
+            inside = depth > self.tolerance
+            if boxes.distal[i] and boxes.finger[i] in contact_fingers:
+                near_tip = np.linalg.norm(pts_H - tips_H[boxes.finger[i]], axis=1) < 1.5 * TIP_RADIUS
+                inside &= ~near_tip
+            if np.any(inside):
+                worst = max(worst, float(depth[inside].max()))
+        for name, centre in tips_H.items():
+            if name in contact_fingers:
+                continue
+            depth = TIP_RADIUS - np.linalg.norm(pts_H - centre, axis=1)
+            if np.any(depth > self.tolerance):
+                worst = max(worst, float(depth.max()))
+        # Box vertices and centres inside a convex part.
+        verts_H = boxes.centres[:, None, :] + np.einsum("kij,kcj->kci", boxes.rotations,
+                                                        _CORNERS[None] * boxes.half[:, None, :])
+        probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])
+        probe_O = probe_H @ R_OH.T + p_OH
+        for normals, offsets in self._planes:
+            depth = -(probe_O @ normals.T - offsets).max(axis=1)
+            if np.any(depth > self.tolerance):
+                worst = max(worst, float(depth.max()))
+        spheres_O = np.array(list(tips_H.values())) @ R_OH.T + p_OH
+        lowest = float(min(probe_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
+        return {"object_clear": worst == 0.0, "table_clear": lowest >= self.table_clearance,
+                "penetration": worst, "lowest": lowest}

@@ -1,0 +1,87 @@
+"""Alg. 1 and the realisation step: Kabsch, refinement, collision check, determinism, failures."""
+
+import json
+
+import numpy as np
+import trimesh
+
+from drake_grasp.objects import GraspObject, get_object
+from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
+from drake_grasp.synthesis.grasp_pose import kabsch, refine_grasp
+from drake_grasp.synthesis.hand_collision import HandCollisionChecker
+from drake_grasp.synthesis.hfts_planner import HFTSPlanner, PlannerSettings
+
+
+def test_kabsch_recovers_a_rigid_motion():
+    rng = np.random.default_rng(0)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q *= np.sign(np.linalg.det(q))
+    src = rng.normal(size=(3, 3))
+    R, t = kabsch(src, src @ q.T + [0.1, -0.2, 0.3])
+    np.testing.assert_allclose(R, q, atol=1e-10)
+    np.testing.assert_allclose(t, [0.1, -0.2, 0.3], atol=1e-10)
+
+
+def test_refinement_reaches_nearby_contacts(small_table):
+    rng = np.random.default_rng(1)
+    worst = []
+    for i in rng.choice(len(small_table), 10, replace=False):
+        c, d = small_table.centres[i], small_table.pads[i]
+        targets = c + rng.normal(0, 0.003, (3, 3))
+        R, p = kabsch(c, targets)
+        fit = refine_grasp(small_table.q[i], R, p, targets, d)
+        worst.append(fit.position_error.max())
+    assert np.median(worst) < 2e-4  # m
+
+
+def test_collision_checker_sees_a_palm_inside_the_object():
+    obj = get_object("box")
+    pts, _ = obj.sample_surface(2000, seed=0)
+    checker = HandCollisionChecker(pts, obj.parts)
+    far = checker.check(np.eye(3), np.array([0.5, 0.0, 0.3]), np.zeros(16), contact_fingers=())
+    assert far["object_clear"] and far["table_clear"]
+    inside = checker.check(np.eye(3), np.array([0.0, 0.0, 0.02]), np.zeros(16), contact_fingers=())
+    assert not inside["object_clear"]
+    low = checker.check(np.eye(3), np.array([0.5, 0.0, -0.05]), np.zeros(16), contact_fingers=())
+    assert not low["table_clear"]
+
+
+def test_same_seed_same_grasp(small_table):
+    planner = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500)
+    a = planner.plan(7).to_json()
+    b = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500).plan(7).to_json()
+    a.pop("time_s"), b.pop("time_s")
+    assert json.dumps(a) == json.dumps(b)
+
+
+def test_successful_grasps_are_consistent(full_table):
+    planner = HFTSPlanner(get_object("cylinder"), full_table, num_samples=1500,
+                          settings=PlannerSettings(max_residual=0.03))
+    results = [planner.plan(s) for s in range(15)]
+    ok = [r for r in results if r.success]
+    assert ok, [r.reason for r in results]
+    for r in ok:
+        g = r.grasp
+        assert g.quality > 0 and g.position_error <= planner.settings.max_position_error
+        assert g.theta == g.quality - planner.settings.alpha * g.residual
+        # The fingertip spheres touch the contacts: centres at p + r n in the object frame.
+        from drake_grasp.synthesis.allegro_fk import finger_fk
+
+        for k, name in enumerate(("thumb", "index", "middle")):
+            sl = {"thumb": slice(12, 16), "index": slice(0, 4), "middle": slice(4, 8)}[name]
+            c_H, _ = finger_fk(name, g.hand_q[sl])
+            c_O = g.R_OH @ c_H + g.p_OH
+            np.testing.assert_allclose(c_O, g.contacts[k] + TIP_RADIUS * g.normals[k], atol=2e-3)
+        assert planner.checker.check(g.R_OH, g.p_OH, g.hand_q)["object_clear"]
+    assert hand_q_from_fingers(np.zeros(12)).shape == (16,)
+
+
+def test_no_flat_region_is_a_clear_failure(small_table):
+    tiny = trimesh.creation.icosphere(subdivisions=3, radius=0.008)
+    tiny.apply_translation([0, 0, 0.008])
+    obj = GraspObject(name="tiny_sphere", mass=0.01, mesh=tiny, parts=(tiny,))
+    planner = HFTSPlanner(obj, small_table, num_samples=1000)
+    result = planner.plan(0)
+    assert not result.success and result.grasp is None
+    assert "no fingertip-sized flat region" in result.reason
+    assert json.loads(json.dumps(result.to_json()))["success"] is False
