@@ -98,7 +98,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=2.0, help="simulated time per run (s)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", type=Path, default=Path("out/bench"))
+    ap.add_argument("--contacts", nargs="+", default=["point", "hydroelastic"], choices=["point", "hydroelastic"])
     args = ap.parse_args(argv)
+    import os
+
+    load_before = os.getloadavg()[0]
     import logging
 
     import pydrake.common  # noqa: F401
@@ -108,20 +112,22 @@ def main(argv=None) -> int:
     from drake_grasp.station import Scenario
     from drake_grasp.station.scenario import apply_overrides
 
-    for contact in ("point", "hydroelastic"):
+    for contact in args.contacts:
         scenario = apply_overrides(Scenario(), {"plant.contact_model": contact})
         station, x_held, q_arm, q_hand = _held_state(scenario)
-        for kind in ("plant", "station"):
-            walls, drops = [], []
-            for _ in range(args.repeats):
+        walls = {"plant": [], "station": []}
+        drops = {"plant": [], "station": []}
+        for _ in range(args.repeats):  # interleaved, so both see the same machine load
+            for kind in ("plant", "station"):
                 if kind == "station":
                     diagram, context, plant, pc, body = _station_run(scenario, x_held, q_arm, q_hand)
                 else:
                     diagram, context, plant, pc, body = _plant_run(scenario, station.grasp_object, x_held, q_arm, q_hand)
                 z0 = body.EvalPoseInWorld(pc).translation()[2]
-                walls.append(_time(diagram, context, args.seconds))
-                drops.append(z0 - body.EvalPoseInWorld(pc).translation()[2])
-            wall = float(np.median(walls))
+                walls[kind].append(_time(diagram, context, args.seconds))
+                drops[kind].append(z0 - body.EvalPoseInWorld(pc).translation()[2])
+        for kind in ("plant", "station"):
+            wall = float(np.median(walls[kind]))
             rows.append(
                 dict(
                     contact=contact,
@@ -129,14 +135,15 @@ def main(argv=None) -> int:
                     sim_s=args.seconds,
                     wall_s=round(wall, 3),
                     realtime_factor=round(args.seconds / wall, 3),
-                    object_drop_mm=round(1000 * float(np.max(drops)), 3),
+                    object_drop_mm=round(1000 * float(np.max(drops[kind])), 3),
+                    wall_s_each=[round(w, 3) for w in walls[kind]],
                 )
             )
             print(rows[-1], flush=True)
     base = next(r for r in rows if r["contact"] == "point" and r["diagram"] == "plant")["wall_s"]
     for r in rows:
         r["wall_vs_point_plant"] = round(r["wall_s"] / base, 3)
-    print()
+    print(f"\n1-min load average before/after: {load_before:.2f} / {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"{'contact':<13} {'diagram':<8} {'wall (s)':>8} {'RTF':>7} {'x point plant':>13} {'drop (mm)':>9}")
     for r in rows:
         print(
@@ -148,6 +155,7 @@ def main(argv=None) -> int:
         benchmark="sim_speed",
         machine=dict(processor=platform.processor() or platform.machine(), python=platform.python_version()),
         target="point contact station >= 2x real time",
+        load_average_1min=dict(before=round(load_before, 2), after=round(os.getloadavg()[0], 2), cores=os.cpu_count()),
         rows=rows,
     )
     (args.out / "sim_speed.json").write_text(json.dumps(record, indent=2))
