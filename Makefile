@@ -19,6 +19,7 @@ demo: $(STAMP)
 	$(PY) -m drake_grasp demo --out $(OUT)
 
 test: $(STAMP)
+	$(PY) -m ruff check drake_grasp tests benchmarks diagrams models
 	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
 
 test-slow: $(STAMP)
