@@ -108,13 +108,6 @@ class PlanarFinger:
         return self.base.copy(), self.l1 + self.l2, abs(self.l1 - self.l2)
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Broadcasting cross product over the last axis (``np.cross`` is slow on tiny arrays)."""
-    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
-    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
-
-
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix about a unit ``axis`` by ``angle`` (rad), Rodrigues' formula."""
     x, y, z = axis
@@ -162,8 +155,40 @@ class SerialChain:
         self._K = [np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]]) for a in self.axes]
         self._K2 = [K @ K for K in self._K]
         self._I = np.eye(3)
-        self._cache_key: bytes | None = None
+        self._base_R_rows = tuple(tuple(float(x) for x in row) for row in self.base_R)
+        self._base_p_tuple = tuple(float(x) for x in self.base_p)
+        self._offsets_rows = tuple(tuple(float(x) for x in row) for row in self.offsets)
+        self._axes_rows = tuple(tuple(float(x) for x in row) for row in self.axes)
+        self._tip_tuple = tuple(float(x) for x in self.tip)
+        self._cache_key: tuple | None = None
         self._cache = None
+        self._jac_cache: dict = {}
+        self._arrays = None
+
+    def _frames(self, q):
+        # scalar arithmetic: on 3-vectors a numpy call costs more than the flops it does
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._base_R_rows
+        px, py, pz = self._base_p_tuple
+        origins, zs = [], []
+        for (ox, oy, oz), (ax, ay, az), qk in zip(self._offsets_rows, self._axes_rows, q):
+            px += r00 * ox + r01 * oy + r02 * oz
+            py += r10 * ox + r11 * oy + r12 * oz
+            pz += r20 * ox + r21 * oy + r22 * oz
+            origins.append((px, py, pz))
+            zs.append((r00 * ax + r01 * ay + r02 * az, r10 * ax + r11 * ay + r12 * az, r20 * ax + r21 * ay + r22 * az))
+            c, s = math.cos(qk), math.sin(qk)
+            t = 1.0 - c
+            # Rodrigues: Rot = c I + s [a x] + (1 - c) a a^T
+            m00, m01, m02 = c + ax * ax * t, ax * ay * t - az * s, ax * az * t + ay * s
+            m10, m11, m12 = ay * ax * t + az * s, c + ay * ay * t, ay * az * t - ax * s
+            m20, m21, m22 = az * ax * t - ay * s, az * ay * t + ax * s, c + az * az * t
+            r00, r01, r02 = r00 * m00 + r01 * m10 + r02 * m20, r00 * m01 + r01 * m11 + r02 * m21, r00 * m02 + r01 * m12 + r02 * m22
+            r10, r11, r12 = r10 * m00 + r11 * m10 + r12 * m20, r10 * m01 + r11 * m11 + r12 * m21, r10 * m02 + r11 * m12 + r12 * m22
+            r20, r21, r22 = r20 * m00 + r21 * m10 + r22 * m20, r20 * m01 + r21 * m11 + r22 * m21, r20 * m02 + r21 * m12 + r22 * m22
+        tx, ty, tz = self._tip_tuple
+        tip = (px + r00 * tx + r01 * ty + r02 * tz, py + r10 * tx + r11 * ty + r12 * tz,
+               pz + r20 * tx + r21 * ty + r22 * tz)
+        return origins, zs, tip
 
     def frames(self, q):
         """Joint origins (``n x 3``), world joint axes (``n x 3``) and the fingertip (3,).
@@ -171,38 +196,47 @@ class SerialChain:
         The last result is cached (the planner asks for positions, Jacobians and their
         derivatives at the same ``q``); treat the returned arrays as read-only.
         """
-        key = np.asarray(q, dtype=float).tobytes()
-        if key == self._cache_key:
-            return self._cache
-        out = self._frames(q)
-        self._cache_key, self._cache = key, out
-        return out
+        self._bundle(q)
+        if self._arrays is None:
+            origins, zs, tip = self._cache
+            self._arrays = np.array(origins), np.array(zs), np.array(tip)
+        return self._arrays
 
-    def _frames(self, q):
-        R = self.base_R
-        p = self.base_p
-        origins = np.empty((self.n, 3))
-        zs = np.empty((self.n, 3))
-        for k in range(self.n):
-            p = p + R @ self.offsets[k]
-            origins[k] = p
-            zs[k] = R @ self.axes[k]
-            R = R @ (self._I + math.sin(q[k]) * self._K[k] + (1.0 - math.cos(q[k])) * self._K2[k])
-        return origins, zs, p + R @ self.tip
+    def _bundle(self, q):
+        """``(origins, zs, tip)`` as tuples of floats at ``q``, cached for the last ``q``."""
+        key = tuple(q.tolist()) if isinstance(q, np.ndarray) else tuple(float(x) for x in q)
+        if key != self._cache_key:
+            self._cache_key, self._cache = key, self._frames(key)
+            self._jac_cache, self._arrays = {}, None
+        return self._cache
 
     def point(self, q, j: int | None = None) -> np.ndarray:
-        origins, _, tip = self.frames(q)
-        return (tip if j is None else origins[j]).copy()
+        origins, _, tip = self._bundle(q)
+        return np.array(tip if j is None else origins[j])
+
+    def _jac_lists(self, q, j):
+        """Columns ``z_k x (p - o_k)`` (``k < upto``) as tuples, cached per point."""
+        bundle = self._bundle(q)
+        cached = self._jac_cache.get(j)
+        if cached is not None:
+            return cached
+        origins, zs, tip = bundle
+        p = tip if j is None else origins[j]
+        upto = self.n if j is None else j
+        cols = []
+        for k in range(self.n):
+            if k < upto:
+                (zx, zy, zz), (ox, oy, oz) = zs[k], origins[k]
+                dx, dy, dz = p[0] - ox, p[1] - oy, p[2] - oz
+                cols.append((zy * dz - zz * dy, zz * dx - zx * dz, zx * dy - zy * dx))
+            else:
+                cols.append((0.0, 0.0, 0.0))
+        self._jac_cache[j] = (p, upto, cols)
+        return self._jac_cache[j]
 
     def point_jacobian(self, q, j: int | None = None) -> np.ndarray:
-        origins, zs, tip = self.frames(q)
-        return self._jac(origins, zs, tip if j is None else origins[j], self.n if j is None else j)
-
-    def _jac(self, origins, zs, p, upto):
-        J = np.zeros((3, self.n))
-        if upto:
-            J[:, :upto] = _cross(zs[:upto], p - origins[:upto]).T
-        return J
+        _, _, cols = self._jac_lists(q, j)
+        return np.array(cols).T
 
     def point_jacobian_derivative(self, q, j: int | None = None) -> np.ndarray:
         """``D[l] = dJ/dq_l`` for the point's Jacobian ``J[:, k] = z_k x (p - o_k)``.
@@ -210,17 +244,39 @@ class SerialChain:
         Uses ``dz_k/dq_l = z_l x z_k`` and ``do_k/dq_l = z_l x (o_k - o_l)`` for
         ``l < k`` (zero otherwise), and ``dp/dq_l = J[:, l]``.
         """
-        origins, zs, tip = self.frames(q)
-        upto = self.n if j is None else j
-        p = tip if j is None else origins[j]
-        J = self._jac(origins, zs, p, upto)
-        before = np.tri(self.n, k=-1, dtype=bool).T[:, :, None]  # [l, k] = l < k
-        zl, zk = zs[:, None, :], zs[None, :, :]
-        dz = np.where(before, _cross(zl, zk), 0.0)
-        do = np.where(before, _cross(zl, origins[None, :, :] - origins[:, None, :]), 0.0)
-        terms = _cross(dz, (p - origins)[None, :, :]) + _cross(zk, J.T[:, None, :] - do)  # [l, k, :]
-        terms[:, upto:, :] = 0.0
-        return np.transpose(terms, (0, 2, 1))
+        p, upto, cols = self._jac_lists(q, j)
+        cached = self._jac_cache.get(("D", j))
+        if cached is not None:
+            return cached.copy()
+        origins, zs, _ = self._bundle(q)
+        n = self.n
+        D = [[[0.0] * n for _ in range(3)] for _ in range(n)]
+        for l in range(upto):
+            lx, ly, lz = zs[l]
+            olx, oly, olz = origins[l]
+            jx, jy, jz = cols[l]  # dp/dq_l
+            Dl = D[l]
+            for k in range(upto):
+                zx, zy, zz = zs[k]
+                okx, oky, okz = origins[k]
+                ex, ey, ez = p[0] - okx, p[1] - oky, p[2] - okz  # p - o_k
+                if l < k:
+                    # dz = z_l x z_k, do = z_l x (o_k - o_l)
+                    dzx, dzy, dzz = ly * zz - lz * zy, lz * zx - lx * zz, lx * zy - ly * zx
+                    wx, wy, wz = okx - olx, oky - oly, okz - olz
+                    dox, doy, doz = ly * wz - lz * wy, lz * wx - lx * wz, lx * wy - ly * wx
+                    # dz x (p - o_k) + z_k x (dp - do)
+                    ux, uy, uz = jx - dox, jy - doy, jz - doz
+                    Dl[0][k] = dzy * ez - dzz * ey + zy * uz - zz * uy
+                    Dl[1][k] = dzz * ex - dzx * ez + zz * ux - zx * uz
+                    Dl[2][k] = dzx * ey - dzy * ex + zx * uy - zy * ux
+                else:
+                    Dl[0][k] = zy * jz - zz * jy
+                    Dl[1][k] = zz * jx - zx * jz
+                    Dl[2][k] = zx * jy - zy * jx
+        D = np.array(D)
+        self._jac_cache[("D", j)] = D
+        return D.copy()
 
     def segments(self, q) -> np.ndarray:
         """Polyline base → joint origins → fingertip (``(n + 2) x 3``), m."""

@@ -113,3 +113,54 @@ class FingerCollisionChecker:
                 if c.distance < worst.distance:
                     worst = Clearance(c.distance, c.pair, k)
         return worst
+
+
+def plan_avoiding_collisions(kind, hand_q, contact, checker: FingerCollisionChecker, *, margin: float = 0.0,
+                             step: float = 0.003, max_offset: float = 0.012, stride: int = 4, **plan_kwargs):
+    """:func:`~.hand_plan.plan_enclose`, with a slave steered clear where the path collides.
+
+    Where the Drake check finds two fingers closer than ``margin`` on the planned path and
+    one of them is a slave, that slave's coupled targets are offset by ``step`` (m) away
+    from the other finger (the direction between their fingertips at the worst
+    configuration, blended in over the first half of the path, see
+    :func:`~.hand_plan.offset_weight`), and the plan is made again — up to ``max_offset``
+    in all. The master's path is never changed, so its contact and arrival are not.
+
+    Returns:
+        ``(plan, clearance, note)``: the last plan, its :class:`Clearance` over every
+        ``stride``-th sample, and what was adjusted (empty if nothing was). The plan still
+        collides if ``clearance.collides(margin)``: a master/idle-finger pair, or no
+        offset up to ``max_offset`` clears it.
+    """
+    from drake_grasp.enclose.allegro_kinematics import fingertip_position
+    from drake_grasp.enclose.hand_plan import FINGER_SLICES, SLAVES, plan_enclose, preshape_name
+
+    kind = preshape_name(kind)
+    if not (step > 0 and max_offset >= step):
+        raise InvalidInputError(f"need 0 < step <= max_offset (m), got {step}, {max_offset}")
+    plan = plan_enclose(kind, hand_q, contact, **plan_kwargs)
+    if not plan.converged:
+        return plan, Clearance(np.inf, None), ""
+    clear = checker.path_clearance(plan.trajectory.positions[::stride])
+    offsets: dict[str, np.ndarray] = {}
+    while clear.collides(margin):
+        pair = [finger_of_body(b) for b in clear.pair]
+        movable = [f for f in pair if f in SLAVES[kind]]
+        if not movable:
+            break
+        name = movable[-1]
+        other = pair[1] if pair[0] == name else pair[0]
+        q = plan.trajectory.positions[clear.index * stride]
+        d = fingertip_position(name, q[FINGER_SLICES[name]]) - fingertip_position(other, q[FINGER_SLICES[other]])
+        if not np.linalg.norm(d) > 0:
+            break
+        new = offsets.get(name, np.zeros(3)) + step * d / np.linalg.norm(d)
+        if np.linalg.norm(new) > max_offset + 1e-12:
+            break
+        offsets[name] = new
+        candidate = plan_enclose(kind, hand_q, contact, slave_offsets=offsets, **plan_kwargs)
+        if not candidate.converged:
+            break
+        plan, clear = candidate, checker.path_clearance(candidate.trajectory.positions[::stride])
+    note = "; ".join(f"{n} offset {1e3 * np.linalg.norm(d):.0f} mm" for n, d in offsets.items())
+    return plan, clear, note

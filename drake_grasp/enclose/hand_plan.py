@@ -120,6 +120,7 @@ class HandPlan:
             for the baselines, over their samples too (they do not keep the coupling).
         plan_time_s: wall time of the knot plan (:func:`plan_grasp`) alone (s).
         total_time_s: wall time including timing and slave sampling (s).
+        slave_offsets: the slave target offsets applied (slave order, m), or None.
     """
 
     status: KnotStatus
@@ -132,6 +133,7 @@ class HandPlan:
     constraint_error: float
     plan_time_s: float
     total_time_s: float
+    slave_offsets: tuple | None = None
 
     @property
     def converged(self) -> bool:
@@ -161,9 +163,18 @@ def coupling_targets(master, preshape: Preshape, qm) -> list[np.ndarray]:
     return out
 
 
+OFFSET_RAMP = 0.5  # fraction of the master's path over which a slave offset is blended in
+
+
+def offset_weight(s) -> np.ndarray:
+    """Blend of a slave offset at master path fraction ``s``: smoothstep over ``OFFSET_RAMP``."""
+    u = np.clip(np.asarray(s, float) / OFFSET_RAMP, 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
 def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str = "min_momentum",
                  samples: int = 100, arrival_order: float = 3.0, tol: float = 1e-6,
-                 max_iter: int = 200) -> HandPlan:
+                 max_iter: int = 200, slave_offsets: dict | None = None) -> HandPlan:
     """Plan the enclose motion of preshape ``kind`` from ``hand_q`` to the master contact.
 
     Args:
@@ -174,6 +185,12 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         profile: ``min_momentum`` (the knot path, ``(1 - t/T)^p``), ``linear`` or
             ``minimum_jerk`` (joint-space baselines to the same final configuration).
         samples: trajectory samples after ``t = 0``.
+        slave_offsets: ``{slave name: offset}`` (m, hand frame) added to that slave's
+            coupled fingertip target, blended in by :func:`offset_weight` of the master's
+            path fraction (zero at the start, full from ``OFFSET_RAMP`` on) — how
+            :func:`~.collision.plan_avoiding_collisions` steers a slave clear of another
+            finger. The coupling then holds up to the offset; ``constraint_error`` is
+            measured against the offset targets.
 
     Returns:
         A :class:`HandPlan`. A plan that does not converge holds the start configuration
@@ -195,28 +212,38 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
     master = allegro_finger(MASTER)
     preshape = make_preshape(kind, q0)
     fingers = (MASTER,) + SLAVES[kind]
+    offsets = _check_offsets(kind, slave_offsets)
     grasp = plan_grasp(master, contact, preshape, tol=tol, max_iter=max_iter)
     plan_time = time.perf_counter() - t_start
     if not grasp.converged:
         hold = JointTrajectory(np.array([0.0, duration]), np.array([q0, q0]))
         return HandPlan(grasp.status, grasp.message or grasp.master.message, kind, profile, fingers, grasp,
-                        hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start)
+                        hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start, offsets)
     qf = q0.copy()
     for name, knots in zip(fingers, grasp.knots):
         qf[FINGER_SLICES[name]] = knots[-1]
+    finals = [grasp.knots[i + 1][-1] for i in range(len(preshape.couplings))]
+    if offsets:  # the slaves' final configurations at their offset targets
+        targets = coupling_targets(master, preshape, grasp.knots[0][-1])
+        for i, (name, c) in enumerate(zip(fingers[1:], preshape.couplings)):
+            finals[i], _ = solve_ik(c.finger, finals[i], targets[i] + offsets[i], tol=1e-9, max_iter=60)
+            qf[FINGER_SLICES[name]] = finals[i]
     if profile == "min_momentum":
         stacked = np.hstack(grasp.knots)
         res = KnotResult(grasp.status, stacked, grasp.master.errors, grasp.master.momenta, grasp.master.tips)
         timed = min_momentum_trajectory(res, duration, finger=_Prefix(master), samples=samples,
                                         arrival_order=arrival_order)
         qm_path = timed.positions[:, :master.n]
+        weights = offset_weight(_path_fraction(master, qm_path)) if offsets else None
         slave_qs = [[c.q0] for c in preshape.couplings]
-        for qm in qm_path[1:]:
+        for k, qm in enumerate(qm_path[1:], start=1):
             for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm))):
+                if offsets:
+                    target = target + weights[k] * offsets[i]
                 q, _ = solve_ik(c.finger, slave_qs[i][-1], target, tol=1e-9)
                 slave_qs[i].append(q)
         for i in range(len(slave_qs)):
-            slave_qs[i][-1] = grasp.knots[i + 1][-1]
+            slave_qs[i][-1] = finals[i]
         positions = np.repeat(q0[None, :], len(timed.times), axis=0)
         positions[:, FINGER_SLICES[MASTER]] = qm_path
         for name, qs in zip(fingers[1:], slave_qs):
@@ -226,18 +253,46 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         traj = linear_joint_trajectory(q0, qf, duration, samples + 1)
     else:
         traj = minimum_jerk_trajectory(q0, qf, duration, samples + 1)
-    err = path_constraint_error(preshape, traj.positions)
+    err = path_constraint_error(preshape, traj.positions, offsets)
     return HandPlan(grasp.status, "", kind, profile, fingers, grasp, traj, err, plan_time,
-                    time.perf_counter() - t_start)
+                    time.perf_counter() - t_start, offsets)
 
 
-def path_constraint_error(preshape: Preshape, hand_qs) -> float:
-    """Largest slave coupling miss (m) over hand configurations ``hand_qs`` (K x 16)."""
+def _path_fraction(master, qm_path) -> np.ndarray:
+    tips = np.array([master.point(q) for q in qm_path])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tips, axis=0), axis=1))])
+    return s / s[-1] if s[-1] > 0 else np.ones_like(s)
+
+
+def _check_offsets(kind, slave_offsets) -> tuple[np.ndarray, ...] | None:
+    """Offsets in slave order (``SLAVES[kind]``), or None if there are none."""
+    if not slave_offsets:
+        return None
+    unknown = set(slave_offsets) - set(SLAVES[kind])
+    if unknown:
+        raise UnknownNameError(f"{kind} slave", sorted(unknown)[0], SLAVES[kind])
+    out = []
+    for name in SLAVES[kind]:
+        d = np.asarray(slave_offsets.get(name, np.zeros(3)), dtype=float)
+        if d.shape != (3,) or not np.isfinite(d).all():
+            raise InvalidInputError(f"slave offset of the {name} must be a finite 3-vector (m), got {d!r}")
+        out.append(d)
+    return tuple(out)
+
+
+def path_constraint_error(preshape: Preshape, hand_qs, offsets=None) -> float:
+    """Largest slave coupling miss (m) over hand configurations ``hand_qs`` (K x 16),
+    against the targets shifted by ``offsets`` (slave order, blended as in :func:`plan_enclose`)."""
     master = allegro_finger(MASTER)
     names = {id(allegro_finger(n)): n for n in FINGER_NAMES}
+    hand_qs = np.asarray(hand_qs, float)
+    weights = offset_weight(_path_fraction(master, hand_qs[:, FINGER_SLICES[MASTER]])) if offsets else None
     worst = 0.0
-    for q in np.asarray(hand_qs, float):
-        for c, target in zip(preshape.couplings, coupling_targets(master, preshape, q[FINGER_SLICES[MASTER]])):
+    for k, q in enumerate(hand_qs):
+        targets = coupling_targets(master, preshape, q[FINGER_SLICES[MASTER]])
+        for i, (c, target) in enumerate(zip(preshape.couplings, targets)):
+            if offsets:
+                target = target + weights[k] * offsets[i]
             tip = c.finger.point(q[FINGER_SLICES[names[id(c.finger)]]])
             worst = max(worst, float(np.linalg.norm(tip - target)))
     return worst

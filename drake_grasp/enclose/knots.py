@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_grasp.enclose.momentum import PLANAR, SPATIAL, MomentumModel
+from drake_grasp.enclose.small_linalg import solve_small
 from drake_grasp.errors import InvalidInputError, SingularJacobianError
 
 
@@ -114,8 +115,8 @@ def newton_step(J: np.ndarray, G: np.ndarray, cond_max: float) -> np.ndarray | N
     if s[0] == 0.0 or s[-1] <= s[0] / cond_max:
         return None
     if J.shape[0] == J.shape[1]:
-        return -np.linalg.solve(J, G)
-    return -J.T @ np.linalg.solve(J @ J.T, G)
+        return -solve_small(J, G)
+    return -J.T @ solve_small(J @ J.T, G)
 
 
 def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,

@@ -11,6 +11,7 @@ knot ``k - 1``.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,24 +19,32 @@ import numpy as np
 from drake_grasp.enclose.knots import KnotResult, KnotStatus, default_model, plan_knots
 from drake_grasp.enclose.momentum import MomentumModel
 from drake_grasp.enclose.preshape import Preshape, preshape_jacobian
+from drake_grasp.enclose.small_linalg import solve_small
 
 
 def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 30,
              damping: float = 1e-6) -> tuple[np.ndarray, float]:
     """Joints placing ``finger``'s tip at ``target`` (damped least squares, clipped to the
     joint limits), warm-started at ``q_start``. Returns ``(q, remaining error in m)``."""
+    if getattr(finger, "dim", 0) == 3 and hasattr(finger, "_jac_lists"):
+        return _solve_ik_chain(finger, q_start, target, tol, max_iter, damping)
     q = np.asarray(q_start, dtype=float).copy()
+    target = np.asarray(target, dtype=float)
+    lo, hi = finger.lower, finger.upper
     e = target - finger.point(q)
-    err = float(np.linalg.norm(e))
+    err = math.sqrt(float(e @ e))
+    lam2 = damping * damping
     for _ in range(max_iter):
         if err <= tol:
             break
         J = finger.point_jacobian(q)
-        dq = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(J.shape[0]), e)
+        A = J @ J.T
+        A[np.diag_indices(A.shape[0])] += lam2
+        dq = J.T @ solve_small(A, e)
         for _ in range(20):
-            qn = np.clip(q + dq, finger.lower, finger.upper)
+            qn = np.minimum(np.maximum(q + dq, lo), hi)
             en = target - finger.point(qn)
-            errn = float(np.linalg.norm(en))
+            errn = math.sqrt(float(en @ en))
             if errn < err:
                 break
             dq = 0.5 * dq
@@ -46,6 +55,59 @@ def solve_ik(finger, q_start, target, *, tol: float = 1e-9, max_iter: int = 30,
         if stalled:
             break
     return q, err
+
+
+def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
+    """:func:`solve_ik` for a spatial :class:`~.chain.SerialChain` in scalar arithmetic
+    (the same iteration step for step; a slave IK runs at every knot, so numpy's per-call
+    overhead on 3 x 4 matrices dominated the planner)."""
+    n = chain.n
+    q = [float(x) for x in q_start]
+    lo, hi = chain.lower.tolist(), chain.upper.tolist()
+    tx, ty, tz = (float(x) for x in target)
+    px, py, pz = chain._bundle(q)[2]
+    ex, ey, ez = tx - px, ty - py, tz - pz
+    err = math.sqrt(ex * ex + ey * ey + ez * ez)
+    lam2 = damping * damping
+    for _ in range(max_iter):
+        if err <= tol:
+            break
+        cols = chain._jac_lists(q, None)[2]
+        a00 = a01 = a02 = a11 = a12 = a22 = 0.0
+        for jx, jy, jz in cols:
+            a00 += jx * jx
+            a01 += jx * jy
+            a02 += jx * jz
+            a11 += jy * jy
+            a12 += jy * jz
+            a22 += jz * jz
+        a00 += lam2
+        a11 += lam2
+        a22 += lam2
+        c0, c1, c2 = a11 * a22 - a12 * a12, a12 * a02 - a01 * a22, a01 * a12 - a11 * a02
+        det = a00 * c0 + a01 * c1 + a02 * c2
+        if det == 0.0:
+            break
+        y0 = (c0 * ex + c1 * ey + c2 * ez) / det
+        y1 = (c1 * ex + (a00 * a22 - a02 * a02) * ey + (a02 * a01 - a00 * a12) * ez) / det
+        y2 = (c2 * ex + (a01 * a02 - a00 * a12) * ey + (a00 * a11 - a01 * a01) * ez) / det
+        dq = [jx * y0 + jy * y1 + jz * y2 for jx, jy, jz in cols]
+        for _ in range(20):
+            full = [q[k] + dq[k] for k in range(n)]
+            qn = [min(max(full[k], lo[k]), hi[k]) for k in range(n)]
+            px, py, pz = chain._bundle(qn)[2]
+            nx, ny, nz = tx - px, ty - py, tz - pz
+            errn = math.sqrt(nx * nx + ny * ny + nz * nz)
+            if errn < err:
+                break
+            dq = [0.5 * d for d in dq]
+        else:
+            break
+        stalled = errn > 0.9 * err and qn != full  # clipped and creeping
+        q, ex, ey, ez, err = qn, nx, ny, nz, errn
+        if stalled:
+            break
+    return np.array(q), err
 
 
 @dataclass(frozen=True)
@@ -85,17 +147,21 @@ def plan_grasp(master, contact, preshape: Preshape, model: MomentumModel | None 
     all_knots = [res.knots]
     worst = 0.0
     status, message = res.status, res.message
+    # knots outer, slaves inner: the master's forward kinematics at a knot is computed
+    # once (SerialChain caches the last configuration) for every coupling
+    x0s = [c.finger.point(c.q0) for c in preshape.couplings]
+    p0s = [master.point(preshape.q_master0, c.driver) for c in preshape.couplings]
+    slave_knots = [[c.q0] for c in preshape.couplings]
+    misses = [0.0] * len(preshape.couplings)
+    for qm in res.knots[1:]:
+        for i, c in enumerate(preshape.couplings):
+            target = x0s[i] + c.P @ (master.point(qm, c.driver) - p0s[i])
+            q, err = solve_ik(c.finger, slave_knots[i][-1], target, tol=0.1 * slave_tol)
+            misses[i] = max(misses[i], err)
+            slave_knots[i].append(q)
+    all_knots += [np.array(ks) for ks in slave_knots]
     for i, c in enumerate(preshape.couplings, start=1):
-        x0 = c.finger.point(c.q0)
-        p0 = master.point(preshape.q_master0, c.driver)
-        q = c.q0
-        ks = [q]
-        for qm in res.knots[1:]:
-            target = x0 + c.P @ (master.point(qm, c.driver) - p0)
-            q, err = solve_ik(c.finger, q, target, tol=0.1 * slave_tol)
-            worst = max(worst, err)
-            ks.append(q)
-        all_knots.append(np.array(ks))
+        worst = max(worst, misses[i - 1])
         if worst > slave_tol and status is KnotStatus.CONVERGED:
             status = KnotStatus.UNREACHABLE
             message = f"slave {i} ({c.finger.name}) cannot follow its coupling (miss {worst:.3g} m)"

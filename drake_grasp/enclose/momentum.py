@@ -98,7 +98,8 @@ class MomentumModel:
         m = self.mass
         if self.kind == PLANAR:
             return m * ((v @ v) * r - (r @ v) * v)
-        return m * (np.cross(r, v) + v)
+        (r0, r1, r2), (v0, v1, v2) = r.tolist(), v.tolist()  # np.cross is slow on 3-vectors
+        return m * np.array([r1 * v2 - r2 * v1 + v0, r2 * v0 - r0 * v2 + v1, r0 * v1 - r1 * v0 + v2])
 
     def partials(self, r: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(dG/dr, dG/dv)`` at fixed ``v`` and fixed ``r`` respectively (``d x d`` each)."""

@@ -38,11 +38,13 @@ the fingertip grasp in 3D). With the master alone (``s = (1, 0, ...)``, ``C = (I
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from drake_grasp.enclose.momentum import MomentumModel, skew
+from drake_grasp.enclose.small_linalg import inverse_small
 from drake_grasp.errors import InvalidInputError, SingularJacobianError
 
 
@@ -98,6 +100,28 @@ class Preshape:
     def fingers(self) -> int:
         return 1 + len(self.couplings)
 
+    # constant stacks for the Jacobian (computed once per preshape)
+    @functools.cached_property
+    def shear_weights_array(self) -> np.ndarray:
+        return np.asarray(self.shear_weights, dtype=float)
+
+    @functools.cached_property
+    def sigma_div_array(self) -> np.ndarray:
+        return np.asarray(self.sigma_div, dtype=float)
+
+    @functools.cached_property
+    def sigma_curl_v_array(self) -> np.ndarray:
+        return np.asarray(self.sigma_curl_v, dtype=float)
+
+    @functools.cached_property
+    def sigma_curl_r_array(self) -> np.ndarray:
+        return np.asarray(self.sigma_curl_r, dtype=float)
+
+    @functools.cached_property
+    def curl_weights_array(self) -> np.ndarray:
+        """``(2, M)``: the curl coefficients of ``r`` and of ``v``."""
+        return np.array([self.sigma_curl_r, self.sigma_curl_v], dtype=float)
+
 
 def divergence(A: np.ndarray) -> float:
     return float(np.trace(A))
@@ -131,18 +155,16 @@ def pinv_and_derivatives(J: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.n
     """
     JJt = J @ J.T
     d = JJt.shape[0]
-    scale = np.trace(JJt) / d
+    scale = (JJt[0, 0] + JJt[1, 1] + (JJt[2, 2] if d == 3 else 0.0)) / d
+    K, det = inverse_small(JJt) if np.isfinite(scale) else (None, 0.0)
     # det(J J^T) / (tr/d)^d is the product of squared singular values over their mean^d:
     # scale-invariant, and zero exactly when J loses rank
-    if not np.isfinite(scale) or scale <= 0 or np.linalg.det(JJt) <= 1e-20 * scale ** d:
+    if not np.isfinite(scale) or scale <= 0 or det <= 1e-20 * scale ** d:
         raise SingularJacobianError(
             f"finger Jacobian {np.round(J, 6).tolist()} is singular; the master fingertip gradient is undefined")
-    K = np.linalg.inv(JJt)
     Jp = J.T @ K
-    dJp = np.empty((D.shape[0],) + Jp.shape)
-    for l in range(D.shape[0]):
-        dJ = D[l]
-        dJp[l] = dJ.T @ K - Jp @ (dJ @ J.T + J @ dJ.T) @ K
+    S = D @ J.T  # [l] = dJ_l J^T
+    dJp = D.transpose(0, 2, 1) @ K - Jp @ (S + S.transpose(0, 2, 1)) @ K
     return Jp, dJp
 
 
@@ -161,17 +183,17 @@ def field_derivatives(master, q, contact, model: MomentumModel, preshape: Presha
     D = master.point_jacobian_derivative(q)
     Jp, dJp = pinv_and_derivatives(J, D)
     V = model.V
+    VJ = V @ J
     v = V @ (master.point(q) - contact)
     w = Jp @ v
-    dw = np.stack([dJp[l] @ v + Jp @ (V @ J[:, l]) for l in range(master.n)], axis=1)
-    out = [(J, V @ J)]
+    dw = (dJp @ v).T + Jp @ VJ  # [:, l] = dJ^+/dq_l v + J^+ V J e_l
+    out = [(J, VJ)]
     for c in preshape.couplings:
         if c.driver is None:
             Jd, Dd = J, D
         else:
             Jd, Dd = master.point_jacobian(q, c.driver), master.point_jacobian_derivative(q, c.driver)
-        dv = np.stack([c.P @ (Dd[l] @ w + Jd @ dw[:, l]) for l in range(master.n)], axis=1)
-        out.append((c.P @ Jd, dv))
+        out.append((c.P @ Jd, c.P @ ((Dd @ w).T + Jd @ dw)))
     return J, Jp, out
 
 
@@ -197,7 +219,9 @@ def slave_fields(master, q, contact, model: MomentumModel, preshape: Preshape):
 def field_gradients(master, q, contact, model: MomentumModel, preshape: Preshape) -> FieldGradients:
     """Gradients ``A^r_i, A^v_i`` of every finger's fields w.r.t. the master fingertip."""
     _, Jp, ders = field_derivatives(master, q, contact, model, preshape)
-    return FieldGradients(tuple(dr @ Jp for dr, _ in ders), tuple(dv @ Jp for _, dv in ders))
+    A_r = np.array([dr for dr, _ in ders]) @ Jp
+    A_v = np.array([dv for _, dv in ders]) @ Jp
+    return FieldGradients(tuple(A_r), tuple(A_v))
 
 
 @dataclass(frozen=True)
@@ -228,15 +252,23 @@ def hand_flux_curl(grads: FieldGradients, preshape: Preshape) -> HandFluxCurl:
 
 
 def preshape_gradients(grads: FieldGradients, preshape: Preshape) -> tuple[np.ndarray, np.ndarray]:
-    """``(R^H, L^H)``: the master's gradients with the hand's flux and curl substituted."""
-    d = grads.A_r[0].shape[0]
-    h = hand_flux_curl(grads, preshape)
-    C = np.asarray(preshape.shear_weights)
-    shear_v = np.einsum("mij,mjk->ik", C, np.asarray(grads.A_v))
-    shear_r = np.einsum("mij,mjk->ik", C, np.asarray(grads.A_r))
-    L = h.div_v / d * np.eye(d) + spin(h.curl_v, d) + sym0(shear_v)
-    R = np.trace(grads.A_r[0]) / d * np.eye(d) + spin(h.curl_r, d) + sym0(shear_r)
-    return R, L
+    """``(R^H, L^H)``: the master's gradients with the hand's flux and curl substituted.
+
+    Both are ``(div/d) I + W(sum_i s_i curl A_i) + sym0(sum_i C_i A_i)``; ``W(curl A)`` is
+    the antisymmetric part of ``A``, so the curl term is that of ``sum_i s_i A_i``.
+    """
+    A = np.array([grads.A_r, grads.A_v])  # (2, M, d, d): r then v
+    d = A.shape[-1]
+    shear = np.einsum("mij,smjk->sik", preshape.shear_weights_array, A)
+    anti = np.einsum("sm,smij->sij", preshape.curl_weights_array, A)
+    out = 0.5 * (shear + shear.transpose(0, 2, 1) + anti - anti.transpose(0, 2, 1))
+    tr = np.trace(A, axis1=2, axis2=3)  # (2, M)
+    div = (tr[0, 0], float(preshape.sigma_div_array @ tr[1]))  # the master's div r, the hand's div v
+    shear_tr = np.trace(shear, axis1=1, axis2=2)
+    for k in range(d):
+        out[0, k, k] += (div[0] - shear_tr[0]) / d
+        out[1, k, k] += (div[1] - shear_tr[1]) / d
+    return out[0], out[1]
 
 
 def assemble_preshape_jacobian(master, q, contact, model, preshape, grads: FieldGradients) -> np.ndarray:

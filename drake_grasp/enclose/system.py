@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_grasp.enclose.collision import FingerCollisionChecker
+from drake_grasp.enclose.collision import FingerCollisionChecker, plan_avoiding_collisions
 from drake_grasp.enclose.hand_plan import PRESHAPE_TYPES, PROFILES, HandPlan, plan_enclose, preshape_name
 from drake_grasp.enclose.knots import KnotStatus
 from drake_grasp.errors import InvalidInputError, UnknownNameError
@@ -62,7 +62,9 @@ class EncloseKnotPlanner(LeafSystem):
     moved by more than ``replan_tol``. A plan that does not converge, or whose path
     brings two fingers closer than ``collision_margin`` (Drake signed distance, checked
     when ``check_collisions``), is rejected: the hand holds its configuration at that
-    moment and ``plan_status`` says why.
+    moment and ``plan_status`` says why. Before rejecting, a slave that comes too close to
+    another finger is steered away (:func:`~.collision.plan_avoiding_collisions`, up to
+    12 mm); ``plan_status.message`` then says which slave was offset and by how much.
 
     Args:
         duration: ``T`` of each plan (s).
@@ -134,22 +136,27 @@ class EncloseKnotPlanner(LeafSystem):
         """One plan from ``hand_q`` at time ``t0``: ``(kind, contact, status, trajectory)``."""
         from pydrake.trajectories import PiecewisePolynomial
 
-        plan = plan_enclose(kind, hand_q, contact, duration=self._duration, profile=self._profile,
-                            samples=self._samples)
+        note = ""
+        if self._checker is None:
+            plan = plan_enclose(kind, hand_q, contact, duration=self._duration, profile=self._profile,
+                                samples=self._samples)
+            clearance = float("inf")
+        else:
+            stride = max(1, self._samples // 25)
+            plan, c, note = plan_avoiding_collisions(kind, hand_q, contact, self._checker, margin=self._margin,
+                                                     stride=stride, duration=self._duration,
+                                                     profile=self._profile, samples=self._samples)
+            clearance = c.distance
         if not plan.converged:
             return self._hold(hand_q, t0, kind, contact,
                               EnclosePlanStatus(plan, plan.status.value, plan.message, t0))
-        clearance = float("inf")
-        if self._checker is not None:
-            stride = max(1, self._samples // 25)
-            c = self._checker.path_clearance(plan.trajectory.positions[::stride])
-            clearance = c.distance
-            if c.collides(self._margin):
-                msg = (f"fingers {c.pair[0]} and {c.pair[1]} come {1e3 * c.distance:.1f} mm close "
-                       f"(margin {1e3 * self._margin:.1f} mm) at {100 * c.index * stride / self._samples:.0f}% of the path")
-                return self._hold(hand_q, t0, kind, contact, EnclosePlanStatus(plan, COLLISION, msg, t0, clearance))
+        if self._checker is not None and c.collides(self._margin):
+            msg = (f"fingers {c.pair[0]} and {c.pair[1]} come {1e3 * c.distance:.1f} mm close "
+                   f"(margin {1e3 * self._margin:.1f} mm) at {100 * c.index * stride / self._samples:.0f}% of the path"
+                   + (f" after avoidance ({note})" if note else ""))
+            return self._hold(hand_q, t0, kind, contact, EnclosePlanStatus(plan, COLLISION, msg, t0, clearance))
         traj = PiecewisePolynomial.FirstOrderHold(t0 + plan.trajectory.times, plan.trajectory.positions.T)
-        return kind, contact, EnclosePlanStatus(plan, plan.status.value, "", t0, clearance), traj
+        return kind, contact, EnclosePlanStatus(plan, plan.status.value, note, t0, clearance), traj
 
     def _calc_trajectory(self, context, output):
         output.set_value(context.get_abstract_state(0).get_value()[3])

@@ -95,3 +95,42 @@ def test_pinv_derivative_fd():
     _, dJp = pinv_and_derivatives(chain.point_jacobian(q), chain.point_jacobian_derivative(q))
     fd = central_fd(lambda x: np.linalg.pinv(chain.point_jacobian(x)), q)
     assert np.abs(np.moveaxis(dJp, 0, -1) - fd).max() < 1e-6
+
+
+def test_closed_form_small_linear_algebra_matches_numpy():
+    from drake_grasp.enclose.small_linalg import inverse_small, solve_small
+
+    rng = np.random.default_rng(0)
+    for d in (2, 3):
+        for _ in range(50):
+            A, b = rng.normal(size=(d, d)), rng.normal(size=d)
+            inv, det = inverse_small(A)
+            np.testing.assert_allclose(inv, np.linalg.inv(A), rtol=1e-9, atol=1e-9)
+            assert det == pytest.approx(np.linalg.det(A), rel=1e-9, abs=1e-12)
+            np.testing.assert_allclose(solve_small(A, b), np.linalg.solve(A, b), rtol=1e-9, atol=1e-9)
+    with pytest.raises(np.linalg.LinAlgError):
+        solve_small(np.zeros((3, 3)), np.ones(3))
+
+
+def test_scalar_chain_ik_takes_the_same_steps_as_the_numpy_one():
+    from drake_grasp.enclose.master_slave import _solve_ik_chain, solve_ik
+
+    class NumpyOnly:  # hides the SerialChain so solve_ik takes its generic numpy path
+        def __init__(self, f):
+            self.f, self.lower, self.upper = f, f.lower, f.upper
+
+        def point(self, q):
+            return self.f.point(q)
+
+        def point_jacobian(self, q):
+            return self.f.point_jacobian(q)
+
+    rng = np.random.default_rng(1)
+    for name in ("index", "thumb"):
+        f = allegro_finger(name)
+        for _ in range(30):
+            q0, target = rng.uniform(f.lower, f.upper), f.point(rng.uniform(f.lower, f.upper))
+            a, ea = _solve_ik_chain(f, q0, target, 1e-9, 30, 1e-6)
+            b, eb = solve_ik(NumpyOnly(f), q0, target, tol=1e-9)
+            np.testing.assert_allclose(a, b, atol=1e-10)
+            assert ea == pytest.approx(eb, abs=1e-12)

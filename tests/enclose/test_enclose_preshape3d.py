@@ -110,3 +110,20 @@ def test_limit_grasps_from_hand_motions():
     palmar = hand_motion(fingers, qs, [translate] * 3, normal=vt)
     assert palmar.curl == pytest.approx(0.0, abs=1e-12)
     assert palmar.classify() is LimitGrasp.PALMAR
+
+
+@pytest.mark.parametrize("name", ["fingertip", "cylindrical", "hook"])
+def test_preshape_gradients_are_the_flux_curl_shear_decomposition(name):
+    """The batched ``(R^H, L^H)`` equal the definition term by term (docs/enclose.md §4)."""
+    from drake_grasp.enclose.preshape import field_gradients, hand_flux_curl, preshape_gradients, spin, sym0
+
+    ps, _ = preshapes()[name]
+    q = QF0 + np.array([0.05, 0.1, -0.05, 0.1])
+    g = field_gradients(INDEX, q, CONTACT, MODELS[1], ps)
+    h = hand_flux_curl(g, ps)
+    C = ps.shear_weights
+    L_ref = h.div_v / 3 * np.eye(3) + spin(h.curl_v, 3) + sym0(sum(c @ a for c, a in zip(C, g.A_v)))
+    R_ref = np.trace(g.A_r[0]) / 3 * np.eye(3) + spin(h.curl_r, 3) + sym0(sum(c @ a for c, a in zip(C, g.A_r)))
+    R, L = preshape_gradients(g, ps)
+    np.testing.assert_allclose(R, R_ref, atol=1e-12 * np.abs(R_ref).max())
+    np.testing.assert_allclose(L, L_ref, atol=1e-12 * np.abs(L_ref).max())

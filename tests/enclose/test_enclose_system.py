@@ -136,3 +136,32 @@ def test_every_preshape_plans_or_says_why(kind):
     plan = plan_enclose(kind, Q0, CONTACT, samples=10)
     assert plan.converged or plan.message
     assert np.isfinite(plan.trajectory.positions).all()
+
+
+# a cylindrical plan whose middle finger runs into the index near the end of the path
+Q_CROSSING = np.array([-0.186, 0.792, 0.69, 0.249, 0.254, 0.355, 0.348, 0.509] + [0.0, 0.6, 0.5, 0.4]
+                      + [0.42, 1.07, 0.71, 1.56])
+CONTACT_CROSSING = np.array([0.09384, 0.02977, 0.08249])
+
+
+def test_avoidance_steers_the_slave_clear_instead_of_rejecting(checker):
+    from drake_grasp.enclose.collision import plan_avoiding_collisions
+
+    raw = plan_enclose("cylindrical", Q_CROSSING, CONTACT_CROSSING, samples=40)
+    assert raw.converged and checker.path_clearance(raw.trajectory.positions[::2]).collides()
+    plan, clear, note = plan_avoiding_collisions("cylindrical", Q_CROSSING, CONTACT_CROSSING, checker,
+                                                 samples=40, stride=2)
+    assert plan.converged and not clear.collides(), clear
+    assert not checker.path_clearance(plan.trajectory.positions).collides()  # every sample, not the stride
+    assert "middle" in note and 0 < np.linalg.norm(plan.slave_offsets[0]) <= 0.012 + 1e-12
+    # the master's path, and so its contact and arrival, are untouched; the start is the measured one
+    np.testing.assert_allclose(plan.trajectory.positions[:, :4], raw.trajectory.positions[:, :4], atol=1e-12)
+    np.testing.assert_allclose(plan.trajectory.positions[0], Q_CROSSING, atol=1e-12)
+    assert plan.constraint_error < 1e-6  # the coupling holds up to the blended offset
+
+
+def test_planner_reports_the_avoidance_in_its_status():
+    s = _planner(samples=40)
+    _, ctx = _initialized(s, "cylindrical", CONTACT_CROSSING, Q_CROSSING)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.ok and "middle offset" in status.message and status.clearance > 0
