@@ -1,0 +1,64 @@
+"""One run of the weight experiment with a Meshcat replay, the Fig. 18-style time plot and
+the adaptation diagram's Graphviz picture.
+
+    python diagrams/adaptation_weight.py --scenario drake_grasp/station/scenarios/default.yaml \
+        --condition gait --out out/adaptation
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def main(argv=None) -> int:
+    from drake_grasp.adaptation.episode import run_episode
+    from drake_grasp.adaptation.experiments import plot_time_series
+    from drake_grasp.adaptation.gaiting import gaiting_planner_for
+    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
+    from drake_grasp.station import load_scenario, make_station
+    from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, help="station scenario YAML (default: the built-in default)")
+    parser.add_argument("--condition", choices=ADAPTATION_MODES, default="gait")
+    parser.add_argument("--rate", type=float, default=0.02, help="filling rate (kg/s)")
+    parser.add_argument("--duration", type=float, default=10.0, help="hold time (s)")
+    parser.add_argument("--model", type=Path, help="stability model .npz (default: the shipped one)")
+    parser.add_argument("--out", type=Path, default=Path("out/adaptation"))
+    parser.add_argument("--no-replay", action="store_true")
+    args = parser.parse_args(argv)
+
+    scenario = load_scenario(args.scenario)
+    model = StabilityModel.load(args.model)
+    meshcat = None if args.no_replay else start_meshcat()
+    station = make_station(scenario=scenario, meshcat=meshcat)
+    m0 = station.grasp_object.mass
+    tag = f"{scenario.object.name}_{args.condition}"
+
+    def start(root, ad):
+        save_diagram(ad.diagram, args.out / "adaptation_diagram.dot")
+        if station.visualizer is not None:
+            station.visualizer.StartRecording(False)
+
+    rec = run_episode(scenario, duration=args.duration, model=model, adaptation=args.condition, station=station,
+                      mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=2.0, on_start=start,
+                      planner_factory=gaiting_planner_for if args.condition == "gait" else None)
+    plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
+                            model.threshold)
+    result = {"object": scenario.object.name, "condition": args.condition, "dropped": rec.dropped,
+              "weight_held_kg": float(rec.mass[-1]), "switches": rec.switch_log, "time_plot": str(plot),
+              "finite": rec.finite, "max_stiffness_N_per_m": np.max(rec.stiffness, axis=0).tolist()}
+    if meshcat is not None:
+        result["replay"] = str(save_replay(meshcat, station.visualizer, args.out / f"weight_{tag}.html"))
+    (args.out / f"weight_{tag}.json").write_text(json.dumps(result, indent=2))
+    print(json.dumps({k: v for k, v in result.items() if k != "switches"}, indent=2))
+    return 0 if rec.finite else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

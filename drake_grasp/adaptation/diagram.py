@@ -1,0 +1,111 @@
+"""Wires the adaptation systems around the station (HFTS Fig. 1's post-grasp loop).
+
+station ─contact_results, body_poses→ TactileSensor ─tactile→ GmmStabilityEstimator
+   │                                                     │ stability, K*, L*
+   └─hand_state_measured→ VirtualFrameImpedanceController ←─ Supervisor ←┘
+                               │ hand_torque_ff          │ hand_state_desired, gait_request
+                               ↓                         ↓
+                            station               GaitingPlanner ─gait_plan→ Supervisor
+
+The arm follows a trajectory (a TrajectorySource); everything on the hand is closed
+loop. Without a stability model the estimator is replaced by a constant "stable"
+decision (data collection, or the ``none`` condition); without a planner by a constant
+"no plan".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from drake_grasp.adaptation.impedance import ImpedanceParams, VirtualFrameImpedanceController
+from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityModel
+from drake_grasp.adaptation.supervisor import Supervisor, SupervisorConfig
+from drake_grasp.adaptation.tactile import TactileNoise, TactileSensor
+
+__all__ = ["AdaptationDiagram", "build_adaptation_diagram"]
+
+
+@dataclasses.dataclass
+class AdaptationDiagram:
+    diagram: object
+    station: object
+    tactile: object
+    impedance: object
+    supervisor: object
+    estimator: object | None
+    planner: object | None
+
+    def context_of(self, system, root_context):
+        return system.GetMyContextFromRoot(root_context)
+
+
+def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel | None = None,
+                             config: SupervisorConfig | None = None, tactile_noise: TactileNoise | None = None,
+                             impedance: ImpedanceParams | None = None, planner=None) -> AdaptationDiagram:
+    """The station with tactile sensing, impedance control, supervisor, estimator, planner.
+
+    Args:
+        station: a :class:`~drake_grasp.station.Station`.
+        arm_trajectory: iiwa joint trajectory (7, rad), e.g. from
+            :func:`~drake_grasp.adaptation.grasp.plan_fingertip_grasp`.
+        model: the stability model Θ; None → always "stable".
+        config: supervisor constants (close timing, K0, adaptation mode).
+        tactile_noise: sensor faults.
+        impedance: impedance constants.
+        planner: a :class:`~drake_grasp.adaptation.gaiting.GaitingPlanner` system or None.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+
+    b = DiagramBuilder()
+    st = b.AddNamedSystem("station", station.diagram)
+    arm = b.AddNamedSystem("arm_trajectory", TrajectorySource(arm_trajectory, output_derivative_order=1))
+    b.Connect(arm.get_output_port(), st.GetInputPort("iiwa_state_desired"))
+    tactile = b.AddNamedSystem("tactile", TactileSensor(station.plant, station.robot.allegro, noise=tactile_noise))
+    b.Connect(st.GetOutputPort("contact_results"), tactile.GetInputPort("contact_results"))
+    b.Connect(st.GetOutputPort("body_poses"), tactile.GetInputPort("body_poses"))
+    imp = b.AddNamedSystem("impedance", VirtualFrameImpedanceController(
+        model_set=station.scenario.models, params=impedance))
+    sup = b.AddNamedSystem("supervisor", Supervisor(config))
+    b.Connect(st.GetOutputPort("hand_state_measured"), imp.GetInputPort("hand_state"))
+    b.Connect(imp.GetOutputPort("hand_torque_ff"), st.GetInputPort("hand_torque_ff"))
+    b.Connect(sup.GetOutputPort("hand_state_desired"), st.GetInputPort("hand_state_desired"))
+    for name in ("stiffness", "rest_length", "gait_target"):
+        b.Connect(sup.GetOutputPort(name), imp.GetInputPort(name))
+    b.Connect(sup.GetOutputPort("impedance_enabled"), imp.GetInputPort("enabled"))
+    b.Connect(st.GetOutputPort("hand_state_measured"), sup.GetInputPort("hand_state"))
+    b.Connect(tactile.GetOutputPort("tactile"), sup.GetInputPort("tactile"))
+    b.Connect(tactile.GetOutputPort("tactile_valid"), sup.GetInputPort("tactile_valid"))
+    b.Connect(imp.GetOutputPort("rest_length_measured"), sup.GetInputPort("rest_length_measured"))
+    b.Connect(imp.GetOutputPort("fingertip_positions"), sup.GetInputPort("fingertip_positions"))
+
+    estimator = None
+    if model is not None:
+        estimator = b.AddNamedSystem("stability", GmmStabilityEstimator(model))
+        b.Connect(sup.GetOutputPort("stiffness"), estimator.GetInputPort("stiffness"))
+        b.Connect(imp.GetOutputPort("rest_length_measured"), estimator.GetInputPort("rest_length"))
+        b.Connect(tactile.GetOutputPort("tactile"), estimator.GetInputPort("tactile"))
+        b.Connect(tactile.GetOutputPort("tactile_valid"), estimator.GetInputPort("tactile_valid"))
+        for name in ("stability", "stiffness_adapted", "rest_length_target"):
+            b.Connect(estimator.GetOutputPort(name), sup.GetInputPort(name))
+    else:
+        stable = b.AddNamedSystem("always_stable", ConstantVectorSource(np.array([0.0, 0.0, 0.0, 0.0])))
+        b.Connect(stable.get_output_port(), sup.GetInputPort("stability"))
+        zeros = b.AddNamedSystem("no_estimate", ConstantVectorSource(np.zeros(3)))
+        b.Connect(zeros.get_output_port(), sup.GetInputPort("stiffness_adapted"))
+        b.Connect(zeros.get_output_port(), sup.GetInputPort("rest_length_target"))
+    if planner is not None:
+        pl = b.AddNamedSystem("gaiting", planner)
+        b.Connect(sup.GetOutputPort("gait_request"), pl.GetInputPort("gait_request"))
+        b.Connect(imp.GetOutputPort("fingertip_positions"), pl.GetInputPort("fingertip_positions"))
+        b.Connect(st.GetOutputPort("body_poses"), pl.GetInputPort("body_poses"))
+        b.Connect(pl.GetOutputPort("gait_plan"), sup.GetInputPort("gait_plan"))
+    else:
+        none = b.AddNamedSystem("no_plan", ConstantVectorSource(np.r_[0.0, -1.0, np.zeros(6)]))
+        b.Connect(none.get_output_port(), sup.GetInputPort("gait_plan"))
+    diagram = b.Build()
+    diagram.set_name("adaptation")
+    return AdaptationDiagram(diagram=diagram, station=station, tactile=tactile, impedance=imp, supervisor=sup,
+                             estimator=estimator, planner=planner)

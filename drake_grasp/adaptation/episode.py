@@ -1,0 +1,196 @@
+"""One simulated grasp with adaptation: build, run, record, judge.
+
+:func:`run_episode` grasps the scenario's object with the scripted fingertip grasp
+(:mod:`~drake_grasp.adaptation.grasp`), lifts it, and holds it while an optional mass
+schedule (the paper fills objects with pepper beans) and an optional external push act
+on it. It samples the grasp state g = (K, L, S), the estimator's output and the
+supervisor's phase every ``record_period`` s.
+
+**Slip/drop.** The object is *lost* at the first sample where its centre of mass, in the
+hand frame, has moved more than ``slip_distance`` (default 20 mm) from where it was when
+the hold began, or where fewer than two fingertips touch it for ``contact_loss_time``
+(0.2 s). That time is the episode's ``drop_time``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from drake_grasp.adaptation.diagram import build_adaptation_diagram
+from drake_grasp.adaptation.grasp import HAND_PRESHAPE, GraspTiming, plan_fingertip_grasp
+from drake_grasp.adaptation.impedance import ImpedanceParams
+from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.supervisor import SupervisorConfig
+from drake_grasp.adaptation.tactile import TactileNoise
+from drake_grasp.errors import InvalidInputError
+
+__all__ = ["EpisodeRecord", "run_episode"]
+
+
+@dataclasses.dataclass
+class EpisodeRecord:
+    """Samples (rows) of one episode; SI units. ``drop_time`` is NaN if never lost."""
+
+    t: np.ndarray
+    stiffness: np.ndarray  # (n, 3) N/m
+    rest_length: np.ndarray  # (n, 3) m, measured
+    tactile: np.ndarray  # (n, 57) N
+    tactile_valid: np.ndarray  # (n, 3)
+    phase: np.ndarray  # (n,)
+    stability: np.ndarray  # (n, 4): log-likelihood, m_d, nearest, decision
+    mass: np.ndarray  # (n,) kg
+    displacement: np.ndarray  # (n,) m, object in hand since the hold began
+    contacts: np.ndarray  # (n,) fingertips touching
+    hold_start: float
+    drop_time: float
+    stop_time: float  # when "unstable for more than unstable_stop s" ended the run, else NaN
+    switch_log: list
+    wall_time_s: float
+    finite: bool
+
+    @property
+    def dropped(self) -> bool:
+        return bool(np.isfinite(self.drop_time))
+
+
+def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityModel | None = None,
+                adaptation: str = "none", mass_schedule: Callable[[float], float] | None = None,
+                push: tuple[float, float, np.ndarray] | None = None, tactile_noise: TactileNoise | None = None,
+                planner_factory: Callable | None = None, approach: float = 0.0, record_period: float = 0.05,
+                slip_distance: float = 0.02, contact_loss_time: float = 0.2, stop_after_drop: float = 0.0,
+                station=None, kinematics=None, impedance: ImpedanceParams | None = None,
+                unstable_stop: float | None = None, on_start: Callable | None = None,
+                on_sample: Callable | None = None) -> EpisodeRecord:
+    """Runs one grasp for ``duration`` s of hold (after close and lift) and records it.
+
+    Args:
+        scenario: the station scenario (object, friction...).
+        duration: hold time after the lift, s.
+        stiffness: K0 (3, N/m); default the supervisor's.
+        model: the stability model, or None (no estimator).
+        adaptation: ``none``, ``force`` or ``gait`` (see the supervisor).
+        mass_schedule: t (s since the hold began; negative during the lift) → object mass
+            (kg), applied every sample from the start of the lift.
+        push: (start s after hold, duration s, force (3, N, world)) on the object's COM.
+        planner_factory: station → GaitingPlanner system (gait mode).
+        approach: arm approach time (s); 0 starts at the grasp pose.
+        stop_after_drop: stop this many s after the object is lost (default at once).
+        station: a station built for ``scenario`` and not yet used in a diagram (e.g. with
+            Meshcat); default a new one. kinematics: a RobotKinematics to reuse.
+        unstable_stop: end the run once the estimator has predicted "unstable" (adapt or
+            gait) without a break for this many s of hold (the paper's 2 s criterion).
+        on_start: called as on_start(root_context, adaptation_diagram) before simulating.
+        on_sample: called as on_sample(t, root_context, adaptation_diagram) after every sample.
+    """
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+    from pydrake.systems.analysis import Simulator
+
+    from drake_grasp.station import make_station
+    from drake_grasp.station.kinematics import RobotKinematics
+
+    station = station or make_station(scenario=scenario)
+    kin = kinematics or RobotKinematics(scenario.models)
+    timing = GraspTiming(approach=approach, hold=duration)
+    arm = plan_fingertip_grasp(scenario, station.grasp_object, kin, timing)
+    cfg = SupervisorConfig(close_start=timing.close_start, close_duration=timing.close, adaptation=adaptation)
+    if stiffness is not None:
+        cfg.stiffness = tuple(float(k) for k in stiffness)
+    planner = planner_factory(station) if planner_factory is not None else None
+    if model is None and unstable_stop is not None:
+        raise InvalidInputError("unstable_stop needs a stability model")
+    ad = build_adaptation_diagram(station, arm, model=model, config=cfg, tactile_noise=tactile_noise,
+                                  impedance=impedance, planner=planner)
+    root = ad.diagram.CreateDefaultContext()
+    station.set_initial_state(root, iiwa_q=arm.value(0).ravel(), hand_q=HAND_PRESHAPE)
+    plant, pc = station.plant, station.plant_context(root)
+    base_mass = station.object_mass(root)
+    hand = plant.GetBodyByName("hand_root", station.robot.allegro)
+    st_ctx = station.diagram.GetMyContextFromRoot(root)
+    push_port = station.diagram.GetInputPort("applied_spatial_force")
+    sys_ctx = {name: s.GetMyContextFromRoot(root) for name, s in
+               (("tactile", ad.tactile), ("impedance", ad.impedance), ("supervisor", ad.supervisor))}
+    est_ctx = ad.estimator.GetMyContextFromRoot(root) if ad.estimator is not None else None
+
+    com = np.asarray(station.grasp_object.com, float)
+
+    def object_in_hand():  # the COM, not the body origin: a small tilt swings the bottom face far
+        return (hand.EvalPoseInWorld(pc).inverse() @ station.object_body.EvalPoseInWorld(pc)).multiply(com)
+
+    simulator = Simulator(ad.diagram, root)
+    if on_start is not None:
+        on_start(root, ad)
+    simulator.Initialize()
+    rows: dict[str, list] = {k: [] for k in ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")}
+    p_hold, drop_time, lost_since, finite = None, np.nan, None, True
+    unstable_since, stop_time = None, np.nan
+    wall = time.perf_counter()
+    end = timing.total
+    t = 0.0
+    while t < end - 1e-9:
+        t = min(t + record_period, end)
+        hold_t = t - timing.hold_start
+        if mass_schedule is not None and t >= timing.lift_start:
+            station.set_object_mass(root, max(float(mass_schedule(hold_t)), 1e-3))
+        if push is not None:
+            start, length, force = push
+            on = 0 <= hold_t - start < length
+            f = ExternallyAppliedSpatialForce()
+            f.body_index = station.object_body.index()
+            f.p_BoBq_B = station.object_body.default_com()
+            f.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(force, float) if on else np.zeros(3))
+            push_port.FixValue(st_ctx, [f])
+        try:
+            simulator.AdvanceTo(t)
+        except RuntimeError:  # a solver failure: record it as a crash, not an exception
+            finite = False
+            break
+        sup = ad.supervisor
+        tactile = ad.tactile.GetOutputPort("tactile").Eval(sys_ctx["tactile"])
+        forces = ad.tactile.GetOutputPort("fingertip_forces").Eval(sys_ctx["tactile"])
+        p_rel = object_in_hand()
+        if not np.all(np.isfinite(p_rel)):
+            finite = False
+            break
+        if hold_t >= 0 and p_hold is None:
+            p_hold = p_rel
+        disp = float(np.linalg.norm(p_rel - p_hold)) if p_hold is not None else 0.0
+        n_contacts = int(np.sum(forces > 0.05))
+        rows["t"].append(t)
+        rows["K"].append(sup.GetOutputPort("stiffness").Eval(sys_ctx["supervisor"]).copy())
+        rows["L"].append(ad.impedance.GetOutputPort("rest_length_measured").Eval(sys_ctx["impedance"]).copy())
+        rows["S"].append(tactile.copy())
+        rows["valid"].append(ad.tactile.GetOutputPort("tactile_valid").Eval(sys_ctx["tactile"]).copy())
+        rows["phase"].append(sup.GetOutputPort("phase").Eval(sys_ctx["supervisor"])[0])
+        rows["stab"].append(ad.estimator.GetOutputPort("stability").Eval(est_ctx).copy() if est_ctx is not None
+                            else np.array([0.0, 0.0, -1.0, 0.0]))
+        rows["mass"].append(station.object_mass(root))
+        rows["disp"].append(disp)
+        rows["n"].append(n_contacts)
+        if on_sample is not None:
+            on_sample(t, root, ad)
+        if hold_t >= 0 and np.isnan(drop_time):
+            lost_since = (lost_since if lost_since is not None else t) if n_contacts < 2 else None
+            if disp > slip_distance or (lost_since is not None and t - lost_since >= contact_loss_time):
+                drop_time = t
+                end = min(end, t + stop_after_drop)
+        if unstable_stop is not None and hold_t >= 0 and np.isnan(stop_time):
+            unstable = rows["stab"][-1][3] in (ADAPT, GAIT)
+            unstable_since = (unstable_since if unstable_since is not None else t) if unstable else None
+            if unstable_since is not None and t - unstable_since > unstable_stop:
+                stop_time = t
+                end = min(end, t)
+    log = list(ad.supervisor.GetOutputPort("switch_log").Eval(sys_ctx["supervisor"]))
+    station.set_object_mass(root, base_mass)
+    arr = {k: np.array(v) for k, v in rows.items()}
+    return EpisodeRecord(t=arr["t"], stiffness=arr["K"].reshape(-1, 3), rest_length=arr["L"].reshape(-1, 3),
+                         tactile=arr["S"].reshape(-1, 57), tactile_valid=arr["valid"].reshape(-1, 3),
+                         phase=arr["phase"], stability=arr["stab"].reshape(-1, 4), mass=arr["mass"],
+                         displacement=arr["disp"], contacts=arr["n"], hold_start=timing.hold_start,
+                         drop_time=float(drop_time), stop_time=float(stop_time), switch_log=log,
+                         wall_time_s=time.perf_counter() - wall,
+                         finite=finite)

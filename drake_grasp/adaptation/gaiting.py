@@ -1,0 +1,313 @@
+"""Finger gaiting by breadth-first search in the HFTS (HFTS §V, Eqs. 19–20, Alg. 2).
+
+For the fingertip f_o to relocate (index or middle; never the thumb, which alone opposes
+the other two) the search starts from the current contacts λ_g and returns a new
+location p̂ minimising the penalty-weighted objective of Eq. 19,
+
+    θ*(λ) / w_λ = (‖L(λ) − L*‖ + β R(λ)) / w_λ,
+
+with L(λ) the rest lengths (:func:`~drake_grasp.adaptation.virtual_frame.rest_lengths`)
+of the fingertip centres of λ, L* the target from the stability model, R the
+reachability residual of f_o's fingertip and w_λ the node penalty (Eq. 7).
+
+**Current contacts.** Each fingertip centre is matched to the level-0 unit u whose
+fingertip centre p_u + r n_u is nearest (r = 12 mm).
+
+**Pruning (Eq. 20).** Only f_o's component may differ from λ_g. The other two stay at
+their level-0 units; the search state is therefore f_o's component alone, moving along
+the hierarchy's sibling (E^S) and parent/child (E^P) edges — the part of Λ_Φ's
+neighbourhood that Eq. 20 does not prune, generated directly instead of generated and
+discarded. A branch also ends where R > R(λ_g) + ε_R (Alg. 2 line 6) and, our addition,
+where f_o's fingertip would come within 2r + 5 mm of another fingertip (spheres cannot
+overlap).
+
+**Reachability R.** Until the synthesis phase's reachability table is available here,
+R is the distance (m) from the fingertip centre to the finger's sampled workspace
+(:class:`FingertipWorkspace`: forward kinematics over a joint grid, voxelised at 4 mm,
+with a Euclidean distance transform), 0 inside it.
+
+**Output.** p̂ is the fingertip centre of the chosen node; a node above level 0 is
+represented by its unit nearest to the node mean, so p̂ is always on the surface
+offset by r (the paper: "since p̂ is computed in the HFTS, the desired position is on
+the object surface"). Both fingers are planned; the lower weighted objective wins.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import BasicVector, LeafSystem
+from scipy.spatial import cKDTree
+
+from drake_grasp.errors import InvalidInputError
+from drake_grasp.synthesis.hierarchy import Hierarchy
+
+__all__ = ["FingertipWorkspace", "GaitPlan", "GaitSearch", "GaitingPlanner", "fingertip_workspace", "gait_search_for",
+           "gaiting_planner_for"]
+
+TIP_RADIUS = 0.012
+RELOCATABLE = (1, 2)  # index, middle (thumb = 0 stays)
+FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
+
+
+class FingertipWorkspace:
+    """Sampled fingertip-centre workspaces (hand frame H) and their distance fields.
+
+    Args:
+        points: per fingertip (thumb, index, middle) the sampled tip centres (n, 3), m.
+        voxel: grid spacing (m).
+    """
+
+    def __init__(self, points: dict[int, np.ndarray], voxel: float = 0.004):
+        from scipy.ndimage import binary_dilation, distance_transform_edt
+
+        self.voxel = float(voxel)
+        self._fields = {}
+        for f, pts in points.items():
+            lo = pts.min(axis=0) - 0.03
+            shape = np.ceil((pts.max(axis=0) + 0.03 - lo) / voxel).astype(int) + 1
+            occ = np.zeros(shape, bool)
+            idx = np.floor((pts - lo) / voxel).astype(int)
+            occ[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+            occ = binary_dilation(occ, iterations=1)  # close the gaps between grid samples
+            self._fields[f] = (lo, distance_transform_edt(~occ) * voxel)
+
+    def residual(self, finger: int, p: np.ndarray) -> np.ndarray:
+        """R (n,), m: distance from tip centres p (n, 3) in H to ``finger``'s workspace."""
+        lo, field = self._fields[finger]
+        p = np.atleast_2d(p)
+        idx = np.floor((p - lo) / self.voxel).astype(int)
+        inside = np.all((idx >= 0) & (idx < np.array(field.shape)), axis=1)
+        out = np.empty(len(p))
+        c = np.clip(idx, 0, np.array(field.shape) - 1)
+        out[:] = field[c[:, 0], c[:, 1], c[:, 2]]
+        # Outside the grid: distance to the grid box plus the field at its edge.
+        out[~inside] += np.linalg.norm(p[~inside] - (lo + c[~inside] * self.voxel), axis=1)
+        return out
+
+
+@functools.lru_cache(maxsize=2)
+def fingertip_workspace(model_set: str = "local", samples_per_joint: int = 7) -> FingertipWorkspace:
+    """The workspace of thumb, index and middle from a joint grid (cached per process)."""
+    import itertools
+
+    from drake_grasp.station.kinematics import RobotKinematics
+
+    kin = RobotKinematics(model_set)
+    lo, hi = kin.hand_limits()
+    points = {f: [] for f in FINGER_JOINTS}
+    grids = {f: [np.linspace(lo[j], hi[j], samples_per_joint) for j in range(s.start, s.stop)]
+             for f, s in FINGER_JOINTS.items()}
+    combos = {f: list(itertools.product(*g)) for f, g in grids.items()}
+    q = np.zeros(16)
+    for k in range(len(combos[1])):
+        for f, s in FINGER_JOINTS.items():
+            q[s] = combos[f][k]
+        tips = kin.fingertips_in_hand(q)  # index, middle, ring, thumb
+        points[0].append(tips[3])
+        points[1].append(tips[0])
+        points[2].append(tips[1])
+    return FingertipWorkspace({f: np.array(v) for f, v in points.items()})
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitPlan:
+    """A plan: ``finger`` (1 index, 2 middle), ``node`` (level, index), ``p_hat`` (3, m,
+    hand frame), the weighted objective, the start objective, nodes explored, time (s)."""
+
+    finger: int
+    node: tuple[int, int]
+    p_hat: np.ndarray
+    objective: float
+    start_objective: float
+    nodes_explored: int
+    plan_time: float
+
+    @property
+    def improves(self) -> bool:
+        return self.objective < self.start_objective
+
+
+class GaitSearch:
+    """Alg. 2 over one object's hierarchy (pure numpy; see the module docstring).
+
+    Args:
+        hierarchy: G_Φ of the object's fingertip space (object frame O).
+        unit_points, unit_normals: the level-0 units (n, 3) the hierarchy was built on.
+        workspace: a :class:`FingertipWorkspace`.
+        beta: β of Eq. 19 (1: R and L are both metres).
+        eps_r: ε_R, m.
+        max_nodes: a cap on explored nodes per finger (400: the paper explores 140–280, Fig. 21).
+    """
+
+    def __init__(self, hierarchy: Hierarchy, unit_points, unit_normals, workspace: FingertipWorkspace, *,
+                 beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400):
+        for name, v in (("beta", beta), ("eps_r", eps_r)):
+            if not (np.isfinite(v) and v >= 0):
+                raise InvalidInputError(f"gaiting {name} must be >= 0, got {v}")
+        self.h, self.workspace = hierarchy, workspace
+        self.beta, self.eps_r, self.max_nodes = float(beta), float(eps_r), int(max_nodes)
+        units = np.asarray(unit_points, float)
+        normals = np.asarray(unit_normals, float)
+        self._unit_tips = units + TIP_RADIUS * normals
+        self._unit_tree = cKDTree(self._unit_tips)
+        sizes = [hierarchy.level_size(i) for i in range(hierarchy.num_levels)]
+        self._offset = np.r_[0, np.cumsum(sizes)]
+        n_all = int(self._offset[-1])
+        self._level = np.repeat(np.arange(len(sizes)), sizes)
+        self._penalty = np.concatenate(hierarchy.penalties)
+        # Representative unit of every node: its unit nearest to the node mean.
+        rep = np.empty(n_all, int)
+        for level in range(hierarchy.num_levels):
+            labels = hierarchy.labels[level]
+            mean = hierarchy.positions[level][labels]
+            d = np.linalg.norm(units - mean, axis=1)
+            order = np.lexsort((d, labels))
+            first = order[np.r_[True, labels[order][1:] != labels[order][:-1]]]
+            rep[self._offset[level] + labels[first]] = first
+        self._tips = self._unit_tips[rep]  # (n_all, 3) fingertip centre per node, O
+        self._rep = rep
+        neighbours = []
+        for level in range(hierarchy.num_levels):
+            for j in range(sizes[level]):
+                nb = [self._offset[level] + hierarchy.siblings(level, j)]
+                if level < hierarchy.top:
+                    nb.append([self._offset[level + 1] + hierarchy.parent(level, j)])
+                if level > 0:
+                    nb.append(self._offset[level - 1] + hierarchy.children(level, j))
+                neighbours.append(np.concatenate(nb).astype(int))
+        self._neighbours = neighbours
+
+    def current_units(self, tips_O: np.ndarray) -> np.ndarray:
+        """Level-0 unit per fingertip (3,) for tip centres in O."""
+        return self._unit_tree.query(np.asarray(tips_O, float))[1]
+
+    def plan_finger(self, finger: int, tips_H: np.ndarray, X_HO: RigidTransform, L_star) -> GaitPlan:
+        """Alg. 2 for one fingertip (1 index, 2 middle); tips_H (3, 3) thumb, index, middle."""
+        if finger not in RELOCATABLE:
+            raise InvalidInputError(f"only index (1) or middle (2) may be relocated, got {finger}")
+        start_time = time.perf_counter()
+        tips_H = np.asarray(tips_H, float)
+        L_star = np.asarray(L_star, float)
+        X_OH = X_HO.inverse()
+        tips_O = (X_OH.rotation().matrix() @ tips_H.T).T + X_OH.translation()
+        units = self.current_units(tips_O)
+        R_HO, p_HO = X_HO.rotation().matrix(), X_HO.translation()
+        others = [i for i in range(3) if i != finger]
+        nodes0 = self.h.labels[0][units]  # level-0 node of each current unit
+        w_fixed = float(np.min(self.h.penalties[0][nodes0[others]]))
+        fixed_H = tips_H[others]
+
+        def evaluate(nodes):
+            cand = self._tips[nodes] @ R_HO.T + p_HO  # (m, 3) in H
+            R = self.workspace.residual(finger, cand)
+            tips = np.repeat(tips_H[None], len(nodes), axis=0)
+            tips[:, finger] = cand
+            L = np.linalg.norm(tips - tips.mean(axis=1, keepdims=True), axis=2)
+            w = np.minimum(self._penalty[nodes], w_fixed)
+            theta = (np.linalg.norm(L - L_star, axis=1) + self.beta * R) / w
+            clear = np.min(np.linalg.norm(cand[:, None] - fixed_H[None], axis=2), axis=1) > 2 * TIP_RADIUS + 0.005
+            return theta, R, clear, cand
+
+        start = int(nodes0[finger])  # level 0 starts at global id 0
+        theta0, R0, _, cand0 = evaluate(np.array([start]))
+        best, best_theta, best_p = start, float(theta0[0]), cand0[0]
+        visited = np.zeros(len(self._tips), bool)
+        visited[start] = True
+        frontier = self._neighbours[start]
+        explored = 0
+        while len(frontier) and explored < self.max_nodes:
+            frontier = np.unique(frontier[~visited[frontier]])
+            if not len(frontier):
+                break
+            frontier = frontier[: self.max_nodes - explored]
+            visited[frontier] = True
+            explored += len(frontier)
+            theta, R, clear, cand = evaluate(frontier)
+            keep = (R <= R0[0] + self.eps_r) & clear
+            if np.any(keep):
+                k = np.flatnonzero(keep)[np.argmin(theta[keep])]
+                if theta[k] < best_theta:
+                    best, best_theta, best_p = int(frontier[k]), float(theta[k]), cand[k]
+            nxt = [self._neighbours[n] for n in frontier[keep]]
+            frontier = np.concatenate(nxt) if nxt else np.empty(0, int)
+        level = int(self._level[best])
+        return GaitPlan(finger=finger, node=(level, int(best - self._offset[level])), p_hat=np.asarray(best_p),
+                        objective=best_theta, start_objective=float(theta0[0]), nodes_explored=explored,
+                        plan_time=time.perf_counter() - start_time)
+
+    def plan(self, tips_H, X_HO, L_star) -> GaitPlan:
+        """Plans index and middle and keeps the lower weighted objective (HFTS §V)."""
+        t0 = time.perf_counter()
+        plans = [self.plan_finger(f, tips_H, X_HO, L_star) for f in RELOCATABLE]
+        best = min(plans, key=lambda p: p.objective)
+        return dataclasses.replace(best, nodes_explored=sum(p.nodes_explored for p in plans),
+                                   plan_time=time.perf_counter() - t0)
+
+
+class GaitingPlanner(LeafSystem):
+    """Plans a gait whenever the supervisor's request id changes (checked every ``period`` s).
+
+    Ports:
+        input ``gait_request`` (4): request id, L* (3, m).
+        input ``fingertip_positions`` (9, m): thumb, index, middle tip centres in H.
+        input ``body_poses`` (list of RigidTransform): the station's X_WB (object and hand).
+        output ``gait_plan`` (8): request id answered, fingertip (1 index, 2 middle, -1 no
+            improvement), p̂ (3, m, H), weighted objective, plan time (ms), nodes explored.
+    """
+
+    def __init__(self, search: GaitSearch, *, object_body_index, hand_body_index, period: float = 0.01):
+        super().__init__()
+        self.search = search
+        self._obj, self._hand = int(object_body_index), int(hand_body_index)
+        self._request = self.DeclareVectorInputPort("gait_request", 4)
+        self._tips = self.DeclareVectorInputPort("fingertip_positions", 9)
+        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._state = self.DeclareDiscreteState(np.r_[0.0, -1.0, np.zeros(6)])
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
+        self.DeclareVectorOutputPort("gait_plan", BasicVector(8), lambda c, o: o.SetFromVector(
+            c.get_discrete_state(self._state).value()), {self.discrete_state_ticket(self._state)})
+        self.plans: list[GaitPlan] = []  # every plan made, for statistics (Fig. 21)
+
+    def _update(self, context, discrete_state):
+        request = self._request.Eval(context)
+        current = discrete_state.get_vector(self._state).value()
+        if int(request[0]) == int(current[0]) or int(request[0]) <= 0:
+            return
+        poses = self._poses.Eval(context)
+        X_HO = poses[self._hand].inverse() @ poses[self._obj]
+        tips = self._tips.Eval(context).reshape(3, 3)
+        plan = self.search.plan(tips, X_HO, request[1:4])
+        self.plans.append(plan)
+        finger = plan.finger if plan.improves else -1
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.r_[request[0], finger, plan.p_hat, plan.objective, 1000 * plan.plan_time, plan.nodes_explored])
+
+
+_SEARCH_CACHE: dict = {}
+
+
+def gait_search_for(grasp_object, *, model_set: str = "local", num_samples: int = 3000, seed: int = 0,
+                    **search_args) -> GaitSearch:
+    """The :class:`GaitSearch` of an object (fingertip space, hierarchy), cached per process."""
+    from drake_grasp.synthesis import build_hierarchy, fingertip_space
+
+    key = (grasp_object.name, model_set, num_samples, seed, tuple(sorted(search_args.items())))
+    if key not in _SEARCH_CACHE:
+        fs = fingertip_space(grasp_object.mesh, num_samples=num_samples, seed=seed)
+        h = build_hierarchy(fs.points, fs.normals, fs.penalty, seed=seed)
+        _SEARCH_CACHE[key] = GaitSearch(h, fs.points, fs.normals, fingertip_workspace(model_set), **search_args)
+    return _SEARCH_CACHE[key]
+
+
+def gaiting_planner_for(station, **kwargs) -> GaitingPlanner:
+    """A :class:`GaitingPlanner` for the station's object (see :func:`gait_search_for`)."""
+    search = gait_search_for(station.grasp_object, model_set=station.scenario.models, **kwargs)
+    hand = station.plant.GetBodyByName("hand_root", station.robot.allegro)
+    return GaitingPlanner(search, object_body_index=station.object_body.index(), hand_body_index=hand.index())

@@ -1,0 +1,215 @@
+"""Virtual-frame impedance control of a three-fingertip grasp (HFTS §IV, §V-A).
+
+Each fingertip i (thumb, index, middle) hangs on a virtual spring from the virtual
+frame's centre o (Eq. 17, :mod:`~drake_grasp.adaptation.virtual_frame`). With commanded
+rest length ℓ_i (m), current distance d_i = |p_i - o| and u_i = (p_i - o) / d_i, the
+fingertip force (N, in the fingertips' frame) is
+
+    F_i = R_o diag(K) R_o^T (ℓ_i - d_i) u_i  -  (1/3) Σ_j (same for j),
+
+K = (K_x, K_y, K_z) the grasp stiffness in the virtual frame (N/m). Subtracting the
+mean leaves only internal (squeezing) forces: two fingers against one thumb would
+otherwise push the object toward the thumb (we saw it slide 10 cm along the fingers
+in 3 s without this term). Commanding ℓ_i a
+little shorter than the contact distance (the *squeeze depth*) presses the fingertips
+into the object with about K·depth; if the object slips away the fingers close only to
+ℓ_i, not to the palm. A gaiting fingertip f_o gets an extra spring toward its new
+location p̂ with stiffness k = d_p̂ Γ, d_p̂ = |p̂ - p_fo| (HFTS §V-A):
+
+    F_fo += Γ d_p̂ (p̂ - p_fo).
+
+Joint torques are τ = Σ_i J_i^T F_i (J_i the translational Jacobian of tip centre i with
+respect to the 16 hand joints), clipped to the Allegro's ±0.7 N·m effort limit; the
+station adds gravity compensation.
+
+**Our K.** The paper starts every grasp at K = (12, 2, 2) in its controller's units.
+We keep its 6 : 1 : 1 ratio and scale it to our hand: K0 = (240, 40, 40) N/m with a
+10 mm squeeze depth gives ≈ 2.4 N along v_x (index → thumb, the squeeze axis). That is
+about 4x the normal force the heaviest empty paper object needs (jug, 112 g:
+m g / (2 μ) ≈ 0.55 N at μ = 1) and about a third of what a fingertip can push before a
+joint reaches 0.7 N·m (≈ 7 N at a 0.1 m lever), leaving room for force adaptation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_grasp.adaptation.virtual_frame import DegenerateFrameError, rest_lengths, virtual_frame
+from drake_grasp.errors import InvalidInputError
+
+__all__ = [
+    "DEFAULT_STIFFNESS",
+    "HandJacobians",
+    "ImpedanceParams",
+    "VirtualFrameImpedanceController",
+    "impedance_forces",
+    "joint_torques",
+]
+
+DEFAULT_STIFFNESS = np.array([240.0, 40.0, 40.0])  # N/m, K0 (see the module docstring)
+TIP_NAMES = ("thumb", "index", "middle")
+NO_GAIT = -1
+
+
+@dataclasses.dataclass(frozen=True)
+class ImpedanceParams:
+    """Controller constants. ``torque_limit`` N·m; ``gait_gain`` Γ in N/m²;
+    ``squeeze_depth`` m (rest length = contact distance minus it); ``max_stiffness`` N/m
+    bounds every component of K."""
+
+    torque_limit: float = 0.7
+    gait_gain: float = 2000.0
+    squeeze_depth: float = 0.01
+    max_stiffness: float = 600.0  # N/m; bottle1 held most at K_x ≈ 600 (179 g at 240, 279 g at 600, 184 g at 1200)
+
+    def validate(self) -> "ImpedanceParams":
+        for name in ("torque_limit", "gait_gain", "squeeze_depth", "max_stiffness"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise InvalidInputError(f"impedance {name} must be finite and > 0, got {value}")
+        return self
+
+
+def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, gait_target=None,
+                     gait_gain: float = 2000.0) -> np.ndarray:
+    """Fingertip forces F (3, 3; thumb, index, middle; N) of the impedance law above.
+
+    Args:
+        p: fingertip centres (3, 3), m.
+        stiffness: K (3,) in the virtual frame, N/m (>= 0).
+        rest_length: commanded ℓ (3,), m.
+        gait_finger: 0, 1, 2 (thumb, index, middle) for the fingertip being relocated, or -1.
+        gait_target: p̂ (3,), m, in the frame of ``p``; needed when gait_finger >= 0.
+        gait_gain: Γ, N/m².
+
+    Raises:
+        DegenerateFrameError: collinear fingertips.
+        InvalidInputError: bad shapes, NaN, or negative stiffness.
+    """
+    p = np.asarray(p, float)
+    K = np.asarray(stiffness, float)
+    ell = np.asarray(rest_length, float)
+    if K.shape != (3,) or ell.shape != (3,) or not (np.all(np.isfinite(K)) and np.all(np.isfinite(ell))):
+        raise InvalidInputError(f"stiffness and rest_length must be finite (3,) arrays; got {K}, {ell}")
+    if np.any(K < 0):
+        raise InvalidInputError(f"stiffness must be >= 0 N/m, got {K}")
+    frame = virtual_frame(p)
+    offset = p - frame.origin
+    d = np.linalg.norm(offset, axis=1)
+    u = offset / np.maximum(d, 1e-9)[:, None]
+    stretch = (ell - d)[:, None] * u  # (3, 3): spring displacement in the fingertips' frame
+    K_frame = frame.R @ np.diag(K) @ frame.R.T
+    F = stretch @ K_frame.T
+    F -= F.mean(axis=0)  # internal forces only: the squeeze does not push the object around
+    if gait_finger != NO_GAIT:
+        if gait_finger not in (0, 1, 2) or gait_target is None:
+            raise InvalidInputError(f"gait_finger must be -1 or 0..2 with a gait_target; got {gait_finger}")
+        delta = np.asarray(gait_target, float) - p[gait_finger]
+        F[gait_finger] += gait_gain * np.linalg.norm(delta) * delta
+    return F
+
+
+def joint_torques(jacobians, forces, torque_limit: float = 0.7) -> np.ndarray:
+    """τ = Σ_i J_i^T F_i (16,), N·m, clipped to ±torque_limit.
+
+    Args:
+        jacobians: (3, 3, 16) translational Jacobians of the tip centres, same frame as F.
+        forces: (3, 3) fingertip forces, N.
+    """
+    tau = np.einsum("fij,fi->j", np.asarray(jacobians, float), np.asarray(forces, float))
+    return np.clip(tau, -torque_limit, torque_limit)
+
+
+class HandJacobians:
+    """Fingertip centres and translational Jacobians in the hand frame H (Drake plant).
+
+    Uses the robot-only plant of :class:`~drake_grasp.station.kinematics.RobotKinematics`;
+    the arm does not move H's view of the fingers, so the arm stays at zero.
+    """
+
+    def __init__(self, model_set: str = "local"):
+        from drake_grasp.station.kinematics import RobotKinematics
+
+        self.kin = RobotKinematics(model_set)
+        plant = self.kin.plant
+        self._tips = [plant.GetFrameByName(f"{n}_tip", self.kin.robot.allegro) for n in TIP_NAMES]
+        self._columns = plant.GetVelocitiesFromArray(self.kin.robot.allegro, np.arange(plant.num_velocities()))
+        self._columns = self._columns.astype(int)
+
+    def __call__(self, hand_q) -> tuple[np.ndarray, np.ndarray]:
+        """(p (3, 3) m, J (3, 3, 16)) for hand joint angles ``hand_q`` (16,), rad."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        plant, ctx, H = self.kin.plant, self.kin.context, self.kin.hand_frame
+        self.kin.set(np.zeros(7), hand_q)
+        p = np.array([f.CalcPose(ctx, H).translation() for f in self._tips])
+        J = np.array([plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, f, np.zeros(3), H, H)
+                      [:, self._columns] for f in self._tips])
+        return p, J
+
+
+class VirtualFrameImpedanceController(LeafSystem):
+    """The impedance law above, sampled at ``period`` (s), driving ``hand_torque_ff``.
+
+    Ports:
+        input ``hand_state`` (32): Allegro joint positions (rad) and velocities (rad/s).
+        input ``stiffness`` (3, N/m): K in the virtual frame.
+        input ``rest_length`` (3, m): commanded ℓ (thumb, index, middle).
+        input ``gait_target`` (4): fingertip to relocate (0 thumb, 1 index, 2 middle,
+            -1 none), then p̂ (3, m) in the hand frame H.
+        input ``enabled`` (1): > 0.5 applies the torques; otherwise outputs zero torque.
+        output ``hand_torque_ff`` (16, N·m): τ, clipped to ±``torque_limit``.
+        output ``fingertip_positions`` (9, m): tip centres in H, thumb, index, middle.
+        output ``rest_length_measured`` (3, m): L, the tips' distances from their centroid.
+        output ``fingertip_forces_desired`` (9, N): F in H (zero when disabled or degenerate).
+    """
+
+    def __init__(self, *, model_set: str = "local", params: ImpedanceParams | None = None, period: float = 0.005):
+        super().__init__()
+        if not (np.isfinite(period) and period > 0):
+            raise InvalidInputError(f"impedance period must be > 0 s, got {period}")
+        self.params = (params or ImpedanceParams()).validate()
+        self._jac = HandJacobians(model_set)
+        self._hand = self.DeclareVectorInputPort("hand_state", 32)
+        self._K = self.DeclareVectorInputPort("stiffness", 3)
+        self._ell = self.DeclareVectorInputPort("rest_length", 3)
+        self._gait = self.DeclareVectorInputPort("gait_target", 4)
+        self._enabled = self.DeclareVectorInputPort("enabled", 1)
+        self._state = self.DeclareDiscreteState(16 + 9 + 3 + 9)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
+        ticket = {self.discrete_state_ticket(self._state)}
+        for name, lo, hi in (("hand_torque_ff", 0, 16), ("fingertip_positions", 16, 25),
+                             ("rest_length_measured", 25, 28), ("fingertip_forces_desired", 28, 37)):
+            self.DeclareVectorOutputPort(name, BasicVector(hi - lo), self._reader(lo, hi), ticket)
+
+    def _reader(self, lo, hi):
+        def calc(context, output):
+            output.SetFromVector(context.get_discrete_state(self._state).value()[lo:hi])
+        return calc
+
+    def compute(self, hand_q, K, ell, gait, enabled) -> np.ndarray:
+        """The state vector [τ (16), p (9), L (3), F (9)] for one sample (pure function)."""
+        p, J = self._jac(hand_q)
+        L = rest_lengths(p)
+        tau, F = np.zeros(16), np.zeros((3, 3))
+        inputs_ok = np.all(np.isfinite(K)) and np.all(np.isfinite(ell)) and np.all(np.isfinite(gait))
+        if enabled > 0.5 and inputs_ok:
+            K = np.clip(K, 0.0, self.params.max_stiffness)
+            finger = int(round(gait[0]))
+            finger = finger if finger in (0, 1, 2) else NO_GAIT
+            try:
+                F = impedance_forces(p, K, ell, gait_finger=finger, gait_target=gait[1:],
+                                     gait_gain=self.params.gait_gain)
+                tau = joint_torques(J, F, self.params.torque_limit)
+            except DegenerateFrameError:
+                F = np.zeros((3, 3))  # no frame: leave the hand to its position hold
+        return np.concatenate([tau, p.ravel(), L, F.ravel()])
+
+    def _update(self, context, discrete_state):
+        x = self.compute(self._hand.Eval(context)[:16], self._K.Eval(context), self._ell.Eval(context),
+                         self._gait.Eval(context), float(self._enabled.Eval(context)[0]))
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)

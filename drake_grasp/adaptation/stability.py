@@ -1,0 +1,317 @@
+"""Grasp stability from a Gaussian mixture over g = (K, L, S) (HFTS Eq. 18) and
+Gaussian mixture regression of the stiffness (HFTS §IV, after Li et al. 2014).
+
+**Features.** g = (K (3, N/m), L (3, m), S (57, N)). The 57 tactile readings are
+reduced to their first ``n_tactile`` principal components (PCA fitted on the training
+grasps; default 4), because 57 correlated dimensions need far more training grasps than
+we simulate; optionally the PCA acts on 12 tactile moments instead of the raw readings
+(:func:`tactile_features`), and K enters as log K. Every feature is then standardised (training mean and standard deviation),
+so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z.
+
+**Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
+units, so its values and threshold are ours, not the paper's -100: the threshold is
+calibrated on labelled simulated grasps (:func:`drake_grasp.adaptation.training.train`).
+
+**Decision** (HFTS §IV): log p >= threshold → stable. Otherwise let m_d be the smallest
+Mahalanobis distance of z to a component. "Within two standard deviations" is read as
+inside that component's 95.45 % probability region (the 1-D 2σ mass) in our d
+dimensions: m_d <= sqrt(χ²_d⁻¹(0.9545)) → force adaptation with
+K ← E[K | L, S] (GMR); beyond it → finger gaiting toward the rest length L* of the
+nearest component's mean.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_grasp.errors import InvalidInputError
+
+__all__ = ["STABLE", "ADAPT", "GAIT", "NO_DATA", "GmmStabilityEstimator", "StabilityModel", "gmr"]
+
+STABLE, ADAPT, GAIT, NO_DATA = 0, 1, 2, 3
+DECISIONS = ("stable", "adapt", "gait", "no_data")
+TWO_SIGMA_MASS = 0.9545
+
+
+TACTILE_FEATURES = ("pca", "moments", "centroid")
+
+
+def tactile_features(S, kind: str) -> np.ndarray:
+    """The tactile part of g before PCA: ``pca`` → the 57 readings themselves;
+    ``moments`` → per fingertip log(1 + total/0.1 N) and the first moment Σ_k s_k e_k
+    (N, 3 coordinates in the distal link frame), 12 numbers. The moment points where the
+    pressure is; because shear tilts the pressure centroid by ``shear_gain``·|f_t|/f_n,
+    its sideways part is about ``shear_gain``·|f_t| — the absolute tangential load, which
+    carries the object's weight. ``centroid`` → the same with the moment divided by the
+    total (the pressure centroid: where, and by the shear ratio how tilted)."""
+    from drake_grasp.adaptation.tactile import electrode_directions
+
+    S = np.atleast_2d(np.asarray(S, float))
+    if kind == "pca":
+        return S
+    if kind not in ("moments", "centroid"):
+        from drake_grasp.errors import UnknownNameError
+
+        raise UnknownNameError("tactile feature", kind, TACTILE_FEATURES)
+    S3 = np.clip(S.reshape(len(S), 3, 19), 0.0, None)
+    total = S3.sum(axis=2)
+    moment = np.einsum("nte,ed->ntd", S3, electrode_directions())  # N; its sideways part ≈ shear_gain |f_t|
+    if kind == "centroid":
+        moment = moment / np.maximum(total, 1e-6)[..., None]
+    return np.concatenate([np.log1p(total / 0.1)[..., None], moment], axis=2).reshape(len(S), 12)
+
+
+def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
+    z = np.atleast_2d(z)
+    d = z.shape[1]
+    logn, maha2 = [], []
+    for mu, cov in zip(means, covariances):
+        chol = np.linalg.cholesky(cov)
+        y = np.linalg.solve(chol, (z - mu).T)  # (d, N)
+        m2 = np.sum(y * y, axis=0)
+        logdet = 2.0 * np.sum(np.log(np.diag(chol)))
+        logn.append(-0.5 * (m2 + logdet + d * np.log(2 * np.pi)))
+        maha2.append(m2)
+    return np.array(logn).T, np.array(maha2).T
+
+
+def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
+    m = np.max(a, axis=axis, keepdims=True)
+    return (m + np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True))).squeeze(axis)
+
+
+def gmr(weights, means, covariances, x, out_dims) -> np.ndarray:
+    """Gaussian mixture regression E[y | x] with y = the first ``out_dims`` coordinates.
+
+    E[y | x] = Σ_i h_i(x) (μ_y,i + Σ_yx,i Σ_xx,i⁻¹ (x - μ_x,i)),
+    h_i(x) ∝ π_i N(x | μ_x,i, Σ_xx,i).
+
+    Args:
+        weights: π (n,); means (n, d); covariances (n, d, d).
+        x: the conditioning coordinates (N, d - out_dims) or (d - out_dims,).
+        out_dims: how many leading coordinates are regressed.
+    Returns:
+        (N, out_dims), or (out_dims,) for one x.
+    """
+    x = np.asarray(x, float)
+    single = x.ndim == 1
+    x = np.atleast_2d(x)
+    k = out_dims
+    mx, Sxx = means[:, k:], covariances[:, k:, k:]
+    logn, _ = _log_gaussians(x, mx, Sxx)
+    logh = np.log(np.asarray(weights, float))[None, :] + logn
+    h = np.exp(logh - _logsumexp(logh, axis=1)[:, None])  # (N, n)
+    y = np.zeros((len(x), k))
+    for i in range(len(weights)):
+        gain = np.linalg.solve(Sxx[i], covariances[i, k:, :k]).T  # Σ_yx Σ_xx⁻¹, (k, d-k)
+        y += h[:, i:i + 1] * (means[i, :k] + (x - mx[i]) @ gain.T)
+    return y[0] if single else y
+
+
+@dataclasses.dataclass
+class StabilityModel:
+    """A trained Θ with its feature transform and decision constants (module docstring).
+
+    Attributes:
+        weights, means, covariances: the mixture in standardised feature space z.
+        feature_mean, feature_scale: z = (g - feature_mean) / feature_scale, (d,).
+        pca_mean, pca_components (m, ·): T ↦ (T - pca_mean) @ pca_components.T, T the tactile
+            features of S.
+        threshold: log-likelihood below which a grasp is unstable.
+        adapt_radius: m_d bound for force adaptation (default: the 2σ region of d dims).
+        tactile_kind: ``pca`` or ``moments`` (:func:`tactile_features`), reduced by the PCA.
+        log_stiffness: the K coordinates are log K (K is drawn log-uniformly in training).
+        info: training metadata (counts, AUC, seed...).
+    """
+
+    weights: np.ndarray
+    means: np.ndarray
+    covariances: np.ndarray
+    feature_mean: np.ndarray
+    feature_scale: np.ndarray
+    pca_mean: np.ndarray
+    pca_components: np.ndarray
+    threshold: float
+    adapt_radius: float | None = None
+    tactile_kind: str = "pca"
+    log_stiffness: bool = False
+    info: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        self.weights = np.asarray(self.weights, float)
+        self.means = np.atleast_2d(np.asarray(self.means, float))
+        self.covariances = np.asarray(self.covariances, float)
+        n, d = self.means.shape
+        if self.weights.shape != (n,) or self.covariances.shape != (n, d, d):
+            raise InvalidInputError(f"mixture shapes disagree: weights {self.weights.shape}, means "
+                                    f"{self.means.shape}, covariances {self.covariances.shape}")
+        if d != 6 + len(self.pca_components):
+            raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components")
+        if self.adapt_radius is None:
+            from scipy.stats import chi2
+
+            self.adapt_radius = float(np.sqrt(chi2.ppf(TWO_SIGMA_MASS, d)))
+
+    @property
+    def dim(self) -> int:
+        return self.means.shape[1]
+
+    # ------------------------------------------------------------------ features
+
+    def encode(self, K, L, S) -> np.ndarray:
+        """z (N, d) or (d,) from K (.., 3) N/m, L (.., 3) m, S (.., 57) N."""
+        K, L, S = (np.asarray(a, float) for a in (K, L, S))
+        single = K.ndim == 1
+        K, L, S = np.atleast_2d(K), np.atleast_2d(L), np.atleast_2d(S)
+        T = tactile_features(S, self.tactile_kind)
+        Kf = np.log(np.maximum(K, 1e-6)) if self.log_stiffness else K
+        g = np.hstack([Kf, L, (T - self.pca_mean) @ self.pca_components.T])
+        z = (g - self.feature_mean) / self.feature_scale
+        return z[0] if single else z
+
+    # ------------------------------------------------------------------ Eq. 18 and friends
+
+    def log_likelihood(self, z) -> np.ndarray | float:
+        """log p(z | Θ) (Eq. 18), standardised units."""
+        z = np.asarray(z, float)
+        logn, _ = _log_gaussians(np.atleast_2d(z), self.means, self.covariances)
+        ll = _logsumexp(np.log(self.weights)[None, :] + logn, axis=1)
+        return float(ll[0]) if z.ndim == 1 else ll
+
+    def mahalanobis(self, z) -> tuple[np.ndarray, np.ndarray]:
+        """(distance to every component (N, n), nearest component (N,))."""
+        _, m2 = _log_gaussians(np.atleast_2d(np.asarray(z, float)), self.means, self.covariances)
+        m = np.sqrt(m2)
+        return m, np.argmin(m, axis=1)
+
+    def adapted_stiffness(self, z) -> np.ndarray:
+        """E[K | L, S] in N/m (GMR over the standardised mixture, then un-standardised)."""
+        zk = gmr(self.weights, self.means, self.covariances, np.asarray(z, float)[..., 3:], 3)
+        k = zk * self.feature_scale[:3] + self.feature_mean[:3]
+        return np.exp(k) if self.log_stiffness else k
+
+    def target_rest_length(self, component: int) -> np.ndarray:
+        """L* (3,) m: the rest lengths of a component's mean."""
+        return self.means[component, 3:6] * self.feature_scale[3:6] + self.feature_mean[3:6]
+
+    def assess(self, K, L, S) -> dict:
+        """The decision for one grasp: log_likelihood, m_d, nearest, decision, K_adapted, L_target."""
+        z = self.encode(K, L, S)
+        ll = self.log_likelihood(z)
+        m, nearest = self.mahalanobis(z)
+        j = int(nearest[0])
+        md = float(m[0, j])
+        if ll >= self.threshold:
+            decision = STABLE
+        elif md <= self.adapt_radius:
+            decision = ADAPT
+        else:
+            decision = GAIT
+        return {"log_likelihood": ll, "mahalanobis": md, "nearest": j, "decision": decision,
+                "stiffness": self.adapted_stiffness(z), "rest_length_target": self.target_rest_length(j)}
+
+    # ------------------------------------------------------------------ files
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, weights=self.weights, means=self.means, covariances=self.covariances,
+                            feature_mean=self.feature_mean, feature_scale=self.feature_scale,
+                            pca_mean=self.pca_mean, pca_components=self.pca_components,
+                            threshold=self.threshold, adapt_radius=self.adapt_radius,
+                            tactile_kind=self.tactile_kind, log_stiffness=self.log_stiffness,
+                            info=json.dumps(self.info))
+        return path
+
+    @classmethod
+    def load(cls, path=None) -> "StabilityModel":
+        """Loads a saved model; None loads the one shipped in ``adaptation/data``."""
+        path = Path(path) if path is not None else Path(__file__).parent / "data" / "stability_model.npz"
+        if not path.is_file():
+            raise InvalidInputError(f"stability model {path} does not exist; train one with "
+                                    "`drake-grasp train-stability`")
+        with np.load(path, allow_pickle=False) as f:
+            return cls(weights=f["weights"], means=f["means"], covariances=f["covariances"],
+                       feature_mean=f["feature_mean"], feature_scale=f["feature_scale"],
+                       pca_mean=f["pca_mean"], pca_components=f["pca_components"],
+                       threshold=float(f["threshold"]), adapt_radius=float(f["adapt_radius"]),
+                       tactile_kind=str(f["tactile_kind"]), log_stiffness=bool(f["log_stiffness"]),
+                       info=json.loads(str(f["info"])))
+
+    @classmethod
+    def fit(cls, K, L, S, *, n_components: int = 4, n_tactile: int = 4, seed: int = 0,
+            threshold: float = 0.0, tactile_kind: str = "pca", log_stiffness: bool = False) -> "StabilityModel":
+        """Fits PCA, the standardisation and Θ (scikit-learn, full covariances) on stable grasps."""
+        from sklearn.decomposition import PCA
+        from sklearn.mixture import GaussianMixture
+
+        K, L, S = (np.atleast_2d(np.asarray(a, float)) for a in (K, L, S))
+        if not (len(K) == len(L) == len(S)) or K.shape[1] != 3 or L.shape[1] != 3 or S.shape[1] != 57:
+            raise InvalidInputError(f"need K (N, 3), L (N, 3), S (N, 57); got {K.shape}, {L.shape}, {S.shape}")
+        if len(K) < max(2 * n_components, n_tactile + 1):
+            raise InvalidInputError(f"{len(K)} stable grasps are too few for {n_components} components")
+        T = tactile_features(S, tactile_kind)
+        pca = PCA(n_components=min(n_tactile, T.shape[1]), random_state=seed).fit(T)
+        g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, pca.transform(T)])
+        mean, scale = g.mean(axis=0), g.std(axis=0)
+        scale = np.where(scale > 1e-9, scale, 1.0)
+        z = (g - mean) / scale
+        gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
+                             random_state=seed, n_init=2).fit(z)
+        return cls(weights=gm.weights_, means=gm.means_, covariances=gm.covariances_, feature_mean=mean,
+                   feature_scale=scale, pca_mean=pca.mean_, pca_components=pca.components_,
+                   threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
+                   info={"n_stable": int(len(K)), "seed": int(seed)})
+
+
+class GmmStabilityEstimator(LeafSystem):
+    """Monitors g = (K, L, S) with a :class:`StabilityModel`, sampled at ``period`` (s).
+
+    Ports:
+        input ``stiffness`` (3, N/m): the current K.
+        input ``rest_length`` (3, m): the measured L.
+        input ``tactile`` (57, N): the readings S.
+        input ``tactile_valid`` (3, 0/1): per fingertip; any 0 → decision ``no_data``.
+        output ``stability`` (4): log-likelihood (Eq. 18), m_d, nearest component,
+            decision (0 stable, 1 adapt, 2 gait, 3 no_data).
+        output ``stiffness_adapted`` (3, N/m): E[K | L, S] (the input K when no_data).
+        output ``rest_length_target`` (3, m): L* of the nearest component.
+    """
+
+    def __init__(self, model: StabilityModel, *, period: float = 0.02):
+        super().__init__()
+        self.model = model
+        self._K = self.DeclareVectorInputPort("stiffness", 3)
+        self._L = self.DeclareVectorInputPort("rest_length", 3)
+        self._S = self.DeclareVectorInputPort("tactile", 57)
+        self._valid = self.DeclareVectorInputPort("tactile_valid", 3)
+        self._state = self.DeclareDiscreteState(np.r_[0.0, 0.0, 0.0, NO_DATA, np.zeros(6)])
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
+        ticket = {self.discrete_state_ticket(self._state)}
+        for name, lo, hi in (("stability", 0, 4), ("stiffness_adapted", 4, 7), ("rest_length_target", 7, 10)):
+            self.DeclareVectorOutputPort(name, BasicVector(hi - lo), self._reader(lo, hi), ticket)
+
+    def _reader(self, lo, hi):
+        def calc(context, output):
+            output.SetFromVector(context.get_discrete_state(self._state).value()[lo:hi])
+        return calc
+
+    def _update(self, context, discrete_state):
+        K, L, S = self._K.Eval(context), self._L.Eval(context), self._S.Eval(context)
+        valid = self._valid.Eval(context)
+        finite = np.all(np.isfinite(K)) and np.all(np.isfinite(L)) and np.all(np.isfinite(S))
+        if not finite or np.any(valid < 0.5):
+            # Finite sentinels (no NaN leaves this system): very unlikely, far, no component.
+            x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
+        else:
+            a = self.model.assess(K, L, S)
+            x = np.r_[a["log_likelihood"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
+                      a["rest_length_target"]]
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)

@@ -1,0 +1,287 @@
+"""The adaptation supervisor: position control to contact, then impedance control,
+stability monitoring, force adaptation and finger gaiting (HFTS §IV–V).
+
+Phases (``PHASES``) and their switches:
+
+* ``approach``: the hand holds its preshape while the arm moves in.
+* ``close`` (from ``close_start``): position control to contact. Each of thumb, index
+  and middle closes toward :data:`~drake_grasp.adaptation.grasp.HAND_CLOSED` and stops
+  (its joint targets frozen) as soon as its tactile array feels ``contact_force`` N.
+  When all three touch, or ``close_duration`` has passed, →
+* ``hold``: impedance control with K0 and rest lengths ℓ = L − squeeze depth. The
+  stability estimator's decision then drives the switches:
+  ``stable`` (for ``stable_time``) → ``hold``; ``adapt`` → ``adapt`` (K moves toward
+  E[K | L, S], rate-limited, bounded, and never softer while unstable); ``gait`` → a gaiting request (``gait_request`` output: id, L*); when the
+  planner answers → ``gait`` (virtual spring toward p̂) until the fingertip is within
+  ``gait_tolerance`` of p̂, the grasp is stable again, or ``gait_timeout``; then ℓ is
+  re-measured → ``hold``.
+* ``safe_hold``: a fingertip's tactile array is invalid (dropout/NaN). K and ℓ freeze,
+  no adaptation, no gaiting, until all arrays are valid for ``recover_time`` s.
+
+``adaptation`` selects the experiment condition: ``none`` (never leaves ``hold``),
+``force`` (a gaiting decision adapts the force instead), ``gait`` (both).
+Every switch is appended to the ``switch_log`` output as (t, from, to, reason).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_grasp.adaptation.grasp import HAND_CLOSED, HAND_PRESHAPE
+from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
+from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
+from drake_grasp.errors import InvalidInputError
+
+__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "step"]
+
+PHASES = ("approach", "close", "hold", "adapt", "gait", "safe_hold")
+APPROACH, CLOSE, HOLD, ADAPTING, GAITING, SAFE_HOLD = range(6)
+ADAPTATION_MODES = ("none", "force", "gait")
+GRASP_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}  # thumb, index, middle
+HELD_JOINTS = np.array([0, 4, 12, 13])  # index/middle abduction, thumb rotation and abduction
+
+
+@dataclasses.dataclass
+class SupervisorConfig:
+    """Constants (SI). Stiffness in N/m; times in s; forces in N; lengths in m."""
+
+    close_start: float = 1.0
+    close_duration: float = 0.8
+    contact_force: float = 0.3
+    stiffness: tuple = tuple(DEFAULT_STIFFNESS)
+    squeeze_depth: float = 0.01
+    adaptation: str = "gait"
+    min_stiffness: float = 20.0
+    max_stiffness: float = 600.0  # N/m; bottle1 held most at K_x ≈ 600 (179 g at 240, 279 g at 600, 184 g at 1200)
+    stiffness_rate: float = 600.0  # N/m/s, per component
+    gait_tolerance: float = 0.004
+    gait_timeout: float = 1.5
+    gait_cooldown: float = 0.5
+    recover_time: float = 0.2
+    reanchor: float = 0.003  # m: re-measure ℓ when L - depth drifts this far from it
+    monitor_delay: float = 0.3  # s after entering hold before decisions count
+    stable_time: float = 0.2  # s of "stable" before adapt -> hold (no flicker)
+
+    def validate(self) -> "SupervisorConfig":
+        if self.adaptation not in ADAPTATION_MODES:
+            from drake_grasp.errors import UnknownNameError
+
+            raise UnknownNameError("adaptation mode", self.adaptation, ADAPTATION_MODES)
+        K = np.asarray(self.stiffness, float)
+        if K.shape != (3,) or not np.all(np.isfinite(K)) or np.any(K <= 0):
+            raise InvalidInputError(f"stiffness must be 3 finite numbers > 0 (N/m), got {self.stiffness}")
+        for name in ("close_duration", "contact_force", "squeeze_depth", "max_stiffness", "stiffness_rate",
+                     "gait_tolerance", "gait_timeout"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise InvalidInputError(f"supervisor {name} must be > 0, got {getattr(self, name)}")
+        return self
+
+
+@dataclasses.dataclass
+class SupervisorState:
+    phase: int = APPROACH
+    phase_start: float = 0.0
+    q_target: np.ndarray = dataclasses.field(default_factory=lambda: HAND_PRESHAPE.copy())
+    frozen: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3, bool))
+    stiffness: np.ndarray = dataclasses.field(default_factory=lambda: DEFAULT_STIFFNESS.copy())
+    rest_length: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, 0.05))
+    gait: np.ndarray = dataclasses.field(default_factory=lambda: np.r_[-1.0, 0.0, 0.0, 0.0])
+    request_id: int = 0
+    request_target: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    last_request: float = -np.inf
+    valid_since: float = 0.0
+    hold_since: float = 0.0
+    stable_since: float = np.inf
+    gaits: int = 0
+    log: list = dataclasses.field(default_factory=list)
+
+
+def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
+    if s.phase != to:
+        s.log.append((round(t, 4), PHASES[s.phase], PHASES[to], reason))
+        s.phase, s.phase_start = to, t
+
+
+def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_force, tactile_valid, rest_length,
+         stability, estimate, plan, fingertips, dt: float) -> SupervisorState:
+    """One supervisor sample (pure: returns a new state). Inputs as the system's ports;
+    ``tip_force`` (3, N) is the tactile sum per fingertip, ``estimate`` (6) is
+    (E[K | L, S] (N/m), L* (m)) from the estimator."""
+    s = copy.deepcopy(s)
+    if s.phase == APPROACH:
+        if t >= cfg.close_start:
+            _switch(s, t, CLOSE, "close_start")
+        return s
+    if s.phase == CLOSE:
+        u = np.clip((t - cfg.close_start) / cfg.close_duration, 0.0, 1.0)
+        u = 10 * u**3 - 15 * u**4 + 6 * u**5
+        for f, joints in GRASP_JOINTS.items():
+            if not s.frozen[f]:
+                if tip_force[f] > cfg.contact_force:
+                    s.frozen[f] = True
+                    s.q_target[joints] = hand_q[joints]
+                else:
+                    s.q_target[joints] = HAND_PRESHAPE[joints] + u * (HAND_CLOSED[joints] - HAND_PRESHAPE[joints])
+        if s.frozen.all() or t >= cfg.close_start + cfg.close_duration + 0.2:
+            s.stiffness = np.asarray(cfg.stiffness, float).copy()
+            s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+            s.hold_since = t
+            _switch(s, t, HOLD, "contact on all three fingertips" if s.frozen.all() else "close timeout")
+        return s
+
+    # Impedance phases: the flexion joints of the three grasping fingers follow their
+    # measured positions (the in-plant PD only damps them); the abduction joints and the
+    # thumb's base keep their contact values (J^T F leaves them unconstrained, and they
+    # would drift), except on a gaiting finger; the ring finger keeps its preshape.
+    gaiting = int(s.gait[0]) if s.phase == GAITING else -1
+    for f, joints in GRASP_JOINTS.items():
+        follow = np.arange(joints.start, joints.stop)
+        if f != gaiting:
+            follow = follow[~np.isin(follow, HELD_JOINTS)]
+        s.q_target[follow] = hand_q[follow]
+    valid = bool(np.all(np.asarray(tactile_valid) > 0.5))
+    if not valid:
+        s.valid_since = np.inf
+        if s.phase != SAFE_HOLD:
+            s.gait[:] = (-1, 0, 0, 0)
+            _switch(s, t, SAFE_HOLD, "tactile invalid")
+        return s
+    # The object is rigid, so L only drifts when the grasp itself changes (rolling, creep);
+    # re-anchoring ℓ keeps the squeeze at about K * depth instead of letting it fade.
+    if s.phase != GAITING:
+        target = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+        if np.max(np.abs(target - s.rest_length)) > cfg.reanchor:
+            s.rest_length = target
+    if s.phase == SAFE_HOLD:
+        if not np.isfinite(s.valid_since):
+            s.valid_since = t
+        if t - s.valid_since < cfg.recover_time:
+            return s
+        s.hold_since = t
+        _switch(s, t, HOLD, "tactile valid again")
+    if cfg.adaptation == "none" or t - s.hold_since < cfg.monitor_delay:
+        return s
+
+    decision = int(stability[3])
+    if decision not in (STABLE, ADAPT, GAIT):  # no estimate this sample: keep what we do
+        return s
+    if decision == GAIT and cfg.adaptation == "force":
+        decision = ADAPT
+    if s.phase == GAITING:
+        f = int(s.gait[0])
+        p_f = np.asarray(fingertips).reshape(3, 3)[f]
+        if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2):
+            if int(plan[1]) != f:
+                s.log.append((round(t, 4), "gait", "gait", f"switch finger {f} -> {int(plan[1])}"))
+            s.gait[:] = plan[1:5]  # redirect (same finger) or switch finger
+            f = int(s.gait[0])
+            p_f = np.asarray(fingertips).reshape(3, 3)[f]
+        reached = np.linalg.norm(p_f - s.gait[1:]) < cfg.gait_tolerance
+        timeout = t - s.phase_start > cfg.gait_timeout
+        if reached or timeout or decision == STABLE:
+            s.gait[:] = (-1, 0, 0, 0)
+            s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+            s.hold_since = t
+            _switch(s, t, HOLD, "reached" if reached else ("timeout" if timeout else "stable"))
+            return s
+        if decision == GAIT and t - s.last_request > cfg.gait_cooldown:
+            s.request_id += 1  # a new request while gaiting: redirect or switch when answered
+            s.request_target = np.asarray(estimate[3:6], float)
+            s.last_request = t
+        return s
+
+    if decision == STABLE:
+        s.stable_since = min(s.stable_since, t)
+        if s.phase == ADAPTING and t - s.stable_since >= cfg.stable_time:
+            _switch(s, t, HOLD, "stable")
+        return s
+    s.stable_since = np.inf
+    # Unstable: force adaptation, and (gait mode) a gaiting request beyond 2σ. Our rule:
+    # an unstable grasp never gets a softer K (far from every component the regression
+    # extrapolates, and we saw it drive K to its floor and drop the jug).
+    K_goal = np.clip(np.maximum(np.asarray(estimate[:3], float), s.stiffness), cfg.min_stiffness,
+                     cfg.max_stiffness)
+    dK = np.clip(K_goal - s.stiffness, -cfg.stiffness_rate * dt, cfg.stiffness_rate * dt)
+    s.stiffness = s.stiffness + dK
+    if s.phase != ADAPTING:
+        _switch(s, t, ADAPTING, "unstable: adapt force" if decision == ADAPT else "unstable: request gait")
+    if decision == GAIT:
+        if int(plan[0]) == s.request_id and s.request_id > 0 and int(plan[1]) in (1, 2) \
+                and t - s.last_request < 1.0:
+            s.gait[:] = plan[1:5]
+            s.gaits += 1
+            _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle"))
+        elif t - s.last_request > cfg.gait_cooldown:
+            s.request_id += 1
+            s.request_target = np.asarray(estimate[3:6], float)
+            s.last_request = t
+    return s
+
+
+class Supervisor(LeafSystem):
+    """The phase machine of the module docstring, sampled at ``period`` (s).
+
+    Ports:
+        input ``hand_state`` (32): measured Allegro state (rad, rad/s).
+        input ``tactile`` (57, N) and ``tactile_valid`` (3).
+        input ``rest_length_measured`` (3, m) and ``fingertip_positions`` (9, m, H).
+        input ``stability`` (4) and ``stiffness_adapted`` (3, N/m), ``rest_length_target``
+            (3, m) from the estimator.
+        input ``gait_plan`` (8): request id, fingertip (1 index, 2 middle, -1 none), p̂
+            (3, m, H), objective, plan time (ms), nodes explored.
+        output ``hand_state_desired`` (32): joint targets and zero velocities.
+        output ``stiffness`` (3, N/m), ``rest_length`` (3, m), ``gait_target`` (4),
+            ``impedance_enabled`` (1): the impedance controller's commands.
+        output ``gait_request`` (4): request id, L* (3, m).
+        output ``phase`` (3): phase index (``PHASES``), number of switches, gaits started.
+        output ``switch_log`` (abstract list of (t, from, to, reason)).
+    """
+
+    def __init__(self, config: SupervisorConfig | None = None, *, period: float = 0.01):
+        super().__init__()
+        self.config = (config or SupervisorConfig()).validate()
+        self._period = float(period)
+        self._in = {name: self.DeclareVectorInputPort(name, n) for name, n in (
+            ("hand_state", 32), ("tactile", 57), ("tactile_valid", 3), ("rest_length_measured", 3),
+            ("fingertip_positions", 9), ("stability", 4), ("stiffness_adapted", 3), ("rest_length_target", 3),
+            ("gait_plan", 8))}
+        self._state = self.DeclareAbstractState(AbstractValue.Make(SupervisorState()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._update)
+        ticket = {self.abstract_state_ticket(self._state)}
+        self.DeclareVectorOutputPort("hand_state_desired", BasicVector(32), self._desired, ticket)
+        self.DeclareVectorOutputPort("stiffness", BasicVector(3), lambda c, o: o.SetFromVector(
+            self._s(c).stiffness), ticket)
+        self.DeclareVectorOutputPort("rest_length", BasicVector(3), lambda c, o: o.SetFromVector(
+            self._s(c).rest_length), ticket)
+        self.DeclareVectorOutputPort("gait_target", BasicVector(4), lambda c, o: o.SetFromVector(
+            self._s(c).gait), ticket)
+        self.DeclareVectorOutputPort("impedance_enabled", BasicVector(1), lambda c, o: o.SetFromVector(
+            [1.0 if self._s(c).phase >= HOLD else 0.0]), ticket)
+        self.DeclareVectorOutputPort("gait_request", BasicVector(4), lambda c, o: o.SetFromVector(
+            np.r_[self._s(c).request_id, self._s(c).request_target]), ticket)
+        self.DeclareVectorOutputPort("phase", BasicVector(3), lambda c, o: o.SetFromVector(
+            [self._s(c).phase, len(self._s(c).log), self._s(c).gaits]), ticket)
+        self.DeclareAbstractOutputPort("switch_log", lambda: AbstractValue.Make([]), lambda c, o: o.set_value(
+            list(self._s(c).log)), ticket)
+
+    def _s(self, context) -> SupervisorState:
+        return context.get_abstract_state(int(self._state)).get_value()
+
+    def _desired(self, context, output):
+        output.SetFromVector(np.r_[self._s(context).q_target, np.zeros(16)])
+
+    def _update(self, context, state):
+        e = {name: port.Eval(context) for name, port in self._in.items()}
+        tactile = e["tactile"].reshape(3, 19)
+        target = np.r_[e["stiffness_adapted"], e["rest_length_target"]]
+        new = step(self._s(context), self.config, context.get_time(), hand_q=e["hand_state"][:16],
+                   tip_force=tactile.sum(axis=1), tactile_valid=e["tactile_valid"],
+                   rest_length=e["rest_length_measured"], stability=e["stability"], estimate=target,
+                   plan=e["gait_plan"], fingertips=e["fingertip_positions"], dt=self._period)
+        state.get_mutable_abstract_state(int(self._state)).set_value(new)

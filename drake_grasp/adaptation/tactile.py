@@ -1,0 +1,243 @@
+"""Simulated fingertip tactile arrays: 19 electrodes per fingertip, BioTac-like.
+
+The paper's grasp state carries S ∈ R^57: three SynTouch BioTac sensors (thumb, index,
+middle) with 19 impedance electrodes each (HFTS §IV). Here each electrode reads a share
+of the point-contact force acting on its fingertip sphere.
+
+**Electrode layout** (:func:`electrode_directions`), in the distal link frame L (the
+sphere centre is the ``<finger>_tip`` frame; +z of L runs along the finger, +x is the
+pad: the direction the tip centre moves when the distal joint flexes). The pad axis
+``a = (cos 30°, 0, sin 30°)`` is the pad tilted 30° toward the tip, where precision
+contacts land. Electrodes are unit directions on the sphere:
+
+* 1 at ``a`` (polar angle 0),
+* 6 on a ring at polar angle 25° about ``a`` (azimuths 0°, 60°, ...),
+* 12 on a ring at polar angle 55° (azimuths 15°, 45°, ...),
+
+so the array covers the pad hemisphere's central 70° cap, as the BioTac's electrodes
+cover its pad.
+
+**Kernel** (:func:`electrode_readings`). A contact with normal force f_n (N, pressing
+into the fingertip) and tangential force f_t at sphere direction c (unit, from the
+centre to the contact point) is spread over the electrodes with a von Mises–Fisher
+kernel on the angle between c_eff and each electrode direction e_k,
+
+    w_k = exp(κ (e_k · c_eff - 1)),    s_k = f_n w_k / Σ_j w_j,
+
+so the 19 readings of one contact sum to its normal force. Shear moves the pressure
+centroid (as a BioTac's electrode impedances shift under shear): c_eff is c tilted
+along f_t by ``shear_gain · |f_t| / f_n`` rad (at most 45°). Defaults κ = 12 (readings
+fall to 1/e at 24° from the contact) and ``shear_gain`` = 0.5 (a gain of 2 gave a worse
+stability model: held-out AUC 0.6 instead of 0.75–0.8 on 70–140 training grasps).
+Readings are in N.
+
+**Faults** (seeded): additive Gaussian noise (N), a constant bias per electrode (N),
+and dropout (each electrode independently reads NaN with probability ``dropout``,
+like a lost sample). :class:`TactileSensor` replaces non-finite readings with 0 (a
+safe value: no force) and reports which fingertips are valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_grasp.errors import InvalidInputError
+
+__all__ = [
+    "ELECTRODES_PER_TIP",
+    "TACTILE_FINGERS",
+    "TactileNoise",
+    "TactileSensor",
+    "electrode_directions",
+    "electrode_readings",
+    "sanitize_readings",
+]
+
+TACTILE_FINGERS = ("thumb", "index", "middle")
+"""Fingertips with a tactile array, in the order of the 57 readings."""
+ELECTRODES_PER_TIP = 19
+PAD_TILT = np.radians(30.0)  # pad axis from +x toward +z of the distal link
+RING_POLAR = (np.radians(25.0), np.radians(55.0))
+TIP_BODIES = {"index": "link_3", "middle": "link_7", "ring": "link_11", "thumb": "link_15"}
+
+
+def _orthonormal_basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    helper = np.array([0.0, 1.0, 0.0]) if abs(a[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    u = np.cross(helper, a)
+    u /= np.linalg.norm(u)
+    return u, np.cross(a, u)
+
+
+def electrode_directions() -> np.ndarray:
+    """The 19 electrode directions (19, 3), unit vectors in the distal link frame."""
+    a = np.array([np.cos(PAD_TILT), 0.0, np.sin(PAD_TILT)])
+    u, v = _orthonormal_basis(a)
+    dirs = [a]
+    for polar, count, phase in ((RING_POLAR[0], 6, 0.0), (RING_POLAR[1], 12, np.radians(15.0))):
+        for k in range(count):
+            az = phase + 2 * np.pi * k / count
+            dirs.append(np.cos(polar) * a + np.sin(polar) * (np.cos(az) * u + np.sin(az) * v))
+    return np.array(dirs)
+
+
+_ELECTRODES = electrode_directions()
+
+
+def electrode_readings(directions, normal_forces, tangential_forces=None, *, kappa: float = 12.0,
+                       shear_gain: float = 0.5, electrodes: np.ndarray | None = None) -> np.ndarray:
+    """Readings (19,) in N of one fingertip from its contacts (see the module docstring).
+
+    Args:
+        directions: (n, 3) contact directions c in the link frame (need not be unit).
+        normal_forces: (n,) normal force pressing into the fingertip, N (negatives count 0).
+        tangential_forces: (n, 3) tangential force in the link frame, N; None for none.
+        kappa: vMF concentration (> 0).
+        shear_gain: centroid tilt per unit shear ratio |f_t|/f_n (rad).
+    """
+    e = _ELECTRODES if electrodes is None else electrodes
+    c = np.atleast_2d(np.asarray(directions, float))
+    fn = np.clip(np.atleast_1d(np.asarray(normal_forces, float)), 0.0, None)
+    out = np.zeros(len(e))
+    if len(c) == 0:
+        return out
+    c = c / np.linalg.norm(c, axis=1, keepdims=True)
+    if tangential_forces is not None:
+        ft = np.atleast_2d(np.asarray(tangential_forces, float))
+        ft = ft - np.sum(ft * c, axis=1, keepdims=True) * c  # keep only the tangential part
+        mag = np.linalg.norm(ft, axis=1)
+        tilt = shear_gain * mag / np.maximum(fn, 1e-9)
+        tilt = np.minimum(tilt, np.pi / 4)
+        t_hat = ft / np.maximum(mag, 1e-12)[:, None]
+        c = np.cos(tilt)[:, None] * c + np.sin(tilt)[:, None] * t_hat
+    w = np.exp(kappa * (c @ e.T - 1.0))  # (n, 19)
+    w /= w.sum(axis=1, keepdims=True)
+    return fn @ w
+
+
+@dataclasses.dataclass
+class TactileNoise:
+    """Sensor faults. ``noise`` and ``bias`` are standard deviations in N; ``dropout``
+    the probability that an electrode reads NaN in a sample; ``seed`` seeds all three."""
+
+    noise: float = 0.0
+    bias: float = 0.0
+    dropout: float = 0.0
+    seed: int = 0
+
+    def validate(self) -> "TactileNoise":
+        for name in ("noise", "bias"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0):
+                raise InvalidInputError(f"tactile {name} must be a finite standard deviation >= 0 N, got {value}")
+        if not 0.0 <= self.dropout <= 1.0:
+            raise InvalidInputError(f"tactile dropout must be a probability in [0, 1], got {self.dropout}")
+        return self
+
+
+def sanitize_readings(readings: np.ndarray, min_valid_fraction: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Non-finite readings → 0; a fingertip is valid if at least ``min_valid_fraction``
+    of its 19 electrodes were finite. Returns (readings (57,), valid (3,) as 0/1)."""
+    r = np.asarray(readings, float).reshape(len(TACTILE_FINGERS), ELECTRODES_PER_TIP)
+    finite = np.isfinite(r)
+    valid = finite.mean(axis=1) >= min_valid_fraction
+    return np.where(finite, r, 0.0).ravel(), valid.astype(float)
+
+
+
+class TactileSensor(LeafSystem):
+    """Tactile arrays on the thumb, index and middle fingertips (module docstring).
+
+    Sampled at ``period`` (s); outputs hold between samples.
+
+    Ports:
+        input ``contact_results`` (ContactResults): the station's point contacts.
+        input ``body_poses`` (list of RigidTransform): the station's body poses X_WB.
+        output ``tactile`` (57, N): electrode readings, thumb 0–18, index 19–37,
+            middle 38–56; non-finite samples replaced by 0.
+        output ``tactile_valid`` (3, 0/1): per fingertip (thumb, index, middle), 1 if
+            at least half of its electrodes gave a finite sample.
+        output ``fingertip_forces`` (3, N): total normal force per fingertip (noise-free).
+    """
+
+    def __init__(self, plant, allegro_instance, *, noise: TactileNoise | None = None,
+                 period: float = 0.01, kappa: float = 12.0, shear_gain: float = 0.5):
+        super().__init__()
+        if not (np.isfinite(period) and period > 0):
+            raise InvalidInputError(f"tactile period must be > 0 s, got {period}")
+        self._noise = (noise or TactileNoise()).validate()
+        self._kappa, self._shear = float(kappa), float(shear_gain)
+        bodies = [plant.GetBodyByName(TIP_BODIES[f], allegro_instance) for f in TACTILE_FINGERS]
+        self._body_index = {int(b.index()): k for k, b in enumerate(bodies)}
+        self._tip_offsets = [plant.GetFrameByName(f"{f}_tip", allegro_instance).GetFixedPoseInBodyFrame()
+                             for f in TACTILE_FINGERS]
+        self._bodies = [int(b.index()) for b in bodies]
+        self._period = float(period)
+        n = ELECTRODES_PER_TIP * len(TACTILE_FINGERS)
+        bias_rng = np.random.default_rng([self._noise.seed, 0])
+        self._bias = bias_rng.normal(0.0, self._noise.bias, n) if self._noise.bias > 0 else np.zeros(n)
+        self._contacts = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self._poses = self.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()]))
+        self._state = self.DeclareDiscreteState(n + 3 + 3)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)
+        self.DeclareVectorOutputPort("tactile", BasicVector(n), lambda c, o: o.SetFromVector(
+            c.get_discrete_state(self._state).value()[:n]), {self.discrete_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("tactile_valid", BasicVector(3), lambda c, o: o.SetFromVector(
+            c.get_discrete_state(self._state).value()[n:n + 3]), {self.discrete_state_ticket(self._state)})
+        self.DeclareVectorOutputPort("fingertip_forces", BasicVector(3), lambda c, o: o.SetFromVector(
+            c.get_discrete_state(self._state).value()[n + 3:]), {self.discrete_state_ticket(self._state)})
+
+    def ideal_readings(self, contact_results, poses) -> tuple[np.ndarray, np.ndarray]:
+        """Noise-free readings (57,) and normal force per fingertip (3,)."""
+        per_tip = [([], [], []) for _ in TACTILE_FINGERS]
+        for i in range(contact_results.num_point_pair_contacts()):
+            info = contact_results.point_pair_contact_info(i)
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            # contact_force is the force on body B; the fingertip may be either body.
+            for body, sign in ((a, -1.0), (b, 1.0)):
+                k = self._body_index.get(body)
+                if k is None:
+                    continue
+                X_WL = poses[self._bodies[k]]
+                R_LW = X_WL.rotation().inverse()
+                p_WT = X_WL.multiply(self._tip_offsets[k].translation())
+                p_WC = info.contact_point()
+                c_W = p_WC - p_WT
+                if np.linalg.norm(c_W) < 1e-9:
+                    continue
+                c_W = c_W / np.linalg.norm(c_W)
+                f_W = sign * info.contact_force()
+                fn = float(-f_W @ c_W)  # presses toward the centre
+                ft_W = f_W + fn * c_W
+                per_tip[k][0].append(R_LW.multiply(c_W))
+                per_tip[k][1].append(fn)
+                per_tip[k][2].append(R_LW.multiply(ft_W))
+        readings, forces = [], np.zeros(len(TACTILE_FINGERS))
+        for k, (dirs, fns, fts) in enumerate(per_tip):
+            if dirs:
+                readings.append(electrode_readings(np.array(dirs), np.array(fns), np.array(fts),
+                                                   kappa=self._kappa, shear_gain=self._shear))
+                forces[k] = float(np.clip(fns, 0, None).sum())
+            else:
+                readings.append(np.zeros(ELECTRODES_PER_TIP))
+        return np.concatenate(readings), forces
+
+    def _update(self, context, discrete_state):
+        raw, forces = self.ideal_readings(self._contacts.Eval(context), self._poses.Eval(context))
+        nz = self._noise
+        # One generator per sample, keyed by (seed, sample index): the same seed gives the
+        # same faults whatever ran before in this process.
+        rng = np.random.default_rng([nz.seed, 1, int(round(context.get_time() / self._period))])
+        raw = raw + self._bias
+        if nz.noise > 0:
+            raw = raw + rng.normal(0.0, nz.noise, raw.shape)
+        if nz.dropout > 0:
+            raw = np.where(rng.random(raw.shape) < nz.dropout, np.nan, raw)
+        readings, valid = sanitize_readings(raw)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(np.concatenate([readings, valid, forces]))

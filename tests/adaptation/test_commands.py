@@ -1,0 +1,46 @@
+"""The train-stability and experiment subcommands: exit codes and outputs."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_grasp.adaptation.training import HOLD_TIME
+from drake_grasp.cli import main
+
+
+def test_train_stability_on_a_cached_dataset(tmp_path, capsys, fake_episode):
+    folder = tmp_path / "episodes"
+    folder.mkdir()
+    rng = np.random.default_rng(0)
+    for i in range(16):
+        fake_episode(folder, i, rng, drop=i % 2 == 0)
+    (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME}))
+    code = main(["train-stability", "--grasps", "16", "--out", str(tmp_path), "--components", "2",
+                 "--no-progress", "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["episodes"] == 16 and 0.0 <= out["auc_heldout"] <= 1.0
+    assert (tmp_path / "stability_model.npz").is_file() and (tmp_path / "report.json").is_file()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["train-stability", "--grasps", "0"], "--grasps must be >= 1"),
+    (["experiment", "weight", "--seeds", "0"], "--seeds must be >= 1"),
+    (["experiment", "weight", "--objects", "teapot"], "unknown object 'teapot'"),
+    (["experiment", "weight", "--rate", "5"], "--rate must be in"),
+])
+def test_bad_input_exits_2(argv, message, capsys, tmp_path):
+    assert main(argv + ["--out", str(tmp_path)]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_weight_experiment_smallest_run(tmp_path, capsys):
+    code = main(["experiment", "weight", "--objects", "bottle1", "--conditions", "none", "--seeds", "1",
+                 "--max-time", "1.0", "--out", str(tmp_path), "--json"])
+    assert code == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    mean_g, _, n = out["summary_g"]["bottle1"]["none"]
+    assert n == 1 and mean_g >= 34.0
+    assert (tmp_path / "weight.png").is_file() and (tmp_path / "time_bottle1_none.png").is_file()
+    assert len((tmp_path / "weight_runs.jsonl").read_text().splitlines()) == 1

@@ -1,0 +1,105 @@
+"""The virtual-frame impedance law and its LeafSystem on fixed inputs."""
+
+import numpy as np
+import pytest
+
+from drake_grasp.adaptation.impedance import (
+    DEFAULT_STIFFNESS,
+    HandJacobians,
+    ImpedanceParams,
+    VirtualFrameImpedanceController,
+    impedance_forces,
+    joint_torques,
+)
+from drake_grasp.adaptation.virtual_frame import rest_lengths, virtual_frame
+from drake_grasp.errors import InvalidInputError
+
+# A fingertip grasp of bottle1 as reached in simulation (rad).
+HAND_Q = np.array([-0.01, 0.49, 0.7, 0.75, 0.0, 0.64, 0.65, 0.58, 0.0, 0.05, 0.1, 0.1, 1.36, 0.35, 0.38, 0.74])
+
+
+@pytest.fixture(scope="module")
+def controller():
+    return VirtualFrameImpedanceController()
+
+
+def _context(ctrl, K=DEFAULT_STIFFNESS, squeeze=0.01, gait=(-1, 0, 0, 0), enabled=1.0, q=HAND_Q):
+    ctx = ctrl.CreateDefaultContext()
+    p, _ = ctrl._jac(q)
+    ctrl.GetInputPort("hand_state").FixValue(ctx, np.r_[q, np.zeros(16)])
+    ctrl.GetInputPort("stiffness").FixValue(ctx, np.asarray(K, float))
+    ctrl.GetInputPort("rest_length").FixValue(ctx, rest_lengths(p) - squeeze)
+    ctrl.GetInputPort("gait_target").FixValue(ctx, np.asarray(gait, float))
+    ctrl.GetInputPort("enabled").FixValue(ctx, [enabled])
+    ctrl.ExecuteForcedEvents(ctx)
+    return ctx, p
+
+
+def test_jacobians_match_finite_differences():
+    jac = HandJacobians()
+    p0, J = jac(HAND_Q)
+    eps = 1e-6
+    for j in range(16):
+        dq = np.zeros(16)
+        dq[j] = eps
+        fd = (jac(HAND_Q + dq)[0] - jac(HAND_Q - dq)[0]) / (2 * eps)
+        np.testing.assert_allclose(J[:, :, j], fd, atol=1e-6)
+
+
+def test_squeeze_forces_point_inward_and_balance(controller):
+    ctx, p = _context(controller)
+    F = controller.GetOutputPort("fingertip_forces_desired").Eval(ctx).reshape(3, 3)
+    np.testing.assert_allclose(F.sum(axis=0), 0.0, atol=1e-12)  # internal forces only
+    inward = p.mean(axis=0) - p
+    assert np.all(np.einsum("ij,ij->i", F, inward) > 0)
+    # Along v_x (index -> thumb) the thumb is pushed back toward the index with about K_x * depth.
+    vx = virtual_frame(p).R[:, 0]
+    assert 0.5 * 240 * 0.01 < -F[0] @ vx < 1.5 * 240 * 0.01
+
+
+def test_torques_are_jt_f_and_reported(controller):
+    ctx, p = _context(controller)
+    F = controller.GetOutputPort("fingertip_forces_desired").Eval(ctx).reshape(3, 3)
+    tau = controller.GetOutputPort("hand_torque_ff").Eval(ctx)
+    _, J = controller._jac(HAND_Q)
+    np.testing.assert_allclose(tau, np.einsum("fij,fi->j", J, F), atol=1e-12)
+    assert np.all(tau[8:12] == 0)  # the ring finger takes no part
+    # Closing torques: the index and middle flex (+) to press toward the thumb.
+    assert tau[1] > 0 and tau[5] > 0
+    np.testing.assert_allclose(controller.GetOutputPort("fingertip_positions").Eval(ctx), p.ravel())
+
+
+def test_torques_saturate_at_the_effort_limit(controller):
+    ctx, _ = _context(controller, K=[5e4, 5e4, 5e4], squeeze=0.05)
+    tau = controller.GetOutputPort("hand_torque_ff").Eval(ctx)
+    assert np.max(np.abs(tau)) == pytest.approx(0.7)
+    assert np.sum(np.isclose(np.abs(tau), 0.7)) >= 3
+
+
+def test_disabled_or_nan_commands_give_zero_torque(controller):
+    ctx, _ = _context(controller, enabled=0.0)
+    assert np.all(controller.GetOutputPort("hand_torque_ff").Eval(ctx) == 0)
+    ctx, _ = _context(controller, K=[np.nan, 1, 1])
+    assert np.all(controller.GetOutputPort("hand_torque_ff").Eval(ctx) == 0)
+
+
+def test_gaiting_spring_is_gamma_d_squared():
+    p = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]])
+    L = rest_lengths(p)
+    target = p[1] + np.array([0.0, 0.02, 0.0])
+    base = impedance_forces(p, [0, 0, 0], L)
+    F = impedance_forces(p, [0, 0, 0], L, gait_finger=1, gait_target=target, gait_gain=2000.0)
+    np.testing.assert_allclose(base, 0.0)
+    np.testing.assert_allclose(F[1], [0, 2000.0 * 0.02 * 0.02, 0])
+    np.testing.assert_allclose(F[[0, 2]], 0.0)
+
+
+def test_bad_inputs_are_refused():
+    p = np.eye(3) * 0.05
+    with pytest.raises(InvalidInputError, match="stiffness must be >= 0"):
+        impedance_forces(p, [-1, 0, 0], np.zeros(3))
+    with pytest.raises(InvalidInputError, match="gait_finger"):
+        impedance_forces(p, [1, 1, 1], np.zeros(3), gait_finger=5, gait_target=np.zeros(3))
+    with pytest.raises(InvalidInputError, match="torque_limit"):
+        ImpedanceParams(torque_limit=0).validate()
+    assert joint_torques(np.ones((3, 3, 16)), np.ones((3, 3)) * 10, 0.7).max() == pytest.approx(0.7)

@@ -1,0 +1,110 @@
+"""The GMM stability model: Eq. 18, Mahalanobis distance, GMR, decisions, files."""
+
+import numpy as np
+import pytest
+from scipy.stats import multivariate_normal
+
+from drake_grasp.adaptation.stability import (
+    ADAPT,
+    GAIT,
+    NO_DATA,
+    STABLE,
+    GmmStabilityEstimator,
+    StabilityModel,
+    gmr,
+)
+
+
+def test_gmr_matches_a_hand_computed_two_component_case():
+    # y = first coordinate, x = second. Component 1: mean (0, 0), cov [[1, .5], [.5, 1]];
+    # component 2: mean (2, 4), cov [[2, 0], [0, 1]]; weights 0.3 / 0.7.
+    w = np.array([0.3, 0.7])
+    mu = np.array([[0.0, 0.0], [2.0, 4.0]])
+    cov = np.array([[[1.0, 0.5], [0.5, 1.0]], [[2.0, 0.0], [0.0, 1.0]]])
+    x = 1.0
+    # By hand: h_i ∝ w_i N(x | mu_x,i, s_xx,i); N(1|0,1) = 0.2419707, N(1|4,1) = 0.0044318.
+    h1, h2 = 0.3 * 0.2419707, 0.7 * 0.0044318
+    h1, h2 = h1 / (h1 + h2), h2 / (h1 + h2)
+    # Conditional means: m1 = 0 + 0.5 (1 - 0) = 0.5; m2 = 2 + 0 = 2.
+    expected = h1 * 0.5 + h2 * 2.0
+    assert gmr(w, mu, cov, np.array([x]), 1)[0] == pytest.approx(expected, rel=1e-5)  # 7-digit pdfs
+    assert expected == pytest.approx(0.5615, abs=1e-4)
+
+
+def _model(threshold=-12.0):
+    rng = np.random.default_rng(0)
+    d = 6 + 2
+    means = np.stack([np.zeros(d), np.full(d, 3.0)])
+    A = rng.normal(size=(2, d, d)) * 0.2
+    cov = np.eye(d)[None] + A @ A.transpose(0, 2, 1)
+    pca = np.zeros((2, 57))
+    pca[0, :19] = 1 / np.sqrt(19)
+    pca[1, 19:38] = 1 / np.sqrt(19)
+    return StabilityModel(weights=[0.4, 0.6], means=means, covariances=cov, feature_mean=np.zeros(d),
+                          feature_scale=np.ones(d), pca_mean=np.zeros(57), pca_components=pca, threshold=threshold)
+
+
+def test_log_likelihood_is_eq_18():
+    m = _model()
+    z = np.linspace(-1, 2, m.dim)
+    expected = np.log(0.4 * multivariate_normal(m.means[0], m.covariances[0]).pdf(z)
+                      + 0.6 * multivariate_normal(m.means[1], m.covariances[1]).pdf(z))
+    assert m.log_likelihood(z) == pytest.approx(expected, rel=1e-10)
+    d, nearest = m.mahalanobis(z)
+    for i in range(2):
+        diff = z - m.means[i]
+        assert d[0, i] == pytest.approx(np.sqrt(diff @ np.linalg.solve(m.covariances[i], diff)))
+    assert nearest[0] == np.argmin(d[0])
+
+
+def test_decisions_stable_adapt_gait():
+    m = _model()
+    S = np.zeros(57)
+    assert m.assess(np.zeros(3), np.zeros(3), S)["decision"] == STABLE
+    # Slightly unlikely but near a component: adapt; far from both: gait.
+    near = m.assess(np.full(3, 1.2), np.full(3, 1.2), S)
+    far = m.assess(np.full(3, 20.0), np.full(3, -20.0), S)
+    assert near["decision"] == ADAPT, near
+    assert far["decision"] == GAIT
+    np.testing.assert_allclose(far["rest_length_target"], m.means[far["nearest"], 3:6])
+    assert m.adapt_radius == pytest.approx(np.sqrt(17.0), rel=0.05)  # 2σ mass in 8 dims
+
+
+def test_save_and_load_round_trip(tmp_path):
+    m = _model()
+    m.info["auc"] = 0.93
+    m2 = StabilityModel.load(m.save(tmp_path / "m.npz"))
+    z = np.linspace(0, 1, m.dim)
+    assert m2.log_likelihood(z) == pytest.approx(m.log_likelihood(z))
+    assert m2.info["auc"] == 0.93 and m2.threshold == m.threshold
+
+
+def test_fit_recovers_a_correlated_stiffness():
+    rng = np.random.default_rng(1)
+    n = 400
+    load = rng.uniform(0, 1, n)
+    K = np.column_stack([100 + 400 * load, 20 + 60 * load, 20 + 60 * load]) + rng.normal(0, 5, (n, 3))
+    L = np.full((n, 3), 0.04) + rng.normal(0, 1e-3, (n, 3))
+    S = np.outer(load, np.ones(57)) + rng.normal(0, 0.02, (n, 57))
+    m = StabilityModel.fit(K, L, S, n_components=2, n_tactile=2, seed=0)
+    heavy = m.assess(K[0] * 0 + 100, L[0], np.full(57, 0.9))
+    assert heavy["stiffness"][0] > 350  # E[K | L, S] follows the load seen in S
+
+
+def test_estimator_without_valid_tactile_reports_no_data():
+    m = _model()
+    est = GmmStabilityEstimator(m)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("stiffness").FixValue(ctx, [1.0, 2.0, 3.0])
+    est.GetInputPort("rest_length").FixValue(ctx, np.zeros(3))
+    est.GetInputPort("tactile").FixValue(ctx, np.full(57, np.nan))
+    est.GetInputPort("tactile_valid").FixValue(ctx, [1.0, 0.0, 1.0])
+    est.ExecuteForcedEvents(ctx)
+    out = est.GetOutputPort("stability").Eval(ctx)
+    assert out[3] == NO_DATA and np.all(np.isfinite(out))
+    np.testing.assert_allclose(est.GetOutputPort("stiffness_adapted").Eval(ctx), [1, 2, 3])
+    est.GetInputPort("tactile").FixValue(ctx, np.zeros(57))
+    est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+    est.GetInputPort("stiffness").FixValue(ctx, np.zeros(3))
+    est.ExecuteForcedEvents(ctx)
+    assert est.GetOutputPort("stability").Eval(ctx)[3] == STABLE
