@@ -7,8 +7,8 @@ numpy. The index finger is always the master (finger 1 of the papers).
 =============  ===========================  ==========================================
 preshape       slaves                       coupling (``v_i = P_i J_d w_m``)
 =============  ===========================  ==========================================
-pinch          thumb                        opposed fingertip velocity, ``P = -I``
-                                            (the 3D form of the planar pinch mirror);
+pinch          thumb                        fingertip velocity mirrored across the
+                                            pinch line, ``P = I - 2 e e^T``;
                                             hand curls zero, flux of both fingers
 fingertip      middle (alpha = 0),          :func:`~.preshape3d.fingertip_grasp`,
                thumb (beta = pi)            capping surface normal to the palm (delta = pi/2)
@@ -71,15 +71,27 @@ def preshape_name(kind) -> str:
     return kind
 
 
-def allegro_pinch(slave, q_slave0, q_master0) -> Preshape:
-    """Two-finger pinch: the slave's fingertip velocity opposes the master's (``P = -I``).
+def allegro_pinch(slave, q_slave0, q_master0, master=None) -> Preshape:
+    """Two-finger pinch: the slave's fingertip velocity is the master's mirrored in the plane
+    normal to the pinch line ``e`` (master tip to slave tip at the start),
+    ``P = I - 2 e e^T`` — the 3D form of the planar pinch mirror ``diag(-1, 1)``: the tips
+    close on each other along ``e`` and move together across it.
 
     As the planar pinch (:func:`~.preshape2d.pinch`): flux of both fingers, hand curls
-    zero, shear of the master only.
+    zero, shear of the master only. (The point reflection ``P = -I`` is not usable: its
+    flux ``+3/dt`` cancels the master's ``-3/dt`` exactly, and ``J_x`` drops to rank 2, 60x
+    smaller than ``dG/dq`` — the first knot then jumped ~11 mm sideways and the master
+    arrived along the surface.) Without ``master`` (or for coincident tips) ``P = -I``.
     """
+    q_slave0, q_master0 = np.asarray(q_slave0, float), np.asarray(q_master0, float)
+    P = -_I3
+    if master is not None:
+        e = slave.point(q_slave0) - master.point(q_master0)
+        if np.linalg.norm(e) > 1e-6:
+            e = e / np.linalg.norm(e)
+            P = _I3 - 2.0 * np.outer(e, e)
     return Preshape("pinch", (1.0, 1.0), (0.0, 0.0), (0.0, 0.0), (_I3, _Z3),
-                    (Coupling(slave, np.asarray(q_slave0, float), -_I3, None),),
-                    np.asarray(q_master0, float))
+                    (Coupling(slave, q_slave0, P, None),), q_master0)
 
 
 def make_preshape(kind, hand_q) -> Preshape:
@@ -90,7 +102,7 @@ def make_preshape(kind, hand_q) -> Preshape:
     slaves = [(allegro_finger(n), q[FINGER_SLICES[n]]) for n in SLAVES[kind]]
     if kind == "pinch":
         (f, qs), = slaves
-        return allegro_pinch(f, qs, qm)
+        return allegro_pinch(f, qs, qm, allegro_finger(MASTER))
     if kind == "fingertip":
         return fingertip_grasp(slaves, qm, 0.0, np.pi, 0.0, np.pi / 2)
     if kind == "cylindrical":

@@ -278,6 +278,56 @@ def aim_at_surface(distance, kind, hand_q0, contact, *, iterations: int = 6, tol
     return contact, remaining
 
 
+PINCH_TIP = np.array([0.09, 0.16])  # m: (x, z) in H of the index tip at a head-on pinch contact
+
+
+def pinch_frame(scenario: Scenario, grasp_object):
+    """X_WH for the pinch: the demo's side-grasp orientation (object axis along H's ``y``,
+    fingers horizontal), with the palm moved back along the fingers so the object stands in
+    front of the fingertips, between the index and the opposed thumb.
+
+    At the demo's pose the object sits against the palm and the thumb can reach it only from
+    the side: the coupled thumb (``P = -I``) then limits the index to a shallow arrival.
+    Here the object's axis lies at ``x = PINCH_TIP[0]`` and its far face (``+z``) a tip
+    radius short of ``z = PINCH_TIP[1]``, where the half-flexed index (``q ~ (0, 0.8, 0.6,
+    0.4)``) moves along ``-z``, straight at the surface, and the thumb, opposed, moves
+    along ``+z`` onto the near face. Same height and orientation as
+    :func:`~.demo.grasp_frame`, so the arm keeps its clearance from the table.
+    """
+    from pydrake.math import RigidTransform
+
+    from drake_grasp.tasks.demo import grasp_frame
+
+    X = grasp_frame(scenario, grasp_object)
+    R_WH = X.rotation()
+    z_w = R_WH.col(2)  # H's z (along the fingers) in the world: horizontal
+    p_obj = np.asarray(scenario.object.position, float)
+    z_grasp = float(X.translation()[2] - p_obj[2])  # the demo's grasp height above the object's base
+    pts, _ = grasp_object.sample_surface(4000, seed=0)
+    c, s = np.cos(scenario.object.yaw), np.sin(scenario.object.yaw)
+    pts_w = pts @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+    band = pts_w[np.abs(pts_w[:, 2] - z_grasp) < 0.01]
+    far = float(np.max((band if len(band) else pts_w) @ z_w))  # object's far face along H's z (m)
+    axis_in_h = np.array([PINCH_TIP[0], 0.0, PINCH_TIP[1] - TIP_RADIUS - far])
+    p_WH = p_obj + np.array([0.0, 0.0, z_grasp]) - R_WH.multiply(axis_in_h)
+    return RigidTransform(R_WH, p_WH)
+
+
+def palm_frame(scenario: Scenario, grasp_object, preshape: str):
+    """The palm pose of the enclose experiment for ``preshape``: :func:`pinch_frame` for the
+    pinch, the demo's side grasp (:func:`~.demo.grasp_frame`) for the others."""
+    from drake_grasp.tasks.demo import grasp_frame
+
+    return pinch_frame(scenario, grasp_object) if preshape == "pinch" else grasp_frame(scenario, grasp_object)
+
+
+def _head_on(master, q, normal) -> float:
+    """Cosine between the master tip's opening direction (toward the open hand) at ``q``
+    and the outward surface normal: 1 for a head-on arrival."""
+    d = master.point_jacobian(q) @ (OPEN_HAND[FINGER_SLICES[MASTER]] - q)
+    return float(d @ normal / max(np.linalg.norm(d), 1e-12))
+
+
 def enclose_setup(station, kin, preshape: str, *, approaches=(0.04, 0.035, 0.03, 0.025)) -> EncloseSetup:
     """Arm configuration, hand start and master contact for ``preshape`` (see module doc).
 
@@ -291,11 +341,10 @@ def enclose_setup(station, kin, preshape: str, *, approaches=(0.04, 0.035, 0.03,
         PlanningError: no contact angle gives a reachable, collision-free setup.
     """
     from drake_grasp.enclose.collision import FingerCollisionChecker
-    from drake_grasp.tasks.demo import grasp_frame
 
     kind = preshape_name(preshape)
     scenario, grasp_object = station.scenario, station.grasp_object
-    X_WH = grasp_frame(scenario, grasp_object)
+    X_WH = palm_frame(scenario, grasp_object, kind)
     iiwa_q = kin.palm_ik(X_WH, [0.0, 1.3, 0.0, -1.6, 0.0, 1.2, 0.0], OPEN_HAND, restarts=16)
     # settle with every finger clear of the object, or the settling would push it
     hand_settle = _clear_fingers(("middle", "ring", "thumb"), OPEN_HAND, _HandObjectDistance(station, iiwa_q))
@@ -316,8 +365,9 @@ def enclose_setup(station, kin, preshape: str, *, approaches=(0.04, 0.035, 0.03,
             continue
         clear = _link_clearance(master, q, pts, 4)  # base .. distal joint: everything but link_3
         if clear > 0.003:
-            candidates.append((clear, phi, sp, q))
-    candidates.sort(key=lambda c: -c[0])  # clearest first
+            # the pinch's palm pose allows a head-on arrival: take the most head-on first
+            candidates.append((_head_on(master, q, sp[1]) if kind == "pinch" else clear, phi, sp, q))
+    candidates.sort(key=lambda c: -c[0])  # clearest (pinch: most head-on) first
     failures = []
     checker = FingerCollisionChecker()
     for approach in approaches:
@@ -365,6 +415,19 @@ def _check_candidate(kind, hand_q0, contact, distance, checker):
     return contact, remaining
 
 
+def _follows(finger, q0, coupling, master, master_knots, tol: float = 1e-7) -> bool:
+    """Whether ``finger``, started at ``q0``, can track its coupled target along the master's
+    knots (the warm-started IK of :func:`~.master_slave.plan_grasp`): a start that reaches
+    the final target by IK may still lie on a branch that the path cannot follow."""
+    x0, p0 = finger.point(q0), master.point(master_knots[0], coupling.driver)
+    q = q0
+    for qm in master_knots[1:]:
+        q, err = solve_ik(finger, q, x0 + coupling.P @ (master.point(qm, coupling.driver) - p0), tol=1e-9)
+        if err > tol:
+            return False
+    return True
+
+
 def _starts(kind, master, q_mc, p_s, n_s, phi, pts, normals, axis_xz, approach, distance):
     """Hand start configurations and the squeezed master contact for one master contact
     angle: one candidate per usable slave target (the thumb tries angles round the object)."""
@@ -403,9 +466,12 @@ def _starts(kind, master, q_mc, p_s, n_s, phi, pts, normals, axis_xz, approach, 
     for name, c in zip(SLAVES[kind], ps.couplings):
         f = allegro_finger(name)
         shift = c.P @ (master.point(q_mf, c.driver) - master.point(q_m0, c.driver))
+        seeds = None
         if name == "thumb":  # the opposite side first, then further round the object
             q_seed = np.array([1.2, 0.5, 0.8, 0.8])
             ys = float(contact[1]) + np.array([0.0, -0.01, 0.01])
+            if kind == "pinch":  # the pinch's thumb moves as far as the index: more IK branches
+                seeds = [q_seed, np.array([1.396, 0.3, 0.3, 0.3]), np.array([1.0, 0.8, 0.5, 0.5])]
             angles = phi + np.pi + np.radians([0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90])
         else:
             q_seed = q_mc
@@ -418,14 +484,18 @@ def _starts(kind, master, q_mc, p_s, n_s, phi, pts, normals, axis_xz, approach, 
             if sp is None:
                 continue
             x_f = sp[0] + (TIP_RADIUS + standoff) * sp[1]
-            q_f, err_f = solve_ik(f, q_seed, x_f, tol=1e-9, max_iter=60)
-            q_0, err = solve_ik(f, q_f, x_f - shift, tol=1e-9, max_iter=100)
-            if err_f < 1e-3 and err < 1e-3:  # a start a hair off only moves the slave's contact
-                q = hand_q0.copy()
-                q[FINGER_SLICES[name]] = q_0
-                near = distance.distances(q, START_CLEARANCE)
-                if not any(n.startswith(f"{name}_tip") or n in _finger_geometries(name) for n in near):
-                    found.append(q_0)
+            for seed in seeds or [q_seed]:
+                q_f, err_f = solve_ik(f, seed, x_f, tol=1e-9, max_iter=60)
+                q_0, err = solve_ik(f, q_f, x_f - shift, tol=1e-9, max_iter=100)
+                if err_f < 1e-3 and err < 1e-3:  # a start a hair off only moves the slave's contact
+                    if seeds and not _follows(f, q_0, c, master, trial.grasp.knots[0]):
+                        continue
+                    q = hand_q0.copy()
+                    q[FINGER_SLICES[name]] = q_0
+                    near = distance.distances(q, START_CLEARANCE)
+                    if not any(n.startswith(f"{name}_tip") or n in _finger_geometries(name) for n in near):
+                        found.append(q_0)
+                        break
             if len(found) >= 4:
                 break
         if not found:
