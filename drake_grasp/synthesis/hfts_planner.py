@@ -46,7 +46,7 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
 from drake_grasp.synthesis.fingertip_space import fingertip_space
 from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch, refine_fingers, refine_grasp
-from drake_grasp.synthesis.hand_collision import _CORNERS, WRIST_BOX, HandCollisionChecker, hand_boxes
+from drake_grasp.synthesis.hand_collision import _CORNERS, HandCollisionChecker, hand_boxes
 from drake_grasp.synthesis.hfts_graph import HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hierarchy import build_hierarchy
 from drake_grasp.synthesis.reachability import ReachabilityTable
