@@ -95,8 +95,9 @@ def test_loaded_box_volume_is_the_product_of_its_sides(size):
         path = Path(folder) / "b.obj"
         _box(size, (0.1, 0.2, -0.3)).export(path)
         obj = load_mesh_object(path, 0.5)
-    assert obj.volume == pytest.approx(np.prod(size), rel=1e-6)
-    np.testing.assert_allclose(obj.extents, size, rtol=1e-6)
+    # OBJ text keeps about 8 significant digits, so a few 1e-7 of each side are lost.
+    assert obj.volume == pytest.approx(np.prod(size), rel=1e-5)
+    np.testing.assert_allclose(obj.extents, size, rtol=1e-5)
     np.testing.assert_allclose(obj.com, [0, 0, size[2] / 2], atol=1e-7)
     assert len(obj.parts) == 1
 
