@@ -75,6 +75,7 @@ def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel |
     for name in ("stiffness", "rest_length", "gait_target"):
         b.Connect(sup.GetOutputPort(name), imp.GetInputPort(name))
     b.Connect(sup.GetOutputPort("impedance_enabled"), imp.GetInputPort("enabled"))
+    b.Connect(sup.GetOutputPort("grasp_centre"), imp.GetInputPort("grasp_centre"))
     b.Connect(st.GetOutputPort("hand_state_measured"), sup.GetInputPort("hand_state"))
     b.Connect(tactile.GetOutputPort("tactile"), sup.GetInputPort("tactile"))
     b.Connect(tactile.GetOutputPort("tactile_valid"), sup.GetInputPort("tactile_valid"))

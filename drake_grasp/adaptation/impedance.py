@@ -13,7 +13,23 @@ otherwise push the object toward the thumb (we saw it slide 10 cm along the fing
 in 3 s without this term). Commanding ℓ_i a
 little shorter than the contact distance (the *squeeze depth*) presses the fingertips
 into the object with about K·depth; if the object slips away the fingers close only to
-ℓ_i, not to the palm. A gaiting fingertip f_o gets an extra spring toward its new
+ℓ_i, not to the palm.
+
+**Holding the grasp centre.** The squeeze alone has zero net force, so moving all three
+fingertips together (the grasp, object included, sinking in the hand) is free: nothing
+but the joints' 0.05 N·m·s/rad damping resists the object's weight, and we measured the
+rivella sinking at ~3 mm/s from the first second of the hold whatever K was (the "creep"
+blamed on contact; a held object's contact creep is 0.1–0.5 mm/s, docs/contact.md). So
+every fingertip also gets the same spring-damper toward the centre reference c (the
+virtual frame's origin when the hold began, H frame):
+
+    F_i += k_c (c - o) - d_c ȯ,
+
+ȯ the mean fingertip velocity. k_c and d_c are fixed constants (not K): they carry the
+object's weight, while K (the squeeze, hence the friction available) is what force
+adaptation changes. k_c = 400 N/m per fingertip lets a 0.5 kg load sag ~4 mm.
+
+A gaiting fingertip f_o gets an extra spring toward its new
 location p̂ with stiffness k = d_p̂ Γ, d_p̂ = |p̂ - p_fo| (HFTS §V-A):
 
     F_fo += Γ d_p̂ (p̂ - p_fo).
@@ -64,9 +80,12 @@ class ImpedanceParams:
     gait_gain: float = 2000.0
     squeeze_depth: float = 0.01
     max_stiffness: float = 600.0  # N/m; bottle1 held most at K_x ≈ 600 (179 g at 240, 279 g at 600, 184 g at 1200)
+    centre_stiffness: float = 400.0  # N/m per fingertip, k_c (module docstring)
+    centre_damping: float = 4.0  # N·s/m per fingertip, d_c
 
     def validate(self) -> "ImpedanceParams":
-        for name in ("torque_limit", "gait_gain", "squeeze_depth", "max_stiffness"):
+        for name in ("torque_limit", "gait_gain", "squeeze_depth", "max_stiffness", "centre_stiffness",
+                     "centre_damping"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise InvalidInputError(f"impedance {name} must be finite and > 0, got {value}")
@@ -74,7 +93,8 @@ class ImpedanceParams:
 
 
 def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, gait_target=None,
-                     gait_gain: float = 2000.0) -> np.ndarray:
+                     gait_gain: float = 2000.0, centre=None, centre_stiffness: float = 0.0,
+                     centre_velocity=None, centre_damping: float = 0.0) -> np.ndarray:
     """Fingertip forces F (3, 3; thumb, index, middle; N) of the impedance law above.
 
     Args:
@@ -84,6 +104,9 @@ def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, g
         gait_finger: 0, 1, 2 (thumb, index, middle) for the fingertip being relocated, or -1.
         gait_target: p̂ (3,), m, in the frame of ``p``; needed when gait_finger >= 0.
         gait_gain: Γ, N/m².
+        centre: the centre reference c (3,), m, or None (no centre spring).
+        centre_stiffness: k_c, N/m per fingertip.
+        centre_velocity: ȯ (3,), m/s, or None; centre_damping: d_c, N·s/m per fingertip.
 
     Raises:
         DegenerateFrameError: collinear fingertips.
@@ -104,6 +127,13 @@ def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, g
     K_frame = frame.R @ np.diag(K) @ frame.R.T
     F = stretch @ K_frame.T
     F -= F.mean(axis=0)  # internal forces only: the squeeze does not push the object around
+    if centre is not None:
+        c = np.asarray(centre, float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise InvalidInputError(f"centre must be a finite (3,) point, got {centre}")
+        F += centre_stiffness * (c - frame.origin)
+    if centre_velocity is not None:
+        F -= centre_damping * np.asarray(centre_velocity, float)
     if gait_finger != NO_GAIT:
         if gait_finger not in (0, 1, 2) or gait_target is None:
             raise InvalidInputError(f"gait_finger must be -1 or 0..2 with a gait_target; got {gait_finger}")
@@ -161,6 +191,7 @@ class VirtualFrameImpedanceController(LeafSystem):
         input ``gait_target`` (4): fingertip to relocate (0 thumb, 1 index, 2 middle,
             -1 none), then p̂ (3, m) in the hand frame H.
         input ``enabled`` (1): > 0.5 applies the torques; otherwise outputs zero torque.
+        input ``grasp_centre`` (4): > 0.5 to hold the centre, then c (3, m, H).
         output ``hand_torque_ff`` (16, N·m): τ, clipped to ±``torque_limit``.
         output ``fingertip_positions`` (9, m): tip centres in H, thumb, index, middle.
         output ``rest_length_measured`` (3, m): L, the tips' distances from their centroid.
@@ -178,6 +209,7 @@ class VirtualFrameImpedanceController(LeafSystem):
         self._ell = self.DeclareVectorInputPort("rest_length", 3)
         self._gait = self.DeclareVectorInputPort("gait_target", 4)
         self._enabled = self.DeclareVectorInputPort("enabled", 1)
+        self._centre = self.DeclareVectorInputPort("grasp_centre", 4)
         self._state = self.DeclareDiscreteState(16 + 9 + 3 + 9)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
@@ -191,25 +223,34 @@ class VirtualFrameImpedanceController(LeafSystem):
             output.SetFromVector(context.get_discrete_state(self._state).value()[lo:hi])
         return calc
 
-    def compute(self, hand_q, K, ell, gait, enabled) -> np.ndarray:
-        """The state vector [τ (16), p (9), L (3), F (9)] for one sample (pure function)."""
+    def compute(self, hand_q, K, ell, gait, enabled, centre=None, hand_v=None) -> np.ndarray:
+        """The state vector [τ (16), p (9), L (3), F (9)] for one sample (pure function);
+        ``centre`` is the ``grasp_centre`` input (4) or None, ``hand_v`` (16, rad/s) or None."""
         p, J = self._jac(hand_q)
         L = rest_lengths(p)
         tau, F = np.zeros(16), np.zeros((3, 3))
         inputs_ok = np.all(np.isfinite(K)) and np.all(np.isfinite(ell)) and np.all(np.isfinite(gait))
+        c, v = None, None
+        if centre is not None and centre[0] > 0.5 and np.all(np.isfinite(centre[1:])):
+            c = np.asarray(centre[1:], float)
+            if hand_v is not None and np.all(np.isfinite(hand_v)):
+                v = np.einsum("fij,j->fi", J, np.asarray(hand_v, float)).mean(axis=0)
         if enabled > 0.5 and inputs_ok:
             K = np.clip(K, 0.0, self.params.max_stiffness)
             finger = int(round(gait[0]))
             finger = finger if finger in (0, 1, 2) else NO_GAIT
             try:
                 F = impedance_forces(p, K, ell, gait_finger=finger, gait_target=gait[1:],
-                                     gait_gain=self.params.gait_gain)
+                                     gait_gain=self.params.gait_gain, centre=c,
+                                     centre_stiffness=self.params.centre_stiffness, centre_velocity=v,
+                                     centre_damping=self.params.centre_damping)
                 tau = joint_torques(J, F, self.params.torque_limit)
             except DegenerateFrameError:
                 F = np.zeros((3, 3))  # no frame: leave the hand to its position hold
         return np.concatenate([tau, p.ravel(), L, F.ravel()])
 
     def _update(self, context, discrete_state):
-        x = self.compute(self._hand.Eval(context)[:16], self._K.Eval(context), self._ell.Eval(context),
-                         self._gait.Eval(context), float(self._enabled.Eval(context)[0]))
+        hand = self._hand.Eval(context)
+        x = self.compute(hand[:16], self._K.Eval(context), self._ell.Eval(context), self._gait.Eval(context),
+                         float(self._enabled.Eval(context)[0]), self._centre.Eval(context), hand[16:])
         discrete_state.get_mutable_vector(self._state).SetFromVector(x)

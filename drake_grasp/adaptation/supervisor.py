@@ -8,7 +8,9 @@ Phases (``PHASES``) and their switches:
   and middle closes toward :data:`~drake_grasp.adaptation.grasp.HAND_CLOSED` and stops
   (its joint targets frozen) as soon as its tactile array feels ``contact_force`` N.
   When all three touch, or ``close_duration`` has passed, →
-* ``hold``: impedance control with K0 and rest lengths ℓ = L − squeeze depth. The
+* ``hold``: impedance control with K0, rest lengths ℓ = L − squeeze depth and the
+  grasp centre held where it was on entering hold (``grasp_centre``; re-taken after a
+  gait and after a safe hold, see :mod:`~drake_grasp.adaptation.impedance`). The
   stability estimator's decision then drives the switches:
   ``stable`` (for ``stable_time``) → ``hold``; ``adapt`` → ``adapt`` (K moves toward
   E[K | L, S], rate-limited, bounded, and never softer while unstable); ``gait`` → a gaiting request (``gait_request`` output: id, L*); when the
@@ -91,6 +93,7 @@ class SupervisorState:
     stiffness: np.ndarray = dataclasses.field(default_factory=lambda: DEFAULT_STIFFNESS.copy())
     rest_length: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, 0.05))
     gait: np.ndarray = dataclasses.field(default_factory=lambda: np.r_[-1.0, 0.0, 0.0, 0.0])
+    centre: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(4))  # on (0/1), c (3, m, H)
     request_id: int = 0
     request_target: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     last_request: float = -np.inf
@@ -105,6 +108,12 @@ def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
     if s.phase != to:
         s.log.append((round(t, 4), PHASES[s.phase], PHASES[to], reason))
         s.phase, s.phase_start = to, t
+
+
+def _centre(fingertips) -> np.ndarray:
+    """The ``grasp_centre`` command holding the fingertips' current centroid (or off)."""
+    c = np.asarray(fingertips, float).reshape(3, 3).mean(axis=0)
+    return np.r_[1.0, c] if np.all(np.isfinite(c)) and np.any(c != 0) else np.zeros(4)
 
 
 def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_force, tactile_valid, rest_length,
@@ -130,6 +139,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if s.frozen.all() or t >= cfg.close_start + cfg.close_duration + 0.2:
             s.stiffness = np.asarray(cfg.stiffness, float).copy()
             s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+            s.centre = _centre(fingertips)
             s.hold_since = t
             _switch(s, t, HOLD, "contact on all three fingertips" if s.frozen.all() else "close timeout")
         return s
@@ -163,6 +173,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if t - s.valid_since < cfg.recover_time:
             return s
         s.hold_since = t
+        s.centre = _centre(fingertips)
         _switch(s, t, HOLD, "tactile valid again")
     if cfg.adaptation == "none" or t - s.hold_since < cfg.monitor_delay:
         return s
@@ -186,6 +197,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if reached or timeout or decision == STABLE:
             s.gait[:] = (-1, 0, 0, 0)
             s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+            s.centre = _centre(fingertips)  # one fingertip moved: so did the centroid
             s.hold_since = t
             _switch(s, t, HOLD, "reached" if reached else ("timeout" if timeout else "stable"))
             return s
@@ -236,7 +248,8 @@ class Supervisor(LeafSystem):
             (3, m, H), objective, plan time (ms), nodes explored.
         output ``hand_state_desired`` (32): joint targets and zero velocities.
         output ``stiffness`` (3, N/m), ``rest_length`` (3, m), ``gait_target`` (4),
-            ``impedance_enabled`` (1): the impedance controller's commands.
+            ``impedance_enabled`` (1), ``grasp_centre`` (4: on, c (3, m, H)): the impedance
+            controller's commands.
         output ``gait_request`` (4): request id, L* (3, m).
         output ``phase`` (3): phase index (``PHASES``), number of switches, gaits started.
         output ``switch_log`` (abstract list of (t, from, to, reason)).
@@ -263,6 +276,8 @@ class Supervisor(LeafSystem):
             self._s(c).gait), ticket)
         self.DeclareVectorOutputPort("impedance_enabled", BasicVector(1), lambda c, o: o.SetFromVector(
             [1.0 if self._s(c).phase >= HOLD else 0.0]), ticket)
+        self.DeclareVectorOutputPort("grasp_centre", BasicVector(4), lambda c, o: o.SetFromVector(
+            self._s(c).centre), ticket)
         self.DeclareVectorOutputPort("gait_request", BasicVector(4), lambda c, o: o.SetFromVector(
             np.r_[self._s(c).request_id, self._s(c).request_target]), ticket)
         self.DeclareVectorOutputPort("phase", BasicVector(3), lambda c, o: o.SetFromVector(

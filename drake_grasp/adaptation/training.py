@@ -4,8 +4,8 @@
 parameters from ``numpy.random.default_rng([s, i])``) picks an object from
 ``TRAINING_OBJECTS``, a friction coefficient μ ~ U(0.7, 1.0), a stiffness
 K = K_x (1, r_y/6, r_z/6) with K_x log-uniform in [150, 800] N/m and r ~ U(0.7, 1.3),
-an added mass (the paper's pepper beans) of U(0, 0.15) kg in the object before it is
-lifted plus a slow further filling of U(0, 0.02) kg/s during the hold, and, with
+an added mass (the paper's pepper beans) of U(0, ``MAX_ADDED_MASS``) kg in the object
+before it is lifted plus a slow further filling of U(0, ``MAX_MASS_RATE``) kg/s during the hold, and, with
 probability 0.3, a horizontal push of U(0.2, 0.8) N for 0.3 s, U(0.5, 3) s into the
 hold. The load is in place before the first labelled sample (a sudden step of the load
 made the object slip at once), so the state at a sample carries what decides the
@@ -56,6 +56,10 @@ HOLD_TIME = 4.0  # s
 HORIZON = 2.0  # s: "a drop within 2 s"
 SETTLE = 0.5  # s after the hold began
 SAMPLE_PERIOD = 0.05  # s
+# Since the impedance law holds the grasp centre (impedance.py) a fingertip grasp carries
+# 250 g and more at K0; the old 0.15 kg bound produced almost no drops.
+MAX_ADDED_MASS = 0.5  # kg
+MAX_MASS_RATE = 0.05  # kg/s
 
 
 def episode_parameters(seed: int, index: int) -> dict:
@@ -67,8 +71,8 @@ def episode_parameters(seed: int, index: int) -> dict:
         "object": str(rng.choice(TRAINING_OBJECTS)),
         "friction": float(rng.uniform(0.7, 1.0)),
         "stiffness": [kx, kx * ratio[0] / 6, kx * ratio[1] / 6],
-        "added_mass": float(rng.uniform(0.0, 0.15)),
-        "mass_rate": float(rng.uniform(0.0, 0.02)),
+        "added_mass": float(rng.uniform(0.0, MAX_ADDED_MASS)),
+        "mass_rate": float(rng.uniform(0.0, MAX_MASS_RATE)),
         "push": None,
     }
     if rng.random() < 0.3:

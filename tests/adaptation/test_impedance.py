@@ -31,6 +31,7 @@ def _context(ctrl, K=DEFAULT_STIFFNESS, squeeze=0.01, gait=(-1, 0, 0, 0), enable
     ctrl.GetInputPort("rest_length").FixValue(ctx, rest_lengths(p) - squeeze)
     ctrl.GetInputPort("gait_target").FixValue(ctx, np.asarray(gait, float))
     ctrl.GetInputPort("enabled").FixValue(ctx, [enabled])
+    ctrl.GetInputPort("grasp_centre").FixValue(ctx, np.zeros(4))
     ctrl.ExecuteForcedEvents(ctx)
     return ctx, p
 
@@ -103,3 +104,25 @@ def test_bad_inputs_are_refused():
     with pytest.raises(InvalidInputError, match="torque_limit"):
         ImpedanceParams(torque_limit=0).validate()
     assert joint_torques(np.ones((3, 3, 16)), np.ones((3, 3)) * 10, 0.7).max() == pytest.approx(0.7)
+
+
+def test_centre_spring_resists_the_grasp_moving_as_a_whole():
+    p = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]])
+    L = rest_lengths(p) - 0.01
+    sag = np.array([0.0, -0.005, 0.0])  # all three tips (and the object) 5 mm down
+    free = impedance_forces(p + sag, DEFAULT_STIFFNESS, L)
+    np.testing.assert_allclose(free.sum(axis=0), 0.0, atol=1e-12)  # the squeeze alone lets it sink
+    held = impedance_forces(p + sag, DEFAULT_STIFFNESS, L, centre=p.mean(axis=0), centre_stiffness=400.0)
+    np.testing.assert_allclose(held.sum(axis=0), [0.0, 3 * 400.0 * 0.005, 0.0], atol=1e-12)
+    np.testing.assert_allclose(held - free, np.tile([0.0, 2.0, 0.0], (3, 1)), atol=1e-12)  # K untouched
+    damped = impedance_forces(p, DEFAULT_STIFFNESS, L, centre_velocity=[0.0, -0.01, 0.0], centre_damping=4.0)
+    np.testing.assert_allclose(damped.sum(axis=0), [0.0, 0.12, 0.0], atol=1e-12)
+
+
+def test_controller_holds_the_centre_only_when_asked(controller):
+    ctx, p = _context(controller)
+    F0 = controller.GetOutputPort("fingertip_forces_desired").Eval(ctx).reshape(3, 3)
+    controller.GetInputPort("grasp_centre").FixValue(ctx, np.r_[1.0, p.mean(axis=0) + [0, 0.01, 0]])
+    controller.ExecuteForcedEvents(ctx)
+    F = controller.GetOutputPort("fingertip_forces_desired").Eval(ctx).reshape(3, 3)
+    np.testing.assert_allclose(F - F0, np.tile([0.0, 4.0, 0.0], (3, 1)), atol=1e-9)

@@ -115,6 +115,6 @@ def test_system_ports_and_config_checks():
     sup = Supervisor(CFG)
     names = [sup.get_output_port(i).get_name() for i in range(sup.num_output_ports())]
     assert names == ["hand_state_desired", "stiffness", "rest_length", "gait_target", "impedance_enabled",
-                     "gait_request", "phase", "switch_log"]
+                     "grasp_centre", "gait_request", "phase", "switch_log"]
     with pytest.raises(UnknownNameError, match="valid: force, gait, none"):
         SupervisorConfig(adaptation="always").validate()
