@@ -71,16 +71,37 @@ def main() -> None:
         for tp in (10, 40):
             scenario = apply_overrides(Scenario(), {"object.name": name})
             planner = make_planner(obj, scenario=scenario, table=table, max_leaf_units=tp, seed=args.seed)
+            t = time.perf_counter()
+            planner.start_nodes()  # per-object precomputation, kept across runs (like the HFTS build)
+            offline_s = planner.setup_seconds + time.perf_counter() - t
             check = arm_checker(scenario, kin)
             rng = np.random.default_rng(args.seed)
-            results = [planner.plan(rng, arm_check=check) for _ in range(args.runs)]
+            results, arm_s = [], []
+            for _ in range(args.runs):
+                spent = [0.0]
+
+                def timed_check(cand, spent=spent):
+                    t0 = time.perf_counter()
+                    out = check(cand)
+                    spent[0] += time.perf_counter() - t0
+                    return out
+
+                results.append(planner.plan(rng, arm_check=timed_check))
+                arm_s.append(spent[0])
             ok = [r for r in results if r.success]
             stats = planner.hierarchy.stats()
             row = {"object": name, "T_p": tp, "units": stats["units"], "levels": stats["levels"],
                    "nodes": stats["nodes"], "setup_s": round(planner.setup_seconds, 2),
+                   "offline_s": round(offline_s, 2), "start_nodes": len(planner.start_nodes()),
                    "time_per_run_ms_median": round(1000 * float(np.median([r.time_s for r in results])), 1),
                    "time_per_run_ms_mean": round(1000 * float(np.mean([r.time_s for r in results])), 1),
+                   "time_per_run_ms_median_without_arm_ik": round(
+                       1000 * float(np.median([r.time_s - a for r, a in zip(results, arm_s)])), 1),
+                   "time_per_success_ms_median": round(1000 * float(np.median([r.time_s for r in ok])), 1) if ok else None,
+                   "evaluations_mean": round(float(np.mean([r.evaluations for r in results])), 1),
                    "success_rate": round(len(ok) / len(results), 3),
+                   "failures": {k: sum(r.reason.split(" (")[0] == k for r in results)
+                                for k in sorted({r.reason.split(" (")[0] for r in results if not r.success})},
                    "theta_mean": round(float(np.mean([r.grasp.theta for r in ok])), 4) if ok else None,
                    "adaptability_mean": round(float(np.mean([r.grasp.adaptability for r in ok])), 4) if ok else None}
             attempts = max(5, args.runs // 5)
@@ -94,9 +115,7 @@ def main() -> None:
                     sc = apply_overrides(Scenario(), {"object.name": name, "plant.friction": mu})
                     sims = []
                     for r in ok[:args.sim_runs]:
-                        out = execute_grasp(sc, r.grasp, kin=kin)
-                        out.pop("_station")
-                        sims.append(out)
+                        sims.append(execute_grasp(sc, r.grasp, kin=kin))
                     key = f"mu{mu:g}"
                     row[f"sim_{key}_n"] = len(sims)
                     row[f"sim_{key}_2cm"] = round(float(np.mean([s["stable_2cm"] for s in sims])), 3) if sims else None
@@ -106,12 +125,13 @@ def main() -> None:
 
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "hfts_table.json").write_text(json.dumps({"table": table_info, "rows": rows}, indent=1))
-    head = ("| object (#units) | T_p | #Levels | #Nodes | time/run median (ms) | SR | θ | first stable HFTS (ms) "
-            "| first stable random (ms) | sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
-    lines = [head, "|" + "---|" * 11]
+    head = ("| object (#units) | T_p | #Levels | #Nodes | offline (s) | time/run median (ms) | without arm IK (ms) "
+            "| SR | θ | first stable HFTS (ms) | first stable random (ms) | sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
+    lines = [head, "|" + "---|" * 13]
     for r in rows:
-        lines.append(f"| {r['object']} ({r['units']}) | {r['T_p']} | {r['levels']} | {r['nodes']} | "
-                     f"{r['time_per_run_ms_median']} | {100 * r['success_rate']:.0f}% | {r['theta_mean']} | "
+        lines.append(f"| {r['object']} ({r['units']}) | {r['T_p']} | {r['levels']} | {r['nodes']} | {r['offline_s']} | "
+                     f"{r['time_per_run_ms_median']} | {r['time_per_run_ms_median_without_arm_ik']} | "
+                     f"{100 * r['success_rate']:.0f}% | {r['theta_mean']} | "
                      f"{r['first_stable_ms_median_hfts']} | {r['first_stable_ms_median_random']} | "
                      f"{r.get('sim_mu0.6_2cm', '')} | {r.get('sim_mu1_2cm', '')} |")
     text = f"Reachability table: {table_info}\n\n" + "\n".join(lines) + "\n"

@@ -31,13 +31,13 @@ def run(args) -> int:
     import numpy as np
 
     from drake_grasp.station.kinematics import RobotKinematics
-    from drake_grasp.station.station import _object_for
+    from drake_grasp.station.station import object_for
     from drake_grasp.tasks.synthesize import arm_checker, execute_grasp, make_planner, result_record, synthesize
 
     if args.trials < 1 or args.max_runs < 1:
         raise InvalidInputError(f"--trials and --max-runs must be >= 1; got {args.trials}, {args.max_runs}")
     scenario = scenario_from(args)
-    grasp_object = _object_for(scenario)
+    grasp_object = object_for(scenario)
     planner = make_planner(grasp_object, scenario=scenario, progress=not args.json)
     if args.planner == "random":
         from drake_grasp.synthesis.random_planner import RandomContactPlanner
@@ -56,12 +56,12 @@ def run(args) -> int:
                 from drake_grasp.station.replay import start_meshcat
 
                 meshcat = start_meshcat()
-            sim = execute_grasp(scenario, result.grasp, kin=kin, meshcat=meshcat)
-            station = sim.pop("_station")
+            stations = []
+            sim = execute_grasp(scenario, result.grasp, kin=kin, meshcat=meshcat, on_station=stations.append)
             if meshcat is not None:
                 from drake_grasp.station.replay import save_replay
 
-                sim["replay"] = str(save_replay(meshcat, station.visualizer, args.out / f"synthesize_{trial}.html"))
+                sim["replay"] = str(save_replay(meshcat, stations[0].visualizer, args.out / f"synthesize_{trial}.html"))
         record = {"trial": trial, "object": grasp_object.name, "planner": args.planner}
         record |= result_record(result, runs, elapsed, sim)
         print(json.dumps(record))

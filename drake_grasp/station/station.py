@@ -16,6 +16,9 @@ Outputs:
     ``object_state`` (13: quaternion wxyz, position (m), angular and linear velocity in
         the world frame), ``plant_state``, ``body_poses``, ``contact_results``,
     ``query_object``.
+
+Commanded positions beyond the joint limits are clamped to them; NaN on a command port
+stops the simulation with the plant's own error naming the model instance.
 """
 
 from __future__ import annotations
@@ -27,12 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.station.control import actuation_selector
+from drake_grasp.station.control import GravityCompensation, actuation_selector
 from drake_grasp.station.models import OBSTACLE_RGBA, RobotInstances, add_robot, add_table, object_sdf
 from drake_grasp.station.scenario import Scenario
-
-HAND_Q_OPEN = np.zeros(16)
-
 
 @dc.dataclass
 class Station:
@@ -70,16 +70,25 @@ class Station:
     def set_initial_state(self, root_context, *, iiwa_q, hand_q, object_pose=None) -> None:
         """Puts arm and hand at ``iiwa_q``, ``hand_q`` at rest (also fixes the desired
         state inputs to them if unconnected), and the object at ``object_pose``."""
+        from drake_grasp.errors import InvalidInputError
+
+        iiwa_q, hand_q = np.asarray(iiwa_q, float), np.asarray(hand_q, float)
+        if iiwa_q.shape != (7,) or hand_q.shape != (16,) or not (np.all(np.isfinite(iiwa_q)) and np.all(np.isfinite(hand_q))):
+            # Drake aborts the process on a non-finite SetPositions; refuse it here.
+            raise InvalidInputError(
+                f"initial state needs 7 finite arm and 16 finite hand joint angles (rad), got {iiwa_q} and {hand_q}"
+            )
         plant, ctx = self.plant, self.plant_context(root_context)
-        plant.SetPositions(ctx, self.robot.iiwa, np.asarray(iiwa_q, float))
-        plant.SetPositions(ctx, self.robot.allegro, np.asarray(hand_q, float))
+        plant.SetPositions(ctx, self.robot.iiwa, iiwa_q)
+        plant.SetPositions(ctx, self.robot.allegro, hand_q)
         plant.SetVelocities(ctx, self.robot.iiwa, np.zeros(7))
         plant.SetVelocities(ctx, self.robot.allegro, np.zeros(16))
         if object_pose is not None:
             plant.SetFreeBodyPose(ctx, self.object_body, object_pose)
 
 
-def _object_for(scenario: Scenario):
+def object_for(scenario: Scenario):
+    """The :class:`~drake_grasp.objects.GraspObject` a scenario puts on the table (by name or mesh)."""
     from drake_grasp.objects import get_object, load_mesh_object
 
     o = scenario.object
@@ -111,12 +120,11 @@ def make_station(
             reach scene. Same contact properties as the free object; model instances are
             named ``extra{i}_{name}``. Fixed, so they neither tip over nor add states.
     """
-    from pydrake.systems.controllers import InverseDynamics
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Adder, MatrixGain, Saturation
 
     scenario.validate()
-    grasp_object = _object_for(scenario)
+    grasp_object = object_for(scenario)
     asset_dir = Path(asset_dir) if asset_dir else Path(tempfile.mkdtemp(prefix="drake_grasp_"))
 
     builder = DiagramBuilder()
@@ -126,18 +134,14 @@ def make_station(
     obj_body = plant.GetBodyByName(grasp_object.name, obj_instance)
     extra_bodies = [plant.GetBodyByName(extra.name, inst) for (extra, _), inst in zip(extra_objects, extra_instances)]
 
-    # Gravity compensation (Drake's C++ InverseDynamics, so it costs no Python call per
-    # step) + feedforward into the per-instance actuation inputs. It acts on the robot's
-    # own links: the free object is not part of the arm's kinematic tree.
-    gravity = builder.AddNamedSystem(
-        "gravity_compensation",
-        InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
-    )
-    builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
+    # Gravity compensation, sampled at 100 Hz (one Python call per 10 plant steps), into
+    # the per-instance actuation inputs through C++ selector gains.
+    gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant))
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
     hand_sum = builder.AddNamedSystem("hand_torque_sum", Adder(2, 16))
     for name, instance, target in (("iiwa", robot.iiwa, None), ("hand", robot.allegro, hand_sum.get_input_port(0))):
         select = builder.AddNamedSystem(f"{name}_gravity", MatrixGain(actuation_selector(plant, instance)))
-        builder.Connect(gravity.get_output_port_generalized_force(), select.get_input_port())
+        builder.Connect(gravity.get_output_port(), select.get_input_port())
         builder.Connect(select.get_output_port(), target or plant.get_actuation_input_port(instance))
     builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
     # The object and the table have no actuators; their ports are zero-sized.

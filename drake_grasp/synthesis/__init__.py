@@ -6,7 +6,8 @@ Data flow: an object mesh -> :func:`fingertip_space` (fingertip units, Eqs. 1–
 Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1); the reachability
 table (:func:`load_or_build_table`, Eqs. 10–12, on a numpy Allegro FK) and
 :class:`HFTSPlanner` (Alg. 1, Eqs. 13–16, with the palm pose, finger refinement and the
-hand-vs-object/table checks); :class:`RandomContactPlanner` is the benchmark baseline.
+hand-vs-object/table checks, screened cheaply inside the climb with a :class:`DepthGrid`);
+:class:`RandomContactPlanner` is the benchmark baseline.
 """
 
 from drake_grasp.synthesis.fingertip_space import (
@@ -20,6 +21,7 @@ from drake_grasp.synthesis.fingertip_space import (
 from drake_grasp.synthesis.hfts_graph import FINGERS, HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hfts_planner import GraspCandidate, HFTSPlanner, PlannerSettings, SynthesisResult
 from drake_grasp.synthesis.hierarchy import Hierarchy, build_hierarchy
+from drake_grasp.synthesis.occupancy import DepthGrid
 from drake_grasp.synthesis.quality import (
     contact_wrenches,
     epsilon,
@@ -36,6 +38,7 @@ from drake_grasp.synthesis.reachability import (
 )
 
 __all__ = [
+    "DepthGrid",
     "FINGERS",
     "FINGERTIP_RADIUS",
     "FingertipSpace",

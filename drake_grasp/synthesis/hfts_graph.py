@@ -136,13 +136,18 @@ class HFTSGraph:
 
     def quality(self, nodes: HFTSNode | Sequence[HFTSNode]) -> float | np.ndarray:
         """Q(λ): epsilon of the mean contacts, cached; one node -> float, a list -> (B,)."""
+        out = np.maximum(self.margin(nodes), 0.0)
+        return float(out) if isinstance(nodes, HFTSNode) else out
+
+    def margin(self, nodes: HFTSNode | Sequence[HFTSNode]) -> float | np.ndarray:
+        """Signed epsilon (``epsilon(..., signed=True)``): Q where force closure, else <= 0, cached."""
         single = isinstance(nodes, HFTSNode)
         nodes = [nodes] if single else list(nodes)
         todo = [nd for nd in dict.fromkeys(nodes) if nd not in self._quality]
         if todo:
             pn = [self.contacts(nd) for nd in todo]
             q = epsilon(np.stack([p for p, _ in pn]), np.stack([n for _, n in pn]), mu=self.mu,
-                        num_edges=self.num_edges, torque_scale=self.torque_scale, center=self.center)
+                        num_edges=self.num_edges, torque_scale=self.torque_scale, center=self.center, signed=True)
             self._quality.update(zip(todo, q.tolist()))
         out = np.array([self._quality[nd] for nd in nodes])
         return float(out[0]) if single else out

@@ -1,41 +1,58 @@
 """Alg. 1 of HFTS: surrogate-based stochastic hill climbing in Λ_Φ, then a realisable hand pose.
 
-Per run (``plan(rng)``):
+Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
 
-1. Start at a random node of the level below the root (the root level has one node,
-   so Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the 20
-   partitions).
-2. On every level, ``max_iter`` iterations of stochastic hill climbing: propose
-   ``proposals`` random same-level neighbours (Eq. 8), evaluate them in one batched call
-   (Ferrari–Canny Q and reachability lookup T), take the best by w θ and switch to it
-   with the probability of Eq. 16,
+1. Start at a random *feasible* node of the level below the root (the root level has
+   one node, so Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the
+   20 partitions). All ~20³ triples of that level are evaluated once per object
+   (:meth:`HFTSPlanner.start_nodes`, kept across runs like the hierarchy itself) and
+   the start is drawn uniformly from those with θ > 0.
+2. On every level, ``max_iter`` iterations (``fine_iter_factor`` times as many on the
+   screened levels) of stochastic hill climbing: propose ``proposals`` random
+   same-level neighbours (Eq. 8), evaluate them in one batched call, take the best by
+   w θ and switch to it with the probability of Eq. 16,
    Pr(g, g') = 1 / (1 + exp((w_g θ(g) − w_g' θ(g')) / ζ)),
    θ = Q − α R (Eq. 15, α in 1/m, R in m), w the node penalty (Eq. 7). Adaptability
    (Eq. 14) is the second priority: the lookup returns the most adaptable of the
    near-equal matches, and it breaks ties between proposals. The batch of proposals
-   is our change to the paper's one-neighbour step: one numpy call for eight
-   neighbours costs about twice one call for one. ``stop_theta`` is stopCondition
-   (θ(g) >= stop_theta ends the level early).
-3. Move to a random child (line 5) and repeat down to level 0 (single fingertip units).
+   is our change to the paper's one-neighbour step (a numpy call costs nearly the same
+   for 1 or 16 grasps). ``stop_theta`` / ``stop_residual`` are stopCondition; the
+   level-0 climb also ends once ``enough_candidates`` feasible nodes have been seen.
+3. Descend (line 5): ``child_samples`` random children are evaluated in one batch and
+   the best is taken (the paper takes one random child). A descent whose climb on a
+   screened level ends on an infeasible node is abandoned (``abandon``): the run
+   restarts from another start node instead of refining a dead end.
 4. Realise: the level-0 nodes visited are ranked by (θ, A); the best few with Q > 0 and
-   R <= ``max_residual`` are tried in turn: Kabsch palm pose, per-finger refinement
+   R <= ``max_residual`` are tried in turn, skipping triples within ``diversity`` of
+   one that already failed: Kabsch palm pose, per-finger refinement
    (:mod:`drake_grasp.synthesis.grasp_pose`), hand-vs-object and hand-vs-table checks at
    the grasp pose and along the approach with the hand open
    (:mod:`drake_grasp.synthesis.hand_collision`), then an optional ``arm_check`` (the
    iiwa IK, supplied by the caller so that this module stays numpy-only).
 
-Two hard constraints enter θ directly (θ = −1 when violated): contacts closer than
-2 r + 2 mm (two fingertips on one spot), and a hand that the table forbids — the Kabsch
-palm pose of the looked-up configuration puts a corner of the palm, mount or wrist box
-below ``table_clearance`` or turns the palm normal up by more than 30° (an approach from
-below the object), or, when ``approach_direction`` is set, turns the palm normal more
-than ``max_approach_angle`` away from it (the arm cannot reach around the object). All are
-cheap, batched numpy tests.
+**Screens before quality** (:class:`~drake_grasp.synthesis.screens.HandScreen`, batched,
+at the Kabsch palm pose of the looked-up table configuration): pair gap, table and
+approach cone on every level; on the levels <= ``screen_levels`` also R, pad angle and a
+depth-grid collision probe. A node that fails gets θ = −1 − (summed excess of its
+violations) and its Ferrari–Canny Q is never computed; only the survivors go through
+the batched epsilon. These are the failure causes of realisation moved inside the hill
+climbing, where they cost microseconds instead of milliseconds.
+
+**θ below force closure**: for a node that passes the screens but is not force closure,
+θ uses the signed epsilon (:func:`~drake_grasp.synthesis.quality.epsilon` with
+``signed=True``: minus the offset of the most violated facet) instead of 0, so the climb
+has a slope towards closure; with Q = 0 there, Eq. 15 is a plateau at −αR on which the
+climb wandered (most failed descents ended on such nodes). The Q reported is the
+paper's (0 when not force closure).
+
+Node values (screens, R, Q) are cached per planner, i.e. per object, across runs.
 """
+
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -46,10 +63,12 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
 from drake_grasp.synthesis.fingertip_space import fingertip_space
 from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch, refine_fingers, refine_grasp
-from drake_grasp.synthesis.hand_collision import _CORNERS, HandCollisionChecker, hand_boxes
+from drake_grasp.synthesis.hand_collision import HandCollisionChecker
 from drake_grasp.synthesis.hfts_graph import HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hierarchy import build_hierarchy
+from drake_grasp.synthesis.occupancy import DepthGrid
 from drake_grasp.synthesis.reachability import ReachabilityTable
+from drake_grasp.synthesis.screens import HandScreen
 
 __all__ = ["GraspCandidate", "HFTSPlanner", "PlannerSettings", "SynthesisResult"]
 
@@ -60,15 +79,31 @@ class PlannerSettings:
 
     alpha: float = 5.0  # 1/m, weight of R in θ (Eq. 15)
     zeta: float = 0.005  # randomness of Eq. 16 (units of θ)
-    max_iter: int = 8  # iterations per level (maxIter)
-    proposals: int = 8  # neighbours evaluated per iteration
+    max_iter: int = 4  # iterations per level (maxIter)
+    fine_iter_factor: int = 2  # the screened levels (<= screen_levels) get this many times max_iter
+    proposals: int = 16  # neighbours evaluated per iteration (one batched call)
     stop_theta: float | None = None  # stopCondition: θ >= this ends a level; None: never
+    stop_residual: float | None = None  # stopCondition: Q > 0 (screens passed) and R <= this (m); the
+    # paper's 6 mm (Fig. 13) ends levels early but halved our success rate (shallower optimisation)
     mu: float = 0.5  # friction for Q (planning; the simulation uses its own)
     num_edges: int = 8
     max_residual: float = 0.02  # m, largest R worth realising
     max_position_error: float = 0.0015  # m, fingertip centre error after refinement
     max_pad_angle: float = 0.8  # rad, pad vs −n after refinement
-    realize_attempts: int = 4  # level-0 contact triples tried
+    realize_attempts: int = 4  # level-0 contact triples tried per descent
+    diversity: float = 0.01  # m, skip triples with every contact this close to a failed triple's
+    child_samples: int = 8  # random children evaluated when descending a level; the best is taken
+    # Start nodes kept at least: the best by w θ when fewer are feasible (e.g. 16 for objects with 1–2
+    # feasible top triples, so that restarts do not all begin at one node). 0: feasible ones only (benchmarked).
+    min_starts: int = 0
+    restarts: int = 8  # further descents from new top-level nodes when a descent realises nothing
+    abandon: bool = True  # end a descent whose climb on a screened level ends infeasible (then restart)
+    enough_candidates: int | None = 16  # level-0 climb ends once this many screened, Q > 0 nodes are seen
+    screen_levels: int = 3  # pad, collision and residual screens on levels <= this (finer nodes)
+    screen_pad_angle: float = 0.8  # rad, worst pad vs −n at the Kabsch pose
+    screen_depth: float = 0.002  # m, deepest palm probe point inside the object at the Kabsch pose
+    link_clearance: float = 0.008  # m, finger-link centre lines keep this off the object (half a link section)
+    lookup_eps: float = 0.5  # approximate KD search in the hill climbing (exact for realisation)
     table_alternatives: int = 2  # table configurations tried per triple
     approach_distance: float = 0.08  # m, pre-grasp stand-off along the palm normal x_H
     open_distance: float = 0.025  # m, fingertips retreat along n in the opened hand
@@ -85,6 +120,8 @@ class PlannerSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"planner setting {name} must be finite and > 0; got {value}")
+        if int(self.restarts) != self.restarts or self.restarts < 0:
+            raise InvalidInputError(f"planner setting restarts must be an integer >= 0; got {self.restarts}")
         for name in ("max_iter", "proposals", "realize_attempts"):
             value = getattr(self, name)
             if int(value) != value or value < 1:
@@ -179,49 +216,66 @@ class HFTSPlanner:
             self.graph = HFTSGraph(self.hierarchy, mu=self.settings.mu, num_edges=self.settings.num_edges,
                                    center=np.asarray(grasp_object.com, float))
         self.checker = HandCollisionChecker(self.space.cloud_points, grasp_object.parts)
-        boxes = hand_boxes(np.zeros(16))  # palm, mount, wrist do not move with the fingers
-        self._base_corners = (boxes.centres[:3, None, :] + _CORNERS[None] * boxes.half[:3, None, :]).reshape(-1, 3)
+        self.depth = DepthGrid(grasp_object.parts)
+        self._screen = HandScreen(table, self.depth, self.settings, self.checker.table_clearance)
         self.setup_seconds = time.perf_counter() - start
         self._cache: dict[HFTSNode, tuple[float, float, float, int, float, float]] = {}
+        self._starts: list[HFTSNode] | None = None
 
     # ------------------------------------------------------------------ objective
 
     def evaluate(self, nodes: list[HFTSNode]) -> np.ndarray:
-        """(B, 6) rows (θ, w θ, A, table index, Q, R) for nodes, cached per node."""
+        """(B, 6) rows (θ, w θ, A, table index, Q, R) for nodes, cached per node (across runs).
+
+        Cheap batched screens run first and prune a node before its Ferrari–Canny Q is
+        computed (θ = −1 − violation, Q = 0): the pair gap, R > ``max_residual``, the table/approach
+        constraints, the pad angle at the Kabsch pose and the depth-grid collision probe
+        (:meth:`screen`). Q is evaluated for the survivors only, in one batched call.
+        """
         todo = [nd for nd in dict.fromkeys(nodes) if nd not in self._cache]
         if todo:
-            q = np.atleast_1d(self.graph.quality(todo))
             pn = [self.graph.contacts(nd) for nd in todo]
             pts = np.stack([p for p, _ in pn])
             nrm = np.stack([n for _, n in pn])
-            idx, res = self.table.lookup(pts, nrm)
+            idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps)
             idx, res = np.atleast_1d(idx), np.atleast_1d(res)
-            theta = q - self.settings.alpha * res
-            gap = np.min([np.linalg.norm(pts[:, i] - pts[:, j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))], 0)
-            theta = np.where(gap < 2 * TIP_RADIUS + 0.002, -1.0, theta)
-            theta = np.where(self._table_allows(idx, pts, nrm), theta, -1.0)
+            ok, violation = np.zeros(len(todo), bool), np.zeros(len(todo))
+            for level in sorted({nd.level for nd in todo}):
+                at = np.array([nd.level == level for nd in todo])
+                ok[at], violation[at] = self.screen(pts[at], nrm[at], idx[at], res[at],
+                                                    fine=level <= self.settings.screen_levels)
+            margin = np.zeros(len(todo))
+            if np.any(ok):
+                margin[ok] = np.atleast_1d(self.graph.margin([nd for nd, k in zip(todo, ok) if k]))
+            q = np.maximum(margin, 0.0)
+            # Eq. 15 with the signed epsilon: a grasp short of force closure scores below
+            # −αR by its margin, so the climb has a slope towards closure (not a plateau).
+            theta = np.where(ok, margin - self.settings.alpha * res, -1.0 - violation)
             for k, nd in enumerate(todo):
                 w = self.graph.penalty(nd)
                 self._cache[nd] = (float(theta[k]), float(w * theta[k]), float(self.table.adaptability[idx[k]]),
                                    int(idx[k]), float(q[k]), float(res[k]))
         return np.array([self._cache[nd] for nd in nodes])
 
-    def _table_allows(self, idx: np.ndarray, pts: np.ndarray, nrm: np.ndarray) -> np.ndarray:
-        """(B,) whether the Kabsch palm pose keeps palm/mount/wrist above the table, palm not up."""
-        R, p = kabsch(self.table.centres[idx], contact_targets(pts, nrm))
-        heights = np.einsum("bij,kj->bki", R, self._base_corners)[..., 2] + p[:, None, 2]
-        s = self.settings
-        ok = (heights.min(axis=1) >= s.table_clearance) & (R[:, 2, 0] <= s.max_approach_up)
-        if s.approach_direction is not None:
-            a = np.asarray(s.approach_direction, float)
-            ok &= R[:, :, 0] @ (a / np.linalg.norm(a)) >= np.cos(s.max_approach_angle)
-        return ok
+    def screen(self, pts: np.ndarray, nrm: np.ndarray, idx: np.ndarray, res: np.ndarray, *,
+               fine: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """(ok, violation) of :class:`~drake_grasp.synthesis.screens.HandScreen` for B contact triples."""
+        return self._screen(pts, nrm, idx, res, fine=fine)
+
+    @property
+    def screened(self) -> dict[str, int]:
+        """Rejections per screen so far (counts of nodes, first failing screen)."""
+        return self._screen.counts
 
     # ------------------------------------------------------------------ Alg. 1
 
     def plan(self, rng: np.random.Generator | int = 0, *,
              arm_check: Callable[[GraspCandidate], np.ndarray | None] | None = None) -> SynthesisResult:
         """One run of Alg. 1 plus realisation; never raises for an infeasible object.
+
+        A run is up to 1 + ``restarts`` descents (each from a new random top-level node);
+        after each, the best screened level-0 nodes are realised, and the run ends at the
+        first realisable grasp.
 
         Args:
             rng: a ``numpy.random.Generator`` or an int seed (same seed, same grasp).
@@ -232,51 +286,92 @@ class HFTSPlanner:
         start = time.perf_counter()
         if self.failure is not None:
             return SynthesisResult(False, self.failure, None, time.perf_counter() - start, 0, 0, float("nan"), False)
-        bottom, iterations, evaluations = self._search(rng)
         s = self.settings
-        ranked = sorted(bottom.items(), key=lambda kv: (kv[1][0], kv[1][2]), reverse=True)
-        best_theta = float(ranked[0][1][0])
+        iterations = evaluations = 0
+        best_theta = -math.inf
         reason = "no force-closure, reachable level-0 grasp found"
-        attempts = 0
         any_clear = False
-        for node, val in ranked:
-            if attempts >= s.realize_attempts:
-                break
-            if not (val[4] > 0 and val[5] <= s.max_residual):
-                continue
-            attempts += 1
-            cand, why = self._realise(node, val)
-            if cand is None:
-                reason = why
-                continue
-            any_clear = True
-            if arm_check is not None:
-                arm_q = arm_check(cand)
-                if arm_q is None:
-                    reason = "the arm cannot reach the palm pose (iiwa IK failed)"
+        tried: set[HFTSNode] = set()
+        failed: list[np.ndarray] = []
+        for _ in range(1 + s.restarts):
+            bottom, its, evs = self._search(rng)
+            iterations, evaluations = iterations + its, evaluations + evs
+            ranked = sorted(bottom.items(), key=lambda kv: (kv[1][0], kv[1][2]), reverse=True)
+            if ranked:
+                best_theta = max(best_theta, float(ranked[0][1][0]))
+            attempts = 0
+            for node, val in ranked:
+                if attempts >= s.realize_attempts:
+                    break
+                if node in tried or not (val[4] > 0 and val[5] <= s.max_residual):
                     continue
-                cand.arm_q = np.asarray(arm_q, float)
-            return SynthesisResult(True, "ok", cand, time.perf_counter() - start, iterations, evaluations,
-                                   best_theta, True)
+                pts = self.graph.contacts(node)[0]
+                if any(np.abs(pts - f).max() < s.diversity for f in failed):
+                    continue  # next to a triple that failed: it would most likely fail the same way
+                tried.add(node)
+                attempts += 1
+                cand, why = self._realise(node, val)
+                if cand is None:
+                    reason = why
+                    failed.append(pts)
+                    continue
+                any_clear = True
+                if arm_check is not None:
+                    arm_q = arm_check(cand)
+                    if arm_q is None:
+                        reason = "the arm cannot reach the palm pose (iiwa IK failed)"
+                        failed.append(pts)
+                        continue
+                    cand.arm_q = np.asarray(arm_q, float)
+                return SynthesisResult(True, "ok", cand, time.perf_counter() - start, iterations, evaluations,
+                                       best_theta, True)
         return SynthesisResult(False, reason, None, time.perf_counter() - start, iterations, evaluations,
                                best_theta, any_clear)
+
+    def start_nodes(self) -> list[HFTSNode]:
+        """The feasible nodes of the first searched level (θ > 0), computed once per object.
+
+        The level below the root has only ~20 hierarchy nodes, so all of its ~20³ triples
+        are evaluated in one batch (screens, R, Q) the first time and kept; every run
+        then starts from a uniformly random one of the feasible triples instead of any
+        triple (most triples have the thumb and fingers on one side, or need the palm
+        below the table). With fewer than ``min_starts`` feasible, the ``min_starts``
+        best by w θ. Empty only when the level has fewer than 3 nodes.
+        """
+        if self._starts is None:
+            first = max(self.graph.num_levels - 2, 0)
+            size = self.hierarchy.level_size(first)
+            combos = [c for c in itertools.permutations(range(size), 3)] if size >= 3 else []
+            nodes = [HFTSNode(first, c) for c in combos]
+            vals = self.evaluate(nodes) if nodes else np.zeros((0, 6))
+            best = np.lexsort((vals[:, 2], vals[:, 1]))[::-1]
+            feasible = [nodes[k] for k in best if vals[k, 0] > 0]
+            # Few feasible triples (a small object, T_p = 40): also the best of the rest, so
+            # that restarts do not all begin at the same node.
+            self._starts = feasible if len(feasible) >= self.settings.min_starts else [
+                nodes[k] for k in best[:self.settings.min_starts]]
+        return self._starts
 
     def _search(self, rng: np.random.Generator) -> tuple[dict, int, int]:
         """Alg. 1 lines 1–18: the level-0 nodes visited with their values, iterations, evaluations."""
         s = self.settings
         graph = self.graph
         first = max(graph.num_levels - 2, 0)
-        g = graph.random_node(first, rng)
+        starts = self.start_nodes()
+        g = starts[int(rng.integers(len(starts)))] if starts else graph.random_node(first, rng)
         iterations = evaluations = 0
         bottom: dict[HFTSNode, np.ndarray] = {}
         for level in range(first, -1, -1):
             if level != first:
-                g = graph.random_child(g, rng)
+                kids = [graph.random_child(g, rng) for _ in range(s.child_samples)]
+                vals = self.evaluate(kids)
+                evaluations += len(kids)
+                g = kids[int(np.lexsort((vals[:, 2], vals[:, 1]))[-1])]
             vg = self.evaluate([g])[0]
             evaluations += 1
             if level == 0:
                 bottom[g] = vg
-            for _ in range(s.max_iter):
+            for _ in range(s.max_iter * (s.fine_iter_factor if level <= s.screen_levels else 1)):
                 iterations += 1
                 props = [graph.random_neighbour(g, rng) for _ in range(s.proposals)]
                 props = [p for p in props if p is not None]
@@ -292,6 +387,12 @@ class HFTSPlanner:
                     g, vg = props[best], vals[best]
                 if s.stop_theta is not None and vg[0] >= s.stop_theta:
                     break
+                if s.stop_residual is not None and vg[4] > 0 and vg[5] <= s.stop_residual:
+                    break  # the paper's stopCondition (Fig. 13): stable and R < 6 mm
+                if level == 0 and s.enough_candidates and sum(v[4] > 0 for v in bottom.values()) >= s.enough_candidates:
+                    break
+            if s.abandon and 0 < level <= s.screen_levels and vg[0] <= -1.0:
+                break  # hill climbing ended on a screened-out node: restart instead of descending
         return bottom, iterations, evaluations
 
     # ------------------------------------------------------------------ realisation
@@ -317,9 +418,11 @@ class HFTSPlanner:
         R_OH, p_OH = fit.R_OH, fit.p_OH
         to_H = lambda x: (x - p_OH) @ R_OH  # noqa: E731 (object frame -> hand frame)
         inward_H = -nrm @ R_OH
-        if fit.position_error.max() > s.max_position_error:
+        if not (np.all(np.isfinite(fit.q)) and np.all(np.isfinite(fit.R_OH)) and np.all(np.isfinite(fit.p_OH))):
+            return None, "the palm pose refinement diverged (non-finite pose)"  # never hand a NaN on
+        if not fit.position_error.max() <= s.max_position_error:
             return None, f"fingertips cannot reach the contacts (error {1000 * fit.position_error.max():.1f} mm)"
-        if fit.pad_angle.max() > s.max_pad_angle:
+        if not fit.pad_angle.max() <= s.max_pad_angle:
             return None, f"a contact would be made off the fingertip pad ({np.degrees(fit.pad_angle.max()):.0f} deg)"
         hand_q = hand_q_from_fingers(fit.q)
         col = self.checker.check(R_OH, p_OH, hand_q)
@@ -330,6 +433,8 @@ class HFTSPlanner:
         opened = refine_fingers(fit.q, to_H(targets_O + s.open_distance * nrm), inward_H)
         closed = refine_fingers(fit.q, to_H(targets_O - s.squeeze_distance * nrm), inward_H)
         q_open = hand_q_from_fingers(opened.q)
+        if not (np.all(np.isfinite(q_open)) and np.all(np.isfinite(closed.q))):
+            return None, "the open/close finger refinement diverged (non-finite joints)"
         approach = R_OH[:, 0]  # palm normal x_H in O
         for frac in (1.0, 0.5, 0.0):
             c = self.checker.check(R_OH, p_OH - frac * s.approach_distance * approach, q_open, contact_fingers=())
@@ -340,3 +445,4 @@ class HFTSPlanner:
             R_OH=R_OH, p_OH=p_OH, quality=quality, residual=residual, theta=quality - s.alpha * residual,
             adaptability=float(self.table.adaptability[idx]), position_error=float(fit.position_error.max()),
             pad_angle=float(fit.pad_angle.max())), "ok"
+

@@ -198,7 +198,7 @@ def epsilon_exact(points, normals, *, mu, num_edges=8, torque_scale=None, center
     return np.array([_hull_epsilon(g.reshape(-1, 6)) for g in w])
 
 
-def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None):
+def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None, signed=False):
     """Ferrari–Canny epsilon of the L1 grasp wrench space, batched (HFTS Q(λ_g)).
 
     Args:
@@ -213,6 +213,9 @@ def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None)
             with a common scale.
         center: torque reference (3,) or (B, 3), m; default the object-frame origin.
             Pass the centre of mass (``GraspObject.com``).
+        signed: three contacts only: a grasp that is not force closure gets the
+            (negative) offset of its most violated facet instead of 0, a slope towards
+            force closure for an optimiser (grasps that drop to the exact hull get 0).
 
     Returns:
         (B,) epsilon >= 0 (a float for (m, 3) input); 0 when the origin is not strictly
@@ -235,7 +238,7 @@ def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None)
         a, Bt = _cone_parts(p, n, mu, center, torque_scale)
         eps = np.empty(B)
         for s in range(0, B, _CHUNK):
-            eps[s:s + _CHUNK] = epsilon3(a[s:s + _CHUNK], Bt[s:s + _CHUNK], num_edges)
+            eps[s:s + _CHUNK] = epsilon3(a[s:s + _CHUNK], Bt[s:s + _CHUNK], num_edges, signed=signed)
         redo = np.flatnonzero(np.isnan(eps))
         if redo.size:
             c = center if center is None or np.ndim(center) == 1 else np.asarray(center)[redo]

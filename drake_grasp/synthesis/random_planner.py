@@ -2,10 +2,11 @@
 
 Same objective (Q from the same epsilon, R from the same reachability table, the same
 hard constraints), same realisation and checks as :class:`HFTSPlanner`; only the search
-differs: each run draws ``evaluations`` random triples of distinct fingertip units
-(level 0), in batches of ``proposals``, and realises the best ones. By default a run
-evaluates as many triples as a full HFTS run does (levels x max_iter x proposals), so
-the two are compared at equal evaluation budgets.
+differs: each descent draws ``evaluations`` random triples of distinct fingertip units
+(level 0), in batches of ``proposals``, and realises the best ones (with the same
+``restarts``). By default a descent evaluates as many triples as a full HFTS descent
+can (children, iterations per level x proposals), so the two are compared at equal
+evaluation budgets; the benchmark also compares them in wall time.
 """
 
 from __future__ import annotations
@@ -31,13 +32,18 @@ class RandomContactPlanner(HFTSPlanner):
         out = copy.copy(planner)
         out.__class__ = cls
         out._cache = {}
+        out._screen = copy.copy(planner._screen)
+        out._screen.reset_counts()
         out.evaluations_per_run = evaluations_per_run
         return out
 
     def _search(self, rng: np.random.Generator) -> tuple[dict, int, int]:
         s = self.settings
         n_units = self.hierarchy.num_units
-        budget = self.evaluations_per_run or max(self.graph.num_levels - 1, 1) * s.max_iter * s.proposals
+        first = max(self.graph.num_levels - 2, 0)
+        budget = self.evaluations_per_run or sum(
+            1 + s.max_iter * (s.fine_iter_factor if level <= s.screen_levels else 1) * s.proposals + (s.child_samples if level < first else 0)
+            for level in range(first + 1))
         bottom: dict[HFTSNode, np.ndarray] = {}
         evaluations = iterations = 0
         while evaluations < budget:

@@ -163,21 +163,26 @@ class ReachabilityTable:
     def __len__(self) -> int:
         return len(self.q)
 
-    def lookup(self, points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def lookup(self, points: np.ndarray, normals: np.ndarray, *, eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """T(λ) for B grasps: contacts (B, 3, 3) or (3, 3), outward normals, object frame.
+
+        Args:
+            eps: approximate KD search (``cKDTree.query``'s eps): the entries found are
+                within (1 + eps) of the true nearest distances, about 5x faster at 0.5.
+                R is always the true distance to the returned entry.
 
         Returns:
             indices into the table (B,) and residuals R (B,) in m (scalars for one grasp).
         """
         codes = encode_contacts(points, normals, normal_weight=self.normal_weight)
-        return self.lookup_codes(codes)
+        return self.lookup_codes(codes, eps=eps)
 
-    def lookup_codes(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def lookup_codes(self, codes: np.ndarray, *, eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         single = codes.ndim == 1
         codes = np.atleast_2d(codes)
         if not np.all(np.isfinite(codes)):
             raise InvalidInputError("reachability lookup: contacts must be finite")
-        order, dist, idx = self._ranked(codes)
+        order, dist, idx = self._ranked(codes, eps)
         rows = np.arange(len(codes))
         out_idx, out_r = idx[rows, order[:, 0]], dist[rows, order[:, 0]]
         return (int(out_idx[0]), float(out_r[0])) if single else (out_idx, out_r)
@@ -189,10 +194,10 @@ class ReachabilityTable:
         sel = order[0, :count]
         return idx[0, sel], dist[0, sel]
 
-    def _ranked(self, codes: np.ndarray):
+    def _ranked(self, codes: np.ndarray, eps: float = 0.0):
         """Per query, the k nearest entries in lookup order (argsort indices), distances, indices."""
         k = min(self.k, len(self))
-        dist, idx = self.tree.query(codes, k=k)
+        dist, idx = self.tree.query(codes, k=k, eps=eps)
         dist, idx = dist.reshape(len(codes), k), idx.reshape(len(codes), k)
         cost = dist + self.unclear_cost * ~self.clear[idx]
         near = cost <= cost.min(axis=1, keepdims=True) * (1.0 + self.tie_relative) + self.tie_tolerance

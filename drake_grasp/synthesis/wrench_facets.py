@@ -49,13 +49,17 @@ def _cross(a, b):
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def epsilon3(a, Bt, num_edges):
+def epsilon3(a, Bt, num_edges, signed=False):
     """Exact epsilon of three-contact grasps; NaN where the tangent wrenches are dependent.
 
     Args:
         a: cone-axis wrenches (b, 3, 6) (normal force 1).
         Bt: tangent wrench directions (b, 3, 6, 2), mu included.
         num_edges: edges per friction cone.
+        signed: for a grasp that is not force closure, return the most negative offset
+            among the (polygon, polygon) and (polygon, edge, vertex) facets (< 0: how far
+            the origin lies beyond that facet, a measure of how far the grasp is from
+            force closure) instead of 0. Force-closure grasps get epsilon either way.
     """
     nb = a.shape[0]
     C = Bt.transpose(0, 2, 1, 3).reshape(nb, 6, 6)  # columns (contact, tangent)
@@ -84,13 +88,17 @@ def epsilon3(a, Bt, num_edges):
     alive = np.flatnonzero(nearest > 0)
     if alive.size:
         nearest[alive] = np.minimum(nearest[alive], _edge_edge_edge(col[alive], Q[alive]))
-    out[ok] = np.where(np.isfinite(nearest), np.where(nearest > ZERO_OFFSET, nearest, 0.0), np.nan)
+    keep = (nearest > ZERO_OFFSET) | (signed & (nearest < 0))
+    out[ok] = np.where(np.isfinite(nearest), np.where(keep, nearest, 0.0), np.nan)
     return out
 
 
 def _min_offset(b, norm2, pos, neg, null):
     """Per-grasp minimum signed facet distance over candidates (+inf if none is a facet)."""
-    d = b / np.sqrt(np.where(null, 1.0, norm2))
+    # |u|² = zᵀ(CᵀC)⁻¹z > 0 in exact arithmetic, but the expanded quadratic form can
+    # round to <= 0 for a nearly degenerate candidate. Its distance is then unknown: NaN
+    # (without sqrt's RuntimeWarning), which sends the grasp to the exact hull in epsilon().
+    d = b / np.sqrt(np.where(null, 1.0, np.where(norm2 > 0, norm2, np.nan)))
     d = np.where(pos, d, np.where(neg, -d, np.inf))
     d[null] = np.inf
     return d.reshape(len(d), -1).min(axis=1)

@@ -169,3 +169,33 @@ def test_unknown_object_lists_valid_names():
     scenario = apply_overrides(Scenario(), {"object.name": "teapot"})
     with pytest.raises(UnknownNameError, match="bottle1.*spray"):
         make_station(scenario=scenario)
+
+
+def test_nan_initial_state_is_refused(station):
+    ctx = station.diagram.CreateDefaultContext()
+    bad = Q_ARM.copy()
+    bad[2] = np.nan
+    with pytest.raises(InvalidInputError, match="finite"):
+        station.set_initial_state(ctx, iiwa_q=bad, hand_q=Q_HAND)
+
+
+def test_gravity_compensation_refuses_a_diverged_state(station):
+    from drake_grasp.errors import TaskFailedError
+
+    gravity = station.diagram.GetSubsystemByName("gravity_compensation")
+    ctx = gravity.CreateDefaultContext()
+    x = np.zeros(gravity.get_input_port().size())
+    x[0] = np.nan
+    gravity.get_input_port().FixValue(ctx, x)
+    with pytest.raises(TaskFailedError, match="diverged"):
+        Simulator(gravity, ctx).Initialize()
+
+
+def test_gravity_compensation_matches_the_plant(station):
+    ctx = _context(station)
+    sim = Simulator(station.diagram, ctx)
+    sim.Initialize()
+    gravity = station.diagram.GetSubsystemByName("gravity_compensation")
+    tau = gravity.get_output_port().Eval(gravity.GetMyContextFromRoot(ctx))
+    expected = -station.plant.CalcGravityGeneralizedForces(station.plant_context(ctx))
+    np.testing.assert_allclose(tau, expected, atol=1e-9)

@@ -85,3 +85,39 @@ def test_no_flat_region_is_a_clear_failure(small_table):
     assert not result.success and result.grasp is None
     assert "no fingertip-sized flat region" in result.reason
     assert json.loads(json.dumps(result.to_json()))["success"] is False
+
+
+def test_screens_prune_before_quality(small_table):
+    """Screened-out nodes get θ = −1 − violation and Q = 0 without an epsilon evaluation."""
+    planner = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500)
+    planner.plan(3)
+    vals = {nd: v for nd, v in planner._cache.items()}
+    rejected = [nd for nd, v in vals.items() if v[0] <= -1.0]
+    assert rejected and sum(planner.screened.values()) >= len(rejected)
+    assert all(vals[nd][4] == 0.0 for nd in rejected)
+    assert not set(rejected) & set(planner.graph._quality)  # no Q computed for them
+    for nd, v in vals.items():  # survivors: θ = Q − α R exactly
+        if v[4] > 0:
+            assert v[0] == v[4] - planner.settings.alpha * v[5]
+
+
+def test_start_nodes_are_feasible_and_cached(small_table):
+    planner = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500)
+    starts = planner.start_nodes()
+    assert starts is planner.start_nodes()
+    first = planner.graph.num_levels - 2
+    assert all(nd.level == first for nd in starts)
+    theta = planner.evaluate(starts)[:, 0]
+    # All feasible (θ > 0), or, when fewer than min_starts are, the min_starts best.
+    assert np.all(theta > 0) or len(starts) == planner.settings.min_starts
+    assert len(starts) >= min(planner.settings.min_starts, planner.graph.level_size(first))
+    wide = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500, settings=PlannerSettings(min_starts=16))
+    assert len(wide.start_nodes()) >= 16
+
+
+def test_screen_rejects_a_palm_inside_the_object(small_table):
+    """The depth-grid probe agrees with the exact checker on a grossly colliding hand pose."""
+    planner = HFTSPlanner(get_object("box"), small_table, num_samples=1500)
+    probes = planner._screen.base_probes
+    assert planner.depth(probes + [0.0, 0.0, 0.03]).max() > 0.01  # palm probes moved into the box
+    assert planner.depth(probes + [0.3, 0.0, 0.3]).max() < 0

@@ -143,3 +143,38 @@ def test_dependent_tangent_wrenches_fall_back_to_the_exact_hull():
                   [[0.05, 0, 0], [0, 0.05, 0], [-0.05, 0, 0.01]]])
     np.testing.assert_allclose(epsilon(p, p, mu=0.8), epsilon_exact(p, p, mu=0.8), atol=1e-12)
     assert epsilon(p, p, mu=0.8)[0] == 0.0
+
+
+def test_rounded_negative_norm_is_unknown_not_a_warning():
+    """A candidate facet whose |u|² rounds below 0 gives NaN (exact hull fallback), silently."""
+    import warnings
+
+    from drake_grasp.synthesis.wrench_facets import _min_offset
+
+    b = np.array([[1.0, 2.0]])
+    norm2 = np.array([[-1e-18, 4.0]])
+    pos = np.array([[True, True]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = _min_offset(b, norm2, pos, ~pos, np.zeros_like(pos))
+    assert np.isnan(out[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert _min_offset(b, norm2, pos, ~pos, np.array([[True, False]]))[0] == 1.0
+
+
+def test_signed_epsilon_is_negative_below_force_closure():
+    """signed=True keeps epsilon of force-closure grasps and gives < 0, ordered, short of closure."""
+    from drake_grasp.synthesis import epsilon as eps
+
+    ang = np.radians([90.0, 210.0, 330.0])
+    ring = np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], axis=1)  # three contacts around z
+    fc = eps(ring, ring, mu=0.5)
+    assert fc > 0 and eps(ring, ring, mu=0.5, signed=True) == fc
+    # Tilt the normals towards +z: the contacts push ever more downwards (no balance in z).
+    tilted = []
+    for t in (0.9, 1.2):
+        n = ring * np.cos(t) + np.array([0.0, 0.0, np.sin(t)])
+        assert eps(ring, n, mu=0.5) == 0.0
+        tilted.append(eps(ring, n, mu=0.5, signed=True))
+    assert tilted[0] < 0 and tilted[1] < tilted[0]

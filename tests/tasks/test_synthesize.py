@@ -34,6 +34,7 @@ def test_cylinder_grasp_holds_six_directions(cylinder_grasp, kinematics):
     assert out["held"], out
     assert out["max_displacement_m"] < 0.02, out
     assert set(out["displacement_m"]) == {"+x", "-x", "+y", "-y", "+z", "-z"}
+    assert not [k for k in out if k.startswith("_")]  # a plain JSON-able record
 
 
 @pytest.mark.slow
@@ -65,3 +66,17 @@ def test_cli_unknown_object_exits_2():
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert "valid" in done.stderr
+
+
+def test_cli_mesh_without_flat_region_exits_1(tmp_path):
+    import trimesh
+
+    tiny = trimesh.creation.icosphere(subdivisions=3, radius=0.008)
+    tiny.apply_translation([0, 0, 0.008])
+    path = tmp_path / "tiny.obj"
+    tiny.export(path)
+    done = subprocess.run([sys.executable, "-m", "drake_grasp", "synthesize", "--mesh", str(path), "--mass", "0.01",
+                           "--trials", "1"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 1, done.stderr
+    assert "no fingertip-sized flat region" in done.stdout
+    assert "Traceback" not in done.stderr
