@@ -78,7 +78,10 @@ def arm_checker(scenario, kin):
         p_WH = R_WO @ cand.p_OH + p_WO
         R = RotationMatrix(R_WH)
         try:
-            q = kin.palm_ik(RigidTransform(R, p_WH), NOMINAL_ARM, cand.hand_q_open, restarts=2)
+            try:  # one solve from the nominal arm usually succeeds; restarts only when it does not
+                q = kin.palm_ik(RigidTransform(R, p_WH), NOMINAL_ARM, cand.hand_q_open)
+            except UnreachableTargetError:
+                q = kin.palm_ik(RigidTransform(R, p_WH), NOMINAL_ARM, cand.hand_q_open, restarts=2)
             kin.palm_ik(RigidTransform(R, p_WH - 0.08 * R_WH[:, 0]), q, cand.hand_q_open)
             kin.palm_ik(RigidTransform(R, p_WH + [0, 0, 0.10]), q, cand.hand_q_open)
             return q
@@ -100,8 +103,12 @@ def synthesize(planner: HFTSPlanner, rng: np.random.Generator, *, arm_check=None
 
 
 def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTiming | None = None,
-                  lift_height: float = 0.10, six_direction: bool = True, meshcat=None) -> dict:
+                  lift_height: float = 0.10, six_direction: bool = True, meshcat=None,
+                  on_station=None) -> dict:
     """Approach, close, lift and (optionally) the six-direction test in the station.
+
+    ``on_station``, if given, is called with the simulated :class:`Station` at the end
+    (e.g. to save a Meshcat replay from ``station.visualizer``).
 
     Returns a dict: ``lifted_m``, ``held`` (lifted >= 80 % of ``lift_height``), and per
     direction the object's largest displacement in the hand frame (m), ``max_displacement_m``,
@@ -199,7 +206,8 @@ def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTimi
         out |= {"displacement_m": per, "max_displacement_m": round(worst, 4),
                 "stable_2cm": bool(out["held"] and worst < 0.02), "stable_10cm": bool(out["held"] and worst < 0.10)}
     out["wall_s"] = round(time.perf_counter() - wall, 2)
-    out["_station"] = station
+    if on_station is not None:
+        on_station(station)
     return out
 
 
