@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from drake_grasp.errors import InvalidInputError, UnreachableTargetError
+from drake_grasp.errors import InvalidInputError, UnreachableTargetError, TaskFailedError
 from drake_grasp.synthesis.hfts_planner import GraspCandidate, HFTSPlanner, PlannerSettings, SynthesisResult
 from drake_grasp.synthesis.reachability import load_or_build_table
 
@@ -186,7 +186,11 @@ def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTimi
     if station.visualizer is not None:
         station.visualizer.StartRecording(False)
     sim.Initialize()
-    sim.AdvanceTo(timing.grasp_total)
+    try:
+        sim.AdvanceTo(timing.grasp_total)
+    except TaskFailedError as exc:  # the simulation diverged: a failed grasp, not a crash
+        return {"lifted_m": float("nan"), "held": False, "diverged": str(exc), "stable_2cm": False,
+                "stable_10cm": False, "wall_s": round(time.perf_counter() - wall, 2)}
     lifted = float(station.object_body.EvalPoseInWorld(pc).translation()[2]) - z0
     out = {"lifted_m": round(lifted, 4), "held": bool(lifted >= 0.8 * lift_height)}
     if six_direction:
@@ -198,11 +202,18 @@ def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTimi
             seg = 0.0
             for _ in range(10):
                 t += timing.per_direction / 10
-                sim.AdvanceTo(t)
+                try:
+                    sim.AdvanceTo(t)
+                except TaskFailedError as exc:
+                    out["diverged"] = str(exc)
+                    seg = float("inf")
+                    break
                 d = object_in_hand() - ref
                 seg = max(seg, float(np.linalg.norm(d)) if np.all(np.isfinite(d)) else float("inf"))
             per[name] = round(seg, 4)
             worst = max(worst, seg)
+            if "diverged" in out:
+                break
         out |= {"displacement_m": per, "max_displacement_m": round(worst, 4),
                 "stable_2cm": bool(out["held"] and worst < 0.02), "stable_10cm": bool(out["held"] and worst < 0.10)}
     out["wall_s"] = round(time.perf_counter() - wall, 2)
