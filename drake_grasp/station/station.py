@@ -68,8 +68,9 @@ class Station:
         return float(self.object_body.get_mass(self.plant_context(root_context)))
 
     def set_initial_state(self, root_context, *, iiwa_q, hand_q, object_pose=None) -> None:
-        """Puts arm and hand at ``iiwa_q``, ``hand_q`` at rest (also fixes the desired
-        state inputs to them if unconnected), and the object at ``object_pose``."""
+        """Puts arm and hand at ``iiwa_q``, ``hand_q`` at rest, and the object at
+        ``object_pose`` (default: where the scenario puts it). Command inputs are not
+        touched: start them at the same joint angles, or the PD snaps the fingers."""
         from drake_grasp.errors import InvalidInputError
 
         iiwa_q, hand_q = np.asarray(iiwa_q, float), np.asarray(hand_q, float)
@@ -98,7 +99,7 @@ def object_for(scenario: Scenario):
     return obj.with_mass(o.mass) if o.mass > 0 else obj
 
 
-def object_pose_on_table(scenario: Scenario, obj=None):
+def object_pose_on_table(scenario: Scenario):
     """The object's initial pose: bottom-face centre at ``object.position``, turned by yaw."""
     from pydrake.math import RigidTransform, RollPitchYaw
 
