@@ -160,12 +160,56 @@ class SerialChain:
         self._offsets_rows = tuple(tuple(float(x) for x in row) for row in self.offsets)
         self._axes_rows = tuple(tuple(float(x) for x in row) for row in self.axes)
         self._tip_tuple = tuple(float(x) for x in self.tip)
+        # axis-aligned joints (every Allegro joint: +-x, +-y, +-z) rotate two columns of the
+        # frame: (index of the axis, its sign); None for a general axis (Rodrigues)
+        self._aligned = []
+        for a in self.axes:
+            k = int(np.argmax(np.abs(a)))
+            self._aligned.append((k, float(np.sign(a[k]))) if abs(abs(a[k]) - 1.0) < 1e-15 else None)
+        self._aligned = tuple(self._aligned) if all(x is not None for x in self._aligned) else None
         self._cache_key: tuple | None = None
         self._cache = None
         self._jac_cache: dict = {}
         self._arrays = None
 
     def _frames(self, q):
+        if self._aligned is not None:
+            return self._frames_aligned(q)
+        return self._frames_general(q)
+
+    def _frames_aligned(self, q):
+        """:meth:`_frames_general` for joints about frame axes: a rotation about frame axis
+        ``k`` mixes the other two columns of the running rotation (6 products, not 27)."""
+        # running rotation by columns: a = (a0, a1, a2) is column 0, b column 1, c column 2
+        (a0, b0, c0), (a1, b1, c1), (a2, b2, c2) = self._base_R_rows
+        px, py, pz = self._base_p_tuple
+        origins, zs = [], []
+        for (ox, oy, oz), (k, sign), qk in zip(self._offsets_rows, self._aligned, q):
+            px += a0 * ox + b0 * oy + c0 * oz
+            py += a1 * ox + b1 * oy + c1 * oz
+            pz += a2 * ox + b2 * oy + c2 * oz
+            origins.append((px, py, pz))
+            co, si = math.cos(qk), sign * math.sin(qk)
+            # R Rot_k(sign q): the two columns after k (cyclically), u and w, become
+            # u' = c u + s w and w' = c w - s u
+            if k == 0:
+                zs.append((sign * a0, sign * a1, sign * a2))
+                b0, b1, b2, c0, c1, c2 = (co * b0 + si * c0, co * b1 + si * c1, co * b2 + si * c2,
+                                          co * c0 - si * b0, co * c1 - si * b1, co * c2 - si * b2)
+            elif k == 1:
+                zs.append((sign * b0, sign * b1, sign * b2))
+                c0, c1, c2, a0, a1, a2 = (co * c0 + si * a0, co * c1 + si * a1, co * c2 + si * a2,
+                                          co * a0 - si * c0, co * a1 - si * c1, co * a2 - si * c2)
+            else:
+                zs.append((sign * c0, sign * c1, sign * c2))
+                a0, a1, a2, b0, b1, b2 = (co * a0 + si * b0, co * a1 + si * b1, co * a2 + si * b2,
+                                          co * b0 - si * a0, co * b1 - si * a1, co * b2 - si * a2)
+        tx, ty, tz = self._tip_tuple
+        tip = (px + a0 * tx + b0 * ty + c0 * tz, py + a1 * tx + b1 * ty + c1 * tz,
+               pz + a2 * tx + b2 * ty + c2 * tz)
+        return origins, zs, tip
+
+    def _frames_general(self, q):
         # scalar arithmetic: on 3-vectors a numpy call costs more than the flops it does
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._base_R_rows
         px, py, pz = self._base_p_tuple
@@ -204,7 +248,12 @@ class SerialChain:
 
     def _bundle(self, q):
         """``(origins, zs, tip)`` as tuples of floats at ``q``, cached for the last ``q``."""
-        key = tuple(q.tolist()) if isinstance(q, np.ndarray) else tuple(float(x) for x in q)
+        if type(q) is tuple:  # the scalar IK passes tuples of floats
+            key = q
+        elif isinstance(q, np.ndarray):
+            key = tuple(q.tolist())
+        else:
+            key = tuple(float(x) for x in q)
         if key != self._cache_key:
             self._cache_key, self._cache = key, self._frames(key)
             self._jac_cache, self._arrays = {}, None

@@ -29,6 +29,7 @@ Hand joint order: index 0-3, middle 4-7, ring 8-11, thumb 12-15 (rad).
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 
@@ -133,6 +134,8 @@ class HandPlan:
         plan_time_s: wall time of the knot plan (:func:`plan_grasp`) alone (s).
         total_time_s: wall time including timing and slave sampling (s).
         slave_offsets: the slave target offsets applied (slave order, m), or None.
+        plan_cpu_s: CPU time of this process over the knot plan (s): ``plan_time_s``
+            without the time the scheduler gave to other processes.
     """
 
     status: KnotStatus
@@ -146,6 +149,7 @@ class HandPlan:
     plan_time_s: float
     total_time_s: float
     slave_offsets: tuple | None = None
+    plan_cpu_s: float = float("nan")
 
     @property
     def converged(self) -> bool:
@@ -166,15 +170,23 @@ class _Prefix:
         return self.finger.point(q[:self.n])
 
 
+def _coupling_origins(master, preshape: Preshape) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(x_i(q_i0), p_d(q_m0))`` per coupling, computed once per preshape (the chains cache
+    only their last configuration, so recomputing these at every sample thrashed them)."""
+    cache = preshape.__dict__.setdefault("_coupling_origins", {})
+    key = id(master)
+    if key not in cache:
+        cache[key] = [(c.finger.point(c.q0), master.point(preshape.q_master0, c.driver)) for c in preshape.couplings]
+    return cache[key]
+
+
 def coupling_targets(master, preshape: Preshape, qm) -> list[np.ndarray]:
     """Each slave's fingertip target at master joints ``qm`` (m, hand frame)."""
-    out = []
-    for c in preshape.couplings:
-        p0 = master.point(preshape.q_master0, c.driver)
-        out.append(c.finger.point(c.q0) + c.P @ (master.point(qm, c.driver) - p0))
-    return out
+    return [x0 + c.P @ (master.point(qm, c.driver) - p0)
+            for c, (x0, p0) in zip(preshape.couplings, _coupling_origins(master, preshape))]
 
 
+EXACT_TAIL = 0.02  # the master's last 2 % of the approach by exact Newton steps (plan_knots)
 OFFSET_RAMP = 0.5  # fraction of the master's path over which a slave offset is blended in
 
 
@@ -186,7 +198,8 @@ def offset_weight(s) -> np.ndarray:
 
 def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str = "min_momentum",
                  samples: int = 100, arrival_order: float = 3.0, tol: float = 1e-6,
-                 max_iter: int = 200, slave_offsets: dict | None = None) -> HandPlan:
+                 max_iter: int = 200, slave_offsets: dict | None = None,
+                 exact_tail: float = EXACT_TAIL) -> HandPlan:
     """Plan the enclose motion of preshape ``kind`` from ``hand_q`` to the master contact.
 
     Args:
@@ -203,12 +216,15 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
             :func:`~.collision.plan_avoiding_collisions` steers a slave clear of another
             finger. The coupling then holds up to the offset; ``constraint_error`` is
             measured against the offset targets.
+        exact_tail: the fraction of the master's start distance below which exact
+            Newton steps replace the Preshape Jacobian (:func:`~.knots.plan_knots`; the
+            tip path changes by micrometres, the knots halve; ``docs/enclose.md`` §10).
 
     Returns:
         A :class:`HandPlan`. A plan that does not converge holds the start configuration
         (its trajectory is constant), so it is safe to send to the hand.
     """
-    t_start = time.perf_counter()
+    t_start, c_start = time.perf_counter(), time.process_time()
     kind = preshape_name(kind)
     if profile not in PROFILES:
         raise UnknownNameError("enclose profile", profile, PROFILES)
@@ -218,19 +234,18 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         raise InvalidInputError(f"master contact must be a finite 3-vector (m, hand frame), got {contact!r}")
     if not (np.isfinite(duration) and duration > 0):
         raise InvalidInputError(f"duration must be a positive time (s), got {duration!r}")
-    lo = np.concatenate([allegro_finger(n).lower for n in FINGER_NAMES])
-    hi = np.concatenate([allegro_finger(n).upper for n in FINGER_NAMES])
-    q0 = np.clip(q0, lo, hi)  # a measured state may sit a hair outside its limits
+    lo, hi = _hand_limits()
+    q0 = np.minimum(np.maximum(q0, lo), hi)  # a measured state may sit a hair outside its limits
     master = allegro_finger(MASTER)
     preshape = make_preshape(kind, q0)
     fingers = (MASTER,) + SLAVES[kind]
     offsets = _check_offsets(kind, slave_offsets)
-    grasp = plan_grasp(master, contact, preshape, tol=tol, max_iter=max_iter)
-    plan_time = time.perf_counter() - t_start
+    grasp = plan_grasp(master, contact, preshape, tol=tol, max_iter=max_iter, exact_tail=exact_tail)
+    plan_time, plan_cpu = time.perf_counter() - t_start, time.process_time() - c_start
     if not grasp.converged:
         hold = JointTrajectory(np.array([0.0, duration]), np.array([q0, q0]))
         return HandPlan(grasp.status, grasp.message or grasp.master.message, kind, profile, fingers, grasp,
-                        hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start, offsets)
+                        hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start, offsets, plan_cpu)
     qf = q0.copy()
     for name, knots in zip(fingers, grasp.knots):
         qf[FINGER_SLICES[name]] = knots[-1]
@@ -248,26 +263,34 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         qm_path = timed.positions[:, :master.n]
         weights = offset_weight(_path_fraction(master, qm_path)) if offsets else None
         slave_qs = [[c.q0] for c in preshape.couplings]
-        for k, qm in enumerate(qm_path[1:], start=1):
+        err = 0.0  # the coupling holds at every sample up to the IK's miss
+        for k, qm in enumerate(qm_path[1:-1], start=1):
             for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm))):
                 if offsets:
                     target = target + weights[k] * offsets[i]
-                q, _ = solve_ik(c.finger, slave_qs[i][-1], target, tol=1e-9)
+                q, miss = solve_ik(c.finger, slave_qs[i][-1], target, tol=1e-9)
                 slave_qs[i].append(q)
+                err = max(err, miss)
         for i in range(len(slave_qs)):
-            slave_qs[i][-1] = finals[i]
+            slave_qs[i].append(finals[i])
         positions = np.repeat(q0[None, :], len(timed.times), axis=0)
         positions[:, FINGER_SLICES[MASTER]] = qm_path
         for name, qs in zip(fingers[1:], slave_qs):
             positions[:, FINGER_SLICES[name]] = np.array(qs)
         traj = JointTrajectory(timed.times, positions)
-    elif profile == "linear":
-        traj = linear_joint_trajectory(q0, qf, duration, samples + 1)
+        err = max(err, path_constraint_error(preshape, positions[[0, -1]], offsets))  # start and final
     else:
-        traj = minimum_jerk_trajectory(q0, qf, duration, samples + 1)
-    err = path_constraint_error(preshape, traj.positions, offsets)
+        make = linear_joint_trajectory if profile == "linear" else minimum_jerk_trajectory
+        traj = make(q0, qf, duration, samples + 1)
+        err = path_constraint_error(preshape, traj.positions, offsets)
     return HandPlan(grasp.status, "", kind, profile, fingers, grasp, traj, err, plan_time,
-                    time.perf_counter() - t_start, offsets)
+                    time.perf_counter() - t_start, offsets, plan_cpu)
+
+
+@functools.cache
+def _hand_limits() -> tuple[np.ndarray, np.ndarray]:
+    return (np.concatenate([allegro_finger(n).lower for n in FINGER_NAMES]),
+            np.concatenate([allegro_finger(n).upper for n in FINGER_NAMES]))
 
 
 def _path_fraction(master, qm_path) -> np.ndarray:

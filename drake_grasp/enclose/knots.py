@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import enum
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -111,18 +112,29 @@ def newton_step(J: np.ndarray, G: np.ndarray, cond_max: float) -> np.ndarray | N
         if smax2 == 0.0 or det * det <= smax2 * smax2 / (cond_max * cond_max):
             return None
         return -np.array([d * G[0] - b * G[1], -c * G[0] + a * G[1]]) / det
-    s = np.linalg.svd(J, compute_uv=False)
-    if s[0] == 0.0 or s[-1] <= s[0] / cond_max:
-        return None
+    A = J @ J.T
+    well = False
+    if A.shape == (3, 3):
+        # a cheap sufficient test before the SVD: with l1 >= l2 >= l3 > 0 the eigenvalues of
+        # A = J J^T, l3 / l1 >= det A / l1^3 >= det A / tr(A)^3, and cond(J)^2 = l1 / l3.
+        # Trusted only where det A is far above its round-off (>= 1e-12 tr^3: cond(J) < 1e6)
+        (a, b, c), (_, e, f), (_, _, i) = A.tolist()
+        tr = a + e + i
+        det = a * (e * i - f * f) - b * (b * i - f * c) + c * (b * f - e * c)
+        well = tr > 0.0 and det > tr * tr * tr * max(1.0 / (cond_max * cond_max), 1e-12)
+    if not well:
+        s = np.linalg.svd(J, compute_uv=False)
+        if s[0] == 0.0 or s[-1] <= s[0] / cond_max:
+            return None
     if J.shape[0] == J.shape[1]:
         return -solve_small(J, G)
-    return -J.T @ solve_small(J @ J.T, G)
+    return -J.T @ solve_small(A, G)
 
 
 def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
                jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
                tol: float = 1e-6, max_iter: int = 100, cond_max: float = 1e8,
-               preshape_halvings: int = 4) -> KnotResult:
+               preshape_halvings: int = 4, exact_tail: float = 0.0) -> KnotResult:
     """Knot points from ``q0`` to the configuration where the fingertip touches ``contact``.
 
     Args:
@@ -137,11 +149,18 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
         cond_max: a Jacobian with condition number above this is singular.
         preshape_halvings: step halvings tried with ``jacobian`` before falling back to
             the exact Newton step for that knot.
+        exact_tail: once the fingertip is within ``exact_tail`` times its start distance
+            of the contact, ``jacobian`` is no longer evaluated and the exact Newton step
+            finishes the iteration (quadratic convergence for the spatial momentum; these
+            knots are not fallbacks). ``0`` uses ``jacobian`` to the end. The path then
+            differs from the full preshape iteration's only inside that last fraction.
 
     Returns:
         A :class:`KnotResult`; inputs that are not usable raise :class:`InvalidInputError`.
     """
     q, contact = _inputs(finger, q0, contact)
+    if not 0.0 <= exact_tail < 1.0:
+        raise InvalidInputError(f"exact_tail must be a fraction in [0, 1), got {exact_tail!r}")
     model = default_model(finger) if model is None else model
     if model.dim != finger.dim:
         raise InvalidInputError(f"a {model.kind} momentum model needs a {model.dim}D finger, "
@@ -170,21 +189,22 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
     def line_search(dq, g0, halvings):
         lam = 1.0
         for _ in range(halvings):
-            qn = np.clip(q + lam * dq, lo, hi)
+            qn = np.minimum(np.maximum(q + lam * dq, lo), hi)  # np.clip costs more on 4-vectors
             tipn = finger.point(qn)
             rn = tipn - contact
             Gn = model.momentum(rn)
-            gn = float(np.linalg.norm(Gn))
-            if np.isfinite(gn) and gn < g0:
+            gn = math.sqrt(float(Gn @ Gn))
+            if gn < g0:  # False for NaN
                 return qn, tipn, rn, Gn, gn
             lam *= 0.5
         return None
 
+    tail = exact_tail * errors[0]
     for _ in range(max_iter):
         if errors[-1] <= tol:
             return result(KnotStatus.CONVERGED)
         step = None
-        if jacobian is not None:
+        if jacobian is not None and errors[-1] > tail:
             try:
                 dq = newton_step(jacobian(q), G, cond_max)
             except SingularJacobianError:
@@ -208,7 +228,7 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
                           f"no step reduces the momentum at q = {np.round(q, 6)} (singular region)")
         q, tipn, r, G, gn = step
         knots.append(q)
-        errors.append(float(np.linalg.norm(r)))
+        errors.append(math.sqrt(float(r @ r)))
         momenta.append(gn)
         tips.append(tipn)
     if errors[-1] <= tol:
@@ -392,6 +412,8 @@ def time_plan(repeats: int = 200, seed: int = 0) -> dict[str, float]:
         times, iters = [], []
         for _ in range(repeats):
             run = make()
+            if hasattr(os, "sched_yield"):
+                os.sched_yield()  # a fresh scheduler slice, as in tasks.enclose.planning_times
             t0 = time.perf_counter()
             iters.append(run())
             times.append(time.perf_counter() - t0)

@@ -62,9 +62,9 @@ def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
     (the same iteration step for step; a slave IK runs at every knot, so numpy's per-call
     overhead on 3 x 4 matrices dominated the planner)."""
     n = chain.n
-    q = [float(x) for x in q_start]
+    q = tuple(q_start.tolist()) if isinstance(q_start, np.ndarray) else tuple(float(x) for x in q_start)
     lo, hi = chain.lower.tolist(), chain.upper.tolist()
-    tx, ty, tz = (float(x) for x in target)
+    tx, ty, tz = target.tolist() if isinstance(target, np.ndarray) else (float(x) for x in target)
     px, py, pz = chain._bundle(q)[2]
     ex, ey, ez = tx - px, ty - py, tz - pz
     err = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -93,8 +93,8 @@ def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
         y2 = (c2 * ex + (a01 * a02 - a00 * a12) * ey + (a00 * a11 - a01 * a01) * ez) / det
         dq = [jx * y0 + jy * y1 + jz * y2 for jx, jy, jz in cols]
         for _ in range(20):
-            full = [q[k] + dq[k] for k in range(n)]
-            qn = [min(max(full[k], lo[k]), hi[k]) for k in range(n)]
+            full = tuple([q[k] + dq[k] for k in range(n)])
+            qn = tuple([min(max(full[k], lo[k]), hi[k]) for k in range(n)])
             px, py, pz = chain._bundle(qn)[2]
             nx, ny, nz = tx - px, ty - py, tz - pz
             errn = math.sqrt(nx * nx + ny * ny + nz * nz)
@@ -128,7 +128,7 @@ class GraspPlan:
 
 def plan_grasp(master, contact, preshape: Preshape, model: MomentumModel | None = None, *,
                use_preshape_jacobian: bool = True, tol: float = 1e-6, max_iter: int = 200,
-               slave_tol: float = 1e-7) -> GraspPlan:
+               slave_tol: float = 1e-7, exact_tail: float = 0.0) -> GraspPlan:
     """Plan the enclose motion of all fingers.
 
     Args:
@@ -139,11 +139,14 @@ def plan_grasp(master, contact, preshape: Preshape, model: MomentumModel | None 
         use_preshape_jacobian: iterate with ``J_x`` (True) or the master's ``dG/dq``.
         slave_tol: a slave that misses its coupled target by more than this (m) makes
             the plan ``unreachable``.
+        exact_tail: the master's last fraction of the approach taken by exact Newton
+            steps (:func:`~.knots.plan_knots`); 0: the Preshape Jacobian to the end.
     """
     model = default_model(master) if model is None else model
     contact = np.asarray(contact, dtype=float)
     jac = (lambda q: preshape_jacobian(master, q, contact, model, preshape)) if use_preshape_jacobian else None
-    res = plan_knots(master, preshape.q_master0, contact, model, jacobian=jac, tol=tol, max_iter=max_iter)
+    res = plan_knots(master, preshape.q_master0, contact, model, jacobian=jac, tol=tol, max_iter=max_iter,
+                     exact_tail=exact_tail)
     all_knots = [res.knots]
     worst = 0.0
     status, message = res.status, res.message

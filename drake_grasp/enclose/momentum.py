@@ -109,7 +109,9 @@ class MomentumModel:
             G_r = (v @ v) * np.eye(2) - np.outer(v, v)
             G_v = 2.0 * np.outer(r, v) - (r @ v) * np.eye(2) - np.outer(v, r)
             return m * G_r, m * G_v
-        return -m * skew(v), m * (skew(r) + np.eye(3))
+        (r0, r1, r2), (v0, v1, v2) = r.tolist(), v.tolist()
+        return (np.array([[0.0, m * v2, -m * v1], [-m * v2, 0.0, m * v0], [m * v1, -m * v0, 0.0]]),
+                np.array([[m, -m * r2, m * r1], [m * r2, m, -m * r0], [-m * r1, m * r0, m]]))
 
     def gradient(self, r: np.ndarray) -> np.ndarray:
         """Total ``dG/dr`` of ``G(r, V r)`` (``d x d``)."""

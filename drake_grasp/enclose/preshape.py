@@ -122,6 +122,55 @@ class Preshape:
         """``(2, M)``: the curl coefficients of ``r`` and of ``v``."""
         return np.array([self.sigma_curl_r, self.sigma_curl_v], dtype=float)
 
+    @functools.cached_property
+    def driver_weights(self) -> tuple:
+        """The coefficients grouped by driver point, for :func:`preshape_jacobian`.
+
+        Every finger driven by the same master point (``None``: the fingertip, which also
+        drives the master itself with ``P = I``; ``j``: joint ``j``) has the gradient
+        ``A_i = P_i X_d`` with one ``X_d`` per driver, so each sum over fingers is a sum over
+        drivers of a constant matrix times ``X_d``:
+        ``sum_i C_i A_i = sum_d S_d X_d`` with ``S_d = sum_{i in d} C_i P_i``, the curl sums
+        with ``W^r_d = sum s^r_i P_i``, ``W^v_d = sum s^v_i P_i``, and the hand flux
+        ``sum_i s^d_i tr A^v_i = sum_d tr(T_d X^v_d)``, ``T_d = sum s^d_i P_i``.
+        The symmetric part of the shear plus the antisymmetric part of the curl sum is
+        ``((S + W) X + ((S - W) X)^T) / 2``, so ``S +- W`` are stacked (``2d x d``).
+
+        Returns ``((driver, [S + W^r; S - W^r], [S + W^v; S - W^v], T_d^T), ...)``, the
+        fingertip driver first.
+        """
+        d = len(self.shear_weights[0])
+        groups: dict = {None: [np.zeros((d, d)) for _ in range(4)]}
+        maps = [np.eye(d)] + [np.asarray(c.P, float) for c in self.couplings]
+        drivers = [None] + [c.driver for c in self.couplings]
+        for i, (P, drv) in enumerate(zip(maps, drivers)):
+            g = groups.setdefault(drv, [np.zeros((d, d)) for _ in range(4)])
+            g[0] += np.asarray(self.shear_weights[i], float) @ P
+            g[1] += self.sigma_curl_r[i] * P
+            g[2] += self.sigma_curl_v[i] * P
+            g[3] += self.sigma_div[i] * P
+        return tuple((drv, np.vstack([S + Wr, S - Wr]), np.vstack([S + Wv, S - Wv]), np.ascontiguousarray(T.T))
+                     for drv, (S, Wr, Wv, T) in groups.items())
+
+    @functools.cached_property
+    def _fingertip_terms(self) -> dict:
+        return {}
+
+    def fingertip_terms(self, V: np.ndarray) -> tuple:
+        """The fingertip driver's constant share ``(B^r, B^v V, tr(T V))`` of the grouped
+        sums (:attr:`driver_weights`) for knot-velocity matrix ``V``, and ``(R^H, L^H)``
+        from it alone: a fingertip driver's gradients are ``I`` and ``V`` at every
+        configuration (:func:`preshape_jacobian`), so for a preshape without joint
+        drivers ``R^H`` and ``L^H`` are constant."""
+        key = V.tobytes()
+        terms = self._fingertip_terms.get(key)
+        if terms is None:
+            _, Br, Bv, TT = self.driver_weights[0]
+            terms = (Br.copy(), Bv @ V, float(np.vdot(TT, V)))
+            terms = terms + _preshape_RL(*terms)
+            self._fingertip_terms[key] = terms
+        return terms
+
 
 def divergence(A: np.ndarray) -> float:
     return float(np.trace(A))
@@ -278,11 +327,75 @@ def assemble_preshape_jacobian(master, q, contact, model, preshape, grads: Field
     return (G_r @ R + G_v @ L) @ master.point_jacobian(q)
 
 
+def preshape_jacobian_reference(master, q, contact, model: MomentumModel, preshape: Preshape) -> np.ndarray:
+    """:func:`preshape_jacobian` assembled finger by finger from :func:`field_gradients`
+    (the definition, term for term; the planner uses the grouped form)."""
+    grads = field_gradients(master, q, contact, model, preshape)
+    return assemble_preshape_jacobian(master, q, contact, model, preshape, grads)
+
+
+def _check_rank(J: np.ndarray) -> np.ndarray:
+    """``K = (J J^T)^-1`` of a full-row-rank finger Jacobian, else SingularJacobianError
+    (the criterion of :func:`pinv_and_derivatives`)."""
+    JJt = J @ J.T
+    d = JJt.shape[0]
+    scale = float(JJt.trace()) / d
+    K, det = inverse_small(JJt) if np.isfinite(scale) else (None, 0.0)
+    if not np.isfinite(scale) or scale <= 0 or det <= 1e-20 * scale ** d:
+        raise SingularJacobianError(
+            f"finger Jacobian {np.round(J, 6).tolist()} is singular; the master fingertip gradient is undefined")
+    return K
+
+
 def preshape_jacobian(master, q, contact, model: MomentumModel, preshape: Preshape) -> np.ndarray:
     """The Preshape Jacobian ``J_x`` (``d x n``) with ``J_x dq_m = dG_x`` (§4.1).
+
+    Computed by driver point rather than by finger (:attr:`Preshape.driver_weights`; the
+    same sums regrouped, checked against :func:`preshape_jacobian_reference` and against
+    finite differences in the tests). A fingertip-driven finger needs no second
+    derivatives: ``v_i = P_i J_m J_m^+ v_m = P_i v_m`` for a full-row-rank ``J_m``, so its
+    gradients are ``P_i`` and ``P_i V``. Only a joint driver (the hook) needs
+    ``dJ_d/dq`` and ``d(J_m^+)/dq``.
 
     Raises:
         SingularJacobianError: the master finger is at a kinematic singularity.
     """
-    grads = field_gradients(master, q, contact, model, preshape)
-    return assemble_preshape_jacobian(master, q, contact, model, preshape, grads)
+    q = np.asarray(q, dtype=float)
+    J = master.point_jacobian(q)
+    K = _check_rank(J)
+    V = model.V
+    r = master.point(q) - contact
+    acc_r, acc_v, div_v, R, L = preshape.fingertip_terms(V)
+    joint_drivers = preshape.driver_weights[1:]
+    if joint_drivers:
+        # w = J^+ v and dw/dq_l = d(J^+)/dq_l v + J^+ V J e_l, with
+        # d(J^+) v = D^T u - J^+ (D w + J D^T u), u = K v (from pinv_and_derivatives)
+        D = master.point_jacobian_derivative(q)
+        Jp = J.T @ K
+        u = K @ (V @ r)
+        w = J.T @ u
+        Du = u @ D  # (n, n): row l = D_l^T u
+        dw = (Du - (D @ w + Du @ J.T) @ Jp.T).T + Jp @ (V @ J)
+        for driver, Br, Bv, TT in joint_drivers:
+            Jd = master.point_jacobian(q, driver)
+            Xv = ((master.point_jacobian_derivative(q, driver) @ w).T + Jd @ dw) @ Jp
+            acc_r = acc_r + Br @ (Jd @ Jp)
+            acc_v = acc_v + Bv @ Xv
+            div_v += float(np.vdot(TT, Xv))  # tr(T X)
+        R, L = _preshape_RL(acc_r, acc_v, div_v)
+    G_r, G_v = model.partials(r)
+    return (G_r @ R + G_v @ L) @ J
+
+
+def _preshape_RL(acc_r, acc_v, div_v) -> tuple[np.ndarray, np.ndarray]:
+    """``(R^H, L^H)`` from the stacked sums ``[sum (S + W) X; sum (S - W) X]``:
+    ``(div/d) I + W(curl) + sym0(shear)``, with the master's ``div r = tr(J J^+) = d`` and the
+    hand's ``div v``; ``tr(shear)`` is the mean of the two blocks' traces."""
+    d = acc_r.shape[1]
+    out = []
+    for acc, div in ((acc_r, float(d)), (acc_v, div_v)):
+        plus, minus = acc[:d], acc[d:]
+        M = 0.5 * (plus + minus.T)
+        M.flat[::d + 1] += (div - 0.5 * (plus.trace() + minus.trace())) / d
+        out.append(M)
+    return out[0], out[1]

@@ -46,3 +46,32 @@ def test_min_momentum_arrives_with_less_than_half_of_linear(runs):
     mm, lin = trials["min_momentum"], trials["linear"]
     assert mm.momentum < 0.5 * lin.momentum
     assert mm.impulse < lin.impulse
+
+
+def test_arrival_cosine_is_the_chord_over_the_last_millimetres():
+    from drake_grasp.enclose import allegro_finger
+    from drake_grasp.enclose.master_slave import solve_ik
+    from drake_grasp.tasks.enclose import ARRIVAL_LENGTH, arrival_cosine
+
+    index = allegro_finger("index")
+    q_c = np.array([0.0, 0.85, 0.7, 0.6])
+    contact = index.point(q_c)
+    direction = np.array([0.6, 0.0, 0.8])
+    knots = [solve_ik(index, q_c, contact + d * direction, tol=1e-12)[0] for d in (0.03, 0.01, 0.003, 0.0005, 0.0)]
+    assert ARRIVAL_LENGTH < 0.003
+    assert arrival_cosine(index, knots, contact, direction) == pytest.approx(1.0, abs=1e-9)
+    assert arrival_cosine(index, knots, contact, np.array([0.0, 0.0, 1.0])) == pytest.approx(0.8, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_fingertip_grasp_of_the_box_uses_the_front_palm_pose(kinematics):
+    from drake_grasp.station import load_scenario, make_station
+    from drake_grasp.tasks.enclose import enclose_setup, run_enclose
+
+    scenario = load_scenario(overrides={"object.name": "box"})
+    setup = enclose_setup(make_station(scenario=scenario), kinematics, "fingertip")
+    assert setup.palm_pose == "front"  # the thumb cannot reach a coupled start at the side pose
+    mm, lin = (run_enclose(scenario, preshape="fingertip", profile=p, kin=kinematics, setup=setup)
+               for p in ("min_momentum", "linear"))
+    assert mm.first_touch_bodies == ("link_3",) and lin.first_touch_bodies == ("link_3",)
+    assert mm.momentum < 0.5 * lin.momentum
