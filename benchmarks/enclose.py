@@ -13,7 +13,7 @@ machine load. The JSON's ``planning`` table holds the medians per preshape: the 
 wall time (the target's measure), its CPU time (this process only: under load the wall time
 includes other processes' time slices) and the whole ``plan_enclose`` call with the time
 parametrisation and the slaves' IK at every trajectory sample; a revision that does not
-report a column shows ``-``.
+report a column shows ``-``; ``total x`` is the baseline's whole call over this tree's.
 """
 
 from __future__ import annotations
@@ -75,6 +75,8 @@ def planning_side_by_side(ref: str | None, *, rounds: int = 3, repeats: int = 20
             row[f"{name}_total"] = median(rs, f"{kind}_total_ms_per_finger")
         if ref:
             row["speedup"] = row[ref] / row["current"]
+            if row[f"{ref}_total"] and row["current_total"]:
+                row["total_speedup"] = row[f"{ref}_total"] / row["current_total"]
         last = runs["current"][-1]
         row.update(status=last[f"{kind}_status"], knots=last.get(f"{kind}_knots"),
                    fingers=last.get(f"{kind}_fingers"), final_error_m=last.get(f"{kind}_final_error_m"))
@@ -93,13 +95,14 @@ def format_planning(planning: dict) -> str:
 
     head = f"{'preshape':11} {'knots':>5} {'plan':>9} {'plan cpu':>9} {'total':>9}"
     if ref:
-        head += f" {ref[:10] + ' plan':>15} {'cpu':>9} {'speedup':>7}"
+        head += f" {ref[:10] + ' plan':>15} {'cpu':>9} {'total':>9} {'speedup':>7} {'total x':>7}"
     lines = [f"ms per finger per plan (load average {planning.get('load_average') or 0:.1f})", head]
     for kind, row in planning["ms_per_finger"].items():
         line = (f"{kind:11} {row.get('knots') or 0:5d} {f(row['current'])} {f(row['current_cpu'])} "
                 f"{f(row['current_total'])}")
         if ref:
-            line += f" {f(row[ref], 15)} {f(row[f'{ref}_cpu'])} {row['speedup']:7.1f}"
+            line += (f" {f(row[ref], 15)} {f(row[f'{ref}_cpu'])} {f(row[f'{ref}_total'])} {row['speedup']:7.1f}"
+                     f" {row.get('total_speedup') or float('nan'):7.1f}")
         lines.append(line)
     return "\n".join(lines)
 

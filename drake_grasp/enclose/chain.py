@@ -108,6 +108,69 @@ class PlanarFinger:
         return self.base.copy(), self.l1 + self.l2, abs(self.l1 - self.l2)
 
 
+def _compile_aligned_frames(chain, jacobian: bool = False):
+    """:meth:`SerialChain._frames_aligned` unrolled for one chain: straight-line code with
+    the offsets' zero terms left out and no dispatch on the axis. The same floating-point
+    operations in the same order (a zero term only adds a signed zero), so the results are
+    bit for bit those of ``_frames_aligned`` (tested). With ``jacobian`` the function returns
+    the fingertip and its Jacobian columns instead, ``(x, y, z, cols)``, as
+    :meth:`SerialChain._jac_lists` computes them from the frames (for the scalar IK)."""
+    cols = ("a", "b", "c")
+    (a0, b0, c0), (a1, b1, c1), (a2, b2, c2) = chain._base_R_rows
+    lines = ["def frames(q):",
+             f"    a0, b0, c0, a1, b1, c1, a2, b2, c2 = {a0!r}, {b0!r}, {c0!r}, {a1!r}, {b1!r}, {c1!r}, "
+             f"{a2!r}, {b2!r}, {c2!r}",
+             "    px, py, pz = {!r}, {!r}, {!r}".format(*chain._base_p_tuple)]
+    lines.append("    " + ", ".join(f"q{m}" for m in range(chain.n)) + (", = q" if chain.n == 1 else " = q"))
+    # liveness of the columns: a joint's turn updates only the columns used after it
+    need = {c for c, t in zip(cols, chain._tip_tuple) if t != 0.0}
+    live = []
+    for (ox, oy, oz), (k, _) in reversed(list(zip(chain._offsets_rows, chain._aligned))):
+        u, w = cols[(k + 1) % 3], cols[(k + 2) % 3]
+        live.append((u in need, w in need))
+        if u in need or w in need:
+            need |= {u, w}
+        need.add(cols[k])
+        need |= {c for c, o in zip(cols, (ox, oy, oz)) if o != 0.0}
+    live.reverse()
+    origins, zs = [], []
+    for m, ((ox, oy, oz), (k, sign)) in enumerate(zip(chain._offsets_rows, chain._aligned)):
+        for i, v in enumerate(("px", "py", "pz")):
+            terms = [f"{c}{i} * {o!r}" for c, o in zip(cols, (ox, oy, oz)) if o != 0.0]
+            if terms:
+                lines.append(f"    {v} += " + " + ".join(terms))
+        lines.append(f"    o{m} = (px, py, pz)")
+        origins.append(f"o{m}")
+        ck = cols[k]
+        lines.append(f"    z{m} = (" + ", ".join(f"{'-' if sign < 0 else ''}{ck}{i}" for i in range(3)) + ")")
+        zs.append(f"z{m}")
+        lines.append(f"    co, si = cos(q{m}), {'-' if sign < 0 else ''}sin(q{m})")
+        u, w = cols[(k + 1) % 3], cols[(k + 2) % 3]
+        targets, values = [], []
+        if live[m][0]:
+            targets += [f"{u}{i}" for i in range(3)]
+            values += [f"co * {u}{i} + si * {w}{i}" for i in range(3)]
+        if live[m][1]:
+            targets += [f"{w}{i}" for i in range(3)]
+            values += [f"co * {w}{i} - si * {u}{i}" for i in range(3)]
+        if targets:
+            lines.append(f"    {', '.join(targets)} = {', '.join(values)}")
+    tip = []
+    for i, v in enumerate(("px", "py", "pz")):
+        terms = [f"{c}{i} * {t!r}" for c, t in zip(cols, chain._tip_tuple) if t != 0.0]
+        tip.append(" + ".join([v] + terms))
+    if jacobian:
+        lines.append(f"    tx, ty, tz = {', '.join(tip)}")
+        cols_out = [f"({z}[1] * (tz - {o}[2]) - {z}[2] * (ty - {o}[1]), {z}[2] * (tx - {o}[0]) - {z}[0] * (tz - {o}[2]), "
+                    f"{z}[0] * (ty - {o}[1]) - {z}[1] * (tx - {o}[0]))" for z, o in zip(zs, origins)]
+        lines.append(f"    return tx, ty, tz, [{', '.join(cols_out)}]")
+    else:
+        lines.append(f"    return [{', '.join(origins)}], [{', '.join(zs)}], ({', '.join(tip)})")
+    namespace = {"cos": math.cos, "sin": math.sin}
+    exec("\n".join(lines), namespace)  # noqa: S102 - generated from the chain's own numbers
+    return namespace["frames"]
+
+
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     """Rotation matrix about a unit ``axis`` by ``angle`` (rad), Rodrigues' formula."""
     x, y, z = axis
@@ -167,14 +230,17 @@ class SerialChain:
             k = int(np.argmax(np.abs(a)))
             self._aligned.append((k, float(np.sign(a[k]))) if abs(abs(a[k]) - 1.0) < 1e-15 else None)
         self._aligned = tuple(self._aligned) if all(x is not None for x in self._aligned) else None
+        self._frames_fast = _compile_aligned_frames(self) if self._aligned is not None else None
+        self._tip_jacobian = _compile_aligned_frames(self, jacobian=True) if self._aligned is not None else None
+        self._tip_jacobian_last: tuple | None = None  # (q, result) of the last call (scalar IK)
         self._cache_key: tuple | None = None
         self._cache = None
         self._jac_cache: dict = {}
         self._arrays = None
 
     def _frames(self, q):
-        if self._aligned is not None:
-            return self._frames_aligned(q)
+        if self._frames_fast is not None:
+            return self._frames_fast(q)
         return self._frames_general(q)
 
     def _frames_aligned(self, q):
@@ -272,14 +338,11 @@ class SerialChain:
         origins, zs, tip = bundle
         p = tip if j is None else origins[j]
         upto = self.n if j is None else j
-        cols = []
-        for k in range(self.n):
-            if k < upto:
-                (zx, zy, zz), (ox, oy, oz) = zs[k], origins[k]
-                dx, dy, dz = p[0] - ox, p[1] - oy, p[2] - oz
-                cols.append((zy * dz - zz * dy, zz * dx - zx * dz, zx * dy - zy * dx))
-            else:
-                cols.append((0.0, 0.0, 0.0))
+        px, py, pz = p
+        cols = [(zy * (pz - oz) - zz * (py - oy), zz * (px - ox) - zx * (pz - oz), zx * (py - oy) - zy * (px - ox))
+                for (zx, zy, zz), (ox, oy, oz) in zip(zs[:upto], origins[:upto])]
+        if upto < self.n:
+            cols += [(0.0, 0.0, 0.0)] * (self.n - upto)
         self._jac_cache[j] = (p, upto, cols)
         return self._jac_cache[j]
 

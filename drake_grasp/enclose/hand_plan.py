@@ -19,8 +19,9 @@ hook           middle, ring                 slave tips follow master joint N-1
 Fingers that take no part keep their measured configuration. The master's knots come
 from :func:`~.master_slave.plan_grasp`; the minimum-momentum profile times the master's
 knot path by ``(1 - t/T)^p`` and, at every sample, places each slave on its coupled
-target by a warm-started IK, so the coupling holds at every sample of the output (not
-only at the knots). The baselines ``linear`` (constant joint velocity) and
+target (:mod:`.batch`: the redundant joint from the slave's interpolated knots, the other
+three in closed form, all samples at once), so the coupling holds at every sample of the
+output (not only at the knots). The baselines ``linear`` (constant joint velocity) and
 ``minimum_jerk`` go from the same start to the same final configuration of every
 finger in the same duration ``T``.
 
@@ -36,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_grasp.enclose.allegro_kinematics import FINGER_NAMES, allegro_finger
+from drake_grasp.enclose.batch import points, slave_samples, slave_samples_many, slave_samples_reference
 from drake_grasp.enclose.knots import (
     JointTrajectory,
     KnotResult,
@@ -44,7 +46,7 @@ from drake_grasp.enclose.knots import (
     min_momentum_trajectory,
     minimum_jerk_trajectory,
 )
-from drake_grasp.enclose.master_slave import GraspPlan, plan_grasp, solve_ik
+from drake_grasp.enclose.master_slave import GraspPlan, plan_grasp
 from drake_grasp.enclose.preshape import Coupling, Preshape
 from drake_grasp.enclose.preshape3d import cylindrical_grasp, fingertip_grasp, hook_grasp
 from drake_grasp.errors import InvalidInputError, UnknownNameError
@@ -161,10 +163,13 @@ class HandPlan:
 
 
 class _Prefix:
-    """A view of the master finger on stacked joint vectors (master joints first)."""
+    """A view of the master finger on stacked joint vectors (master joints first); with
+    ``batched`` it also evaluates many at once (:func:`~.batch.points`)."""
 
-    def __init__(self, finger):
+    def __init__(self, finger, batched: bool = True):
         self.finger, self.n = finger, finger.n
+        if batched:
+            self.points = lambda Q: points(self.finger, Q[:, :self.n])
 
     def point(self, q):
         return self.finger.point(q[:self.n])
@@ -186,6 +191,17 @@ def coupling_targets(master, preshape: Preshape, qm) -> list[np.ndarray]:
             for c, (x0, p0) in zip(preshape.couplings, _coupling_origins(master, preshape))]
 
 
+def coupling_targets_batch(master, preshape: Preshape, Qm) -> list[np.ndarray]:
+    """:func:`coupling_targets` at every row of ``Qm`` (``S x n``): one ``S x 3`` per slave."""
+    drivers = {}
+    out = []
+    for c, (x0, p0) in zip(preshape.couplings, _coupling_origins(master, preshape)):
+        if c.driver not in drivers:
+            drivers[c.driver] = points(master, Qm, c.driver)
+        out.append(x0 + (drivers[c.driver] - p0) @ np.asarray(c.P).T)
+    return out
+
+
 EXACT_TAIL = 0.02  # the master's last 2 % of the approach by exact Newton steps (plan_knots)
 OFFSET_RAMP = 0.5  # fraction of the master's path over which a slave offset is blended in
 
@@ -199,7 +215,7 @@ def offset_weight(s) -> np.ndarray:
 def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str = "min_momentum",
                  samples: int = 100, arrival_order: float = 3.0, tol: float = 1e-6,
                  max_iter: int = 200, slave_offsets: dict | None = None,
-                 exact_tail: float = EXACT_TAIL) -> HandPlan:
+                 exact_tail: float = EXACT_TAIL, batched: bool = True) -> HandPlan:
     """Plan the enclose motion of preshape ``kind`` from ``hand_q`` to the master contact.
 
     Args:
@@ -219,6 +235,8 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         exact_tail: the fraction of the master's start distance below which exact
             Newton steps replace the Preshape Jacobian (:func:`~.knots.plan_knots`; the
             tip path changes by micrometres, the knots halve; ``docs/enclose.md`` §10).
+        batched: evaluate the trajectory samples all at once (:mod:`.batch`); False runs
+            the same definition sample by sample (the reference the tests compare with).
 
     Returns:
         A :class:`HandPlan`. A plan that does not converge holds the start configuration
@@ -249,40 +267,50 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
     qf = q0.copy()
     for name, knots in zip(fingers, grasp.knots):
         qf[FINGER_SLICES[name]] = knots[-1]
+    solve = slave_samples if batched else slave_samples_reference
     finals = [grasp.knots[i + 1][-1] for i in range(len(preshape.couplings))]
-    if offsets:  # the slaves' final configurations at their offset targets
+    if offsets:  # the slaves' final configurations at their offset targets (as every sample)
         targets = coupling_targets(master, preshape, grasp.knots[0][-1])
         for i, (name, c) in enumerate(zip(fingers[1:], preshape.couplings)):
-            finals[i], _ = solve_ik(c.finger, finals[i], targets[i] + offsets[i], tol=1e-9, max_iter=60)
+            finals[i] = solve(c.finger, finals[i][None, :], (targets[i] + offsets[i])[None, :])[0][0]
             qf[FINGER_SLICES[name]] = finals[i]
     if profile == "min_momentum":
         stacked = np.hstack(grasp.knots)
         res = KnotResult(grasp.status, stacked, grasp.master.errors, grasp.master.momenta, grasp.master.tips)
-        timed = min_momentum_trajectory(res, duration, finger=_Prefix(master), samples=samples,
+        # every finger's knots joint-linearly interpolated at the samples: the master's
+        # path, and each slave's redundant joint (docs/enclose.md §3)
+        timed = min_momentum_trajectory(res, duration, finger=_Prefix(master, batched), samples=samples,
                                         arrival_order=arrival_order)
-        qm_path = timed.positions[:, :master.n]
-        weights = offset_weight(_path_fraction(master, qm_path)) if offsets else None
-        slave_qs = [[c.q0] for c in preshape.couplings]
-        err = 0.0  # the coupling holds at every sample up to the IK's miss
-        for k, qm in enumerate(qm_path[1:-1], start=1):
-            for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm))):
-                if offsets:
-                    target = target + weights[k] * offsets[i]
-                q, miss = solve_ik(c.finger, slave_qs[i][-1], target, tol=1e-9)
-                slave_qs[i].append(q)
-                err = max(err, miss)
-        for i in range(len(slave_qs)):
-            slave_qs[i].append(finals[i])
+        n, inner = master.n, slice(1, len(timed.times) - 1)
+        qm_path = timed.positions[:, :n]
         positions = np.repeat(q0[None, :], len(timed.times), axis=0)
         positions[:, FINGER_SLICES[MASTER]] = qm_path
-        for name, qs in zip(fingers[1:], slave_qs):
-            positions[:, FINGER_SLICES[name]] = np.array(qs)
+        err = 0.0  # the coupling holds at every sample up to the IK's miss
+        if len(timed.times) > 2:
+            Qm = qm_path[inner]
+            targets = (coupling_targets_batch(master, preshape, Qm) if batched else
+                       [np.array(ts) for ts in zip(*(coupling_targets(master, preshape, q) for q in Qm))])
+            weights = offset_weight(_path_fraction(master, qm_path, batched))[inner, None] if offsets else None
+            items = [(c.finger, timed.positions[inner, n * (i + 1):n * (i + 2)],
+                      targets[i] + weights * offsets[i] if offsets else targets[i])
+                     for i, c in enumerate(preshape.couplings)]
+            solved = slave_samples_many(items) if batched else [slave_samples_reference(*it) for it in items]
+            for name, (Q, miss) in zip(fingers[1:], solved):
+                positions[inner, FINGER_SLICES[name]] = Q
+                err = max(err, float(miss.max()))
+        for name, qf_i in zip(fingers[1:], finals):
+            positions[-1, FINGER_SLICES[name]] = qf_i
         traj = JointTrajectory(timed.times, positions)
-        err = max(err, path_constraint_error(preshape, positions[[0, -1]], offsets))  # start and final
+        # the start misses nothing (each slave at its q0, the target x_i(q_i0)); the final
+        # sample is each slave's final configuration
+        for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm_path[-1]))):
+            if offsets:
+                target = target + offsets[i]  # offset_weight(1) = 1
+            err = max(err, float(np.linalg.norm(c.finger.point(finals[i]) - target)))
     else:
         make = linear_joint_trajectory if profile == "linear" else minimum_jerk_trajectory
         traj = make(q0, qf, duration, samples + 1)
-        err = path_constraint_error(preshape, traj.positions, offsets)
+        err = path_constraint_error(preshape, traj.positions, offsets, batched=batched)
     return HandPlan(grasp.status, "", kind, profile, fingers, grasp, traj, err, plan_time,
                     time.perf_counter() - t_start, offsets, plan_cpu)
 
@@ -293,8 +321,8 @@ def _hand_limits() -> tuple[np.ndarray, np.ndarray]:
             np.concatenate([allegro_finger(n).upper for n in FINGER_NAMES]))
 
 
-def _path_fraction(master, qm_path) -> np.ndarray:
-    tips = np.array([master.point(q) for q in qm_path])
+def _path_fraction(master, qm_path, batched: bool = True) -> np.ndarray:
+    tips = points(master, qm_path) if batched else np.array([master.point(q) for q in qm_path])
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tips, axis=0), axis=1))])
     return s / s[-1] if s[-1] > 0 else np.ones_like(s)
 
@@ -315,13 +343,23 @@ def _check_offsets(kind, slave_offsets) -> tuple[np.ndarray, ...] | None:
     return tuple(out)
 
 
-def path_constraint_error(preshape: Preshape, hand_qs, offsets=None) -> float:
+def path_constraint_error(preshape: Preshape, hand_qs, offsets=None, *, batched: bool = True) -> float:
     """Largest slave coupling miss (m) over hand configurations ``hand_qs`` (K x 16),
-    against the targets shifted by ``offsets`` (slave order, blended as in :func:`plan_enclose`)."""
+    against the targets shifted by ``offsets`` (slave order, blended as in :func:`plan_enclose`).
+    ``batched=False``: configuration by configuration (the reference)."""
     master = allegro_finger(MASTER)
     names = {id(allegro_finger(n)): n for n in FINGER_NAMES}
     hand_qs = np.asarray(hand_qs, float)
-    weights = offset_weight(_path_fraction(master, hand_qs[:, FINGER_SLICES[MASTER]])) if offsets else None
+    weights = offset_weight(_path_fraction(master, hand_qs[:, FINGER_SLICES[MASTER]], batched)) if offsets else None
+    if batched:
+        targets = coupling_targets_batch(master, preshape, hand_qs[:, FINGER_SLICES[MASTER]])
+        worst = 0.0
+        for i, (c, X) in enumerate(zip(preshape.couplings, targets)):
+            if offsets:
+                X = X + weights[:, None] * offsets[i]
+            tips = points(c.finger, hand_qs[:, FINGER_SLICES[names[id(c.finger)]]])
+            worst = max(worst, float(np.linalg.norm(tips - X, axis=1).max()))
+        return worst
     worst = 0.0
     for k, q in enumerate(hand_qs):
         targets = coupling_targets(master, preshape, q[FINGER_SLICES[MASTER]])

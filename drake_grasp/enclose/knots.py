@@ -23,6 +23,7 @@ baselines of the same duration.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 import os
 import time
@@ -330,19 +331,35 @@ def min_momentum_trajectory(result: KnotResult, duration: float, *, finger=None,
         t[-1] = duration
         return JointTrajectory(t, knots[keep])
     per = np.maximum(1, np.ceil(samples * seg / seg.sum()).astype(int))
-    qs = [knots[0]]
-    for k, m in enumerate(per):
-        for w in np.arange(1, m + 1) / m:
-            qs.append((1 - w) * knots[k] + w * knots[k + 1])
-    qs = np.array(qs)
-    d = np.linalg.norm(np.diff(np.array([finger.point(q) for q in qs]), axis=0), axis=1)
-    keep = np.concatenate([[True], d > 0])
-    qs, s = qs[keep], np.concatenate([[0.0], np.cumsum(d[d > 0])])
-    t = np.linspace(0.0, duration, samples + 1)
-    target = s[-1] * (1 - (1 - t / duration) ** arrival_order)
-    q = np.stack([np.interp(target, s, qs[:, j]) for j in range(qs.shape[1])], axis=1)
+    # m points per knot interval, (1 - w) q_k + w q_{k+1} for w = 1/m .. 1, all at once
+    seg_of = np.repeat(np.arange(len(per)), per)
+    w = ((np.arange(1, len(seg_of) + 1) - (np.cumsum(per) - per)[seg_of]) / per[seg_of])[:, None]
+    qs = np.concatenate([knots[:1], (1 - w) * knots[seg_of] + w * knots[seg_of + 1]])
+    batch = getattr(finger, "points", None)  # all resampled points at once, if the finger can
+    tips = batch(qs) if batch is not None else np.array([finger.point(q) for q in qs])
+    diff = tips[1:] - tips[:-1]
+    d = np.sqrt((diff * diff).sum(axis=1))  # = np.linalg.norm(diff, axis=1)
+    if not (d > 0).all():
+        keep = np.concatenate([[True], d > 0])
+        qs, d = qs[keep], d[d > 0]
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    t, law = _sample_law(float(duration), int(samples), float(arrival_order))
+    target = s[-1] * law
+    # np.interp of every joint column at once (s increases strictly, 0 <= target <= s[-1])
+    i = np.minimum(np.searchsorted(s, target, side="right") - 1, len(s) - 2)
+    frac = ((target - s[i]) / (s[i + 1] - s[i]))[:, None]
+    q = qs[i] + frac * (qs[i + 1] - qs[i])
     q[-1] = knots[-1]
-    return JointTrajectory(t, q)
+    return JointTrajectory(t.copy(), q)
+
+
+@functools.lru_cache(maxsize=32)
+def _sample_law(duration: float, samples: int, arrival_order: float):
+    """Sample times ``t`` and the path fraction ``1 - (1 - t/T)^p`` covered at them (read-only)."""
+    t = np.linspace(0.0, duration, samples + 1)
+    law = 1 - (1 - t / duration) ** arrival_order
+    t.flags.writeable = law.flags.writeable = False
+    return t, law
 
 
 def linear_joint_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:

@@ -61,18 +61,24 @@ def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
     """:func:`solve_ik` for a spatial :class:`~.chain.SerialChain` in scalar arithmetic
     (the same iteration step for step; a slave IK runs at every knot, so numpy's per-call
     overhead on 3 x 4 matrices dominated the planner)."""
-    n = chain.n
     q = tuple(q_start.tolist()) if isinstance(q_start, np.ndarray) else tuple(float(x) for x in q_start)
     lo, hi = chain.lower.tolist(), chain.upper.tolist()
     tx, ty, tz = target.tolist() if isinstance(target, np.ndarray) else (float(x) for x in target)
-    px, py, pz = chain._bundle(q)[2]
+    fused = getattr(chain, "_tip_jacobian", None)  # tip and Jacobian in one compiled call
+    if fused is not None:
+        last = chain._tip_jacobian_last  # the previous IK of this chain ended where this one starts
+        state = last[1] if last is not None and last[0] == q else fused(q)  # (x, y, z, cols) at q
+        px, py, pz, cols = state
+    else:
+        px, py, pz = chain._bundle(q)[2]
     ex, ey, ez = tx - px, ty - py, tz - pz
     err = math.sqrt(ex * ex + ey * ey + ez * ez)
     lam2 = damping * damping
     for _ in range(max_iter):
         if err <= tol:
             break
-        cols = chain._jac_lists(q, None)[2]
+        if fused is None:
+            cols = chain._jac_lists(q, None)[2]
         a00 = a01 = a02 = a11 = a12 = a22 = 0.0
         for jx, jy, jz in cols:
             a00 += jx * jx
@@ -93,9 +99,12 @@ def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
         y2 = (c2 * ex + (a01 * a02 - a00 * a12) * ey + (a00 * a11 - a01 * a01) * ez) / det
         dq = [jx * y0 + jy * y1 + jz * y2 for jx, jy, jz in cols]
         for _ in range(20):
-            full = tuple([q[k] + dq[k] for k in range(n)])
-            qn = tuple([min(max(full[k], lo[k]), hi[k]) for k in range(n)])
-            px, py, pz = chain._bundle(qn)[2]
+            full = tuple(map(float.__add__, q, dq))
+            qn = tuple(map(min, map(max, full, lo), hi))
+            if fused is not None:
+                px, py, pz, cols_n = fused(qn)
+            else:
+                px, py, pz = chain._bundle(qn)[2]
             nx, ny, nz = tx - px, ty - py, tz - pz
             errn = math.sqrt(nx * nx + ny * ny + nz * nz)
             if errn < err:
@@ -105,8 +114,13 @@ def _solve_ik_chain(chain, q_start, target, tol, max_iter, damping):
             break
         stalled = errn > 0.9 * err and qn != full  # clipped and creeping
         q, ex, ey, ez, err = qn, nx, ny, nz, errn
+        if fused is not None:
+            cols = cols_n
+            state = (px, py, pz, cols)
         if stalled:
             break
+    if fused is not None:
+        chain._tip_jacobian_last = (q, state)
     return np.array(q), err
 
 
