@@ -16,7 +16,8 @@ import numpy as np
 
 def main(argv=None) -> int:
     from drake_grasp.adaptation.episode import run_episode
-    from drake_grasp.adaptation.experiments import plot_time_series
+    from drake_grasp.adaptation.experiments import MAX_STIFFNESS, plot_time_series
+    from drake_grasp.adaptation.impedance import ImpedanceParams
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -26,8 +27,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, help="station scenario YAML (default: the built-in default)")
     parser.add_argument("--condition", choices=ADAPTATION_MODES, default="gait")
-    parser.add_argument("--rate", type=float, default=0.02, help="filling rate (kg/s)")
-    parser.add_argument("--duration", type=float, default=10.0, help="hold time (s)")
+    parser.add_argument("--rate", type=float, default=0.1, help="filling rate (kg/s, default 0.1)")
+    parser.add_argument("--duration", type=float, default=15.0, help="longest hold (s, default 15)")
+    parser.add_argument("--max-stiffness", type=float, default=MAX_STIFFNESS,
+                        help=f"force adaptation's bound (N/m, default {MAX_STIFFNESS:.0f} as the weight experiment)")
     parser.add_argument("--model", type=Path, help="stability model .npz (default: the shipped one)")
     parser.add_argument("--out", type=Path, default=Path("out/adaptation"))
     parser.add_argument("--no-replay", action="store_true")
@@ -47,6 +50,8 @@ def main(argv=None) -> int:
 
     rec = run_episode(scenario, duration=args.duration, model=model, adaptation=args.condition, station=station,
                       mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=2.0, on_start=start,
+                      impedance=ImpedanceParams(max_stiffness=args.max_stiffness),
+                      supervisor={"max_stiffness": args.max_stiffness},
                       planner_factory=gaiting_planner_for if args.condition == "gait" else None)
     plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
                             model.threshold)

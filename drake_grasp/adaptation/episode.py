@@ -64,7 +64,8 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
                 slip_distance: float = 0.02, contact_loss_time: float = 0.2, stop_after_drop: float = 0.0,
                 station=None, kinematics=None, impedance: ImpedanceParams | None = None,
                 unstable_stop: float | None = None, on_start: Callable | None = None,
-                on_sample: Callable | None = None) -> EpisodeRecord:
+                on_sample: Callable | None = None, arm_plan: Callable | None = None,
+                supervisor: dict | None = None) -> EpisodeRecord:
     """Runs one grasp for ``duration`` s of hold (after close and lift) and records it.
 
     Args:
@@ -85,6 +86,12 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
             gait) without a break for this many s of hold (the paper's 2 s criterion).
         on_start: called as on_start(root_context, adaptation_diagram) before simulating.
         on_sample: called as on_sample(t, root_context, adaptation_diagram) after every sample.
+        arm_plan: called as arm_plan(arm, timing, kinematics) with the grasp's arm trajectory
+            and :class:`GraspTiming`; returns the arm trajectory to follow instead (the
+            shaking experiment appends its shake to the hold).
+        supervisor: :class:`SupervisorConfig` fields to override (e.g. ``{"escalate": False}``).
+            By default the estimator's decisions count from the end of the lift
+            (``monitor_start``).
     """
     from pydrake.multibody.math import SpatialForce
     from pydrake.multibody.plant import ExternallyAppliedSpatialForce
@@ -97,9 +104,17 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
     kin = kinematics or RobotKinematics(scenario.models)
     timing = GraspTiming(approach=approach, hold=duration)
     arm = plan_fingertip_grasp(scenario, station.grasp_object, kin, timing)
+    if arm_plan is not None:
+        arm = arm_plan(arm, timing, kin)
     cfg = SupervisorConfig(close_start=timing.close_start, close_duration=timing.close, adaptation=adaptation)
+    cfg.monitor_start = timing.hold_start
+    cfg.centre_stiffness = (impedance or ImpedanceParams()).centre_stiffness  # its load estimate
     if stiffness is not None:
         cfg.stiffness = tuple(float(k) for k in stiffness)
+    for name, value in (supervisor or {}).items():
+        if not hasattr(cfg, name):
+            raise InvalidInputError(f"unknown supervisor setting {name!r}")
+        setattr(cfg, name, value)
     planner = planner_factory(station) if planner_factory is not None else None
     if model is None and unstable_stop is not None:
         raise InvalidInputError("unstable_stop needs a stability model")

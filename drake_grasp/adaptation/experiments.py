@@ -27,6 +27,11 @@ from drake_grasp.errors import TaskFailedError
 
 __all__ = ["WeightRun", "plot_time_series", "plot_weights", "run_weight_experiment", "summarise"]
 
+# N/m. Force adaptation's bound here: with the grasp centre held, a fixed K_x of 240 / 600
+# / 1000 N/m drops bottle2 at 359 / 524 / 814 g (0.1 kg/s, seed 0; no joint reached its
+# torque limit), so the package default of 600 would cap adaptation at 1.5x.
+MAX_STIFFNESS = 1000.0
+
 
 @dataclasses.dataclass
 class WeightRun:
@@ -42,6 +47,9 @@ class WeightRun:
     wall_time_s: float
     plan_times_ms: list
     nodes_explored: list
+    max_stiffness: float = float("nan")  # N/m, the largest K_x commanded
+    unstable_fraction: float = float("nan")  # of the hold's samples predicted unstable
+
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -58,11 +66,16 @@ def _scenario(name: str, seed: int, friction: float):
                                   "object.yaw": float(rng.uniform(-0.1, 0.1)), "plant.friction": friction})
 
 
-def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, rate: float = 0.02,
-               max_time: float = 12.0, friction: float = 1.0, record=None) -> WeightRun:
-    """One run of the weight experiment (module docstring); ``record`` receives the EpisodeRecord."""
+def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, rate: float = 0.1,
+               max_time: float = 15.0, friction: float = 1.0, record=None, supervisor: dict | None = None,
+               max_stiffness: float = MAX_STIFFNESS) -> WeightRun:
+    """One run of the weight experiment (module docstring); ``record`` receives the EpisodeRecord.
+
+    ``max_stiffness`` (N/m) bounds force adaptation (supervisor and impedance controller);
+    ``supervisor`` overrides other :class:`SupervisorConfig` fields."""
     from drake_grasp.adaptation.episode import run_episode
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
+    from drake_grasp.adaptation.impedance import ImpedanceParams
     from drake_grasp.objects import get_object
 
     if condition not in ADAPTATION_MODES:
@@ -79,7 +92,9 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
     rec = run_episode(_scenario(name, seed, friction), duration=max_time, model=model, adaptation=condition,
                       mass_schedule=lambda t: m0 + rate * max(t, 0.0),
                       tactile_noise=TactileNoise(noise=0.01, seed=seed),
-                      planner_factory=factory if condition == "gait" else None, unstable_stop=2.0)
+                      planner_factory=factory if condition == "gait" else None, unstable_stop=2.0,
+                      impedance=ImpedanceParams(max_stiffness=max_stiffness),
+                      supervisor={"max_stiffness": max_stiffness, **(supervisor or {})})
     if record is not None:
         record(rec)
     if rec.dropped:
@@ -90,16 +105,35 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
         end, reason = rec.t[-1], "max_time"
     held = float(np.interp(end, rec.t, rec.mass))
     plans = planners[0].plans if planners else []
+    hold = (rec.t >= rec.hold_start) & (rec.t <= end)
+    unstable = float(np.mean(np.isin(rec.stability[hold, 3], (1, 2)))) if np.any(hold) else float("nan")
     return WeightRun(object=name, condition=condition, seed=seed, empty_mass_kg=m0, weight_held_kg=held,
                      reason=reason, gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait")),
                      switches=len(rec.switch_log), finite=bool(rec.finite), wall_time_s=round(rec.wall_time_s, 2),
                      plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
-                     nodes_explored=[int(p.nodes_explored) for p in plans])
+                     nodes_explored=[int(p.nodes_explored) for p in plans],
+                     max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable)
+
+
+def _job(args):
+    """One run in a worker process: (WeightRun, EpisodeRecord or None)."""
+    import logging
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    (name, condition, seed), keep, model, kwargs = args
+    records = []
+    run = weight_run(name, condition, seed, model=model, record=records.append if keep else None, **kwargs)
+    return run, (records[0] if records else None)
 
 
 def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), model: StabilityModel,
-                          out_dir=None, progress: bool = True, **kwargs) -> list[WeightRun]:
-    """All runs; results are appended to ``out_dir/weight_runs.jsonl`` (a rerun skips done ones)."""
+                          out_dir=None, progress: bool = True, workers: int = 1, records: dict | None = None,
+                          **kwargs) -> list[WeightRun]:
+    """All runs; results are appended to ``out_dir/weight_runs.jsonl`` (a rerun skips done ones).
+
+    ``workers`` > 1 runs that many processes. ``records``: a dict whose keys are
+    (object, condition, seed) jobs; the EpisodeRecord of each such job run here is stored
+    under its key (for the time plots)."""
     from tqdm import tqdm
 
     from drake_grasp.objects import get_object
@@ -116,17 +150,32 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
             for line in log.read_text().splitlines():
                 r = WeightRun(**json.loads(line))
                 done[(r.object, r.condition, r.seed)] = r
-    runs = []
-    for job in tqdm(jobs, desc="weight runs", disable=not progress):
-        if job in done:
-            runs.append(done[job])
-            continue
-        r = weight_run(*job, model=model, **kwargs)
-        runs.append(r)
+    keep = set(records or ())
+    todo = [(job, job in keep, model, kwargs) for job in jobs if job not in done]
+    results = dict(done)
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="weight runs", disable=not progress)
+
+    def finish(r, rec):
+        results[(r.object, r.condition, r.seed)] = r
+        if rec is not None and records is not None:
+            records[(r.object, r.condition, r.seed)] = rec
         if log is not None:
             with log.open("a") as f:
                 f.write(json.dumps(r.to_json()) + "\n")
-    return runs
+        bar.update(1)
+
+    if workers > 1 and len(todo) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            for future in as_completed([pool.submit(_job, a) for a in todo]):
+                finish(*future.result())
+    else:
+        for a in todo:
+            finish(*_job(a))
+    bar.close()
+    return [results[job] for job in jobs]
 
 
 def summarise(runs: list[WeightRun]) -> dict:
@@ -168,8 +217,9 @@ def plot_weights(runs: list[WeightRun], path) -> Path:
 
 
 def plot_time_series(record, path, title: str = "", threshold: float | None = None) -> Path:
-    """Fig. 18: |K| with gaiting events (top) and log-likelihood (bottom, with the
-    threshold) from the start of impedance control; a dotted line marks the hold start."""
+    """Fig. 18: |K| with gaiting events (red) and the object's mass (green, top) and
+    log-likelihood (bottom, with the threshold) from the start of impedance control; a
+    dotted line marks the hold start, a dashed one the drop."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -182,8 +232,17 @@ def plot_time_series(record, path, title: str = "", threshold: float | None = No
         if e[2] == "gait":
             a.axvline(e[0], color="r", lw=0.8)
     a.set_ylabel("|K| (N/m)")
+    m = a.twinx()  # the filling, as the paper's x axis is time while the object fills
+    m.plot(t, 1000 * np.asarray(record.mass), color="tab:green", lw=0.8)
+    m.set_ylabel("mass (g)", color="tab:green")
+    if np.isfinite(record.drop_time):
+        a.axvline(record.drop_time, color="k", ls="--", lw=0.8)
     gripping = record.phase >= 2  # hold, adapt, gait, safe_hold
     ll = np.where((record.stability[:, 3] < 3) & gripping, record.stability[:, 0], np.nan)
+    if np.any(np.isfinite(ll)):  # a drop sends log p to -1e3: keep the scale of the hold
+        lo = (threshold - 30.0) if threshold is not None else float(np.nanpercentile(ll, 2))
+        ll = np.maximum(ll, lo)
+        b.set_ylim(lo - 1.0, float(np.nanmax(ll)) + 2.0)
     b.plot(t, ll, color="b")
     if threshold is not None:
         b.axhline(threshold, color="gray", ls="--", lw=0.8)

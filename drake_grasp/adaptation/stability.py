@@ -6,7 +6,9 @@ reduced to their first ``n_tactile`` principal components (PCA fitted on the tra
 grasps; default 4), because 57 correlated dimensions need far more training grasps than
 we simulate; optionally the PCA acts on 12 tactile moments instead of the raw readings
 (:func:`tactile_features`), and K enters as log K. Every feature is then standardised (training mean and standard deviation),
-so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z.
+so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z. (The shipped
+models use log K, L and 4 components of the ``centroid`` moments; the choice and the
+alternatives measured are in ``docs/stability.md``.)
 
 **Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
 units, so its values and threshold are ours, not the paper's -100: the threshold is
@@ -246,8 +248,14 @@ class StabilityModel:
 
     @classmethod
     def fit(cls, K, L, S, *, n_components: int = 4, n_tactile: int = 4, seed: int = 0,
-            threshold: float = 0.0, tactile_kind: str = "pca", log_stiffness: bool = False) -> "StabilityModel":
-        """Fits PCA, the standardisation and Θ (scikit-learn, full covariances) on stable grasps."""
+            threshold: float = 0.0, tactile_kind: str = "pca", log_stiffness: bool = False,
+            standardise_tactile: bool = False) -> "StabilityModel":
+        """Fits PCA, the standardisation and Θ (scikit-learn, full covariances) on stable grasps.
+
+        ``standardise_tactile``: the PCA acts on the tactile features divided by their
+        standard deviation (so a feature with large units does not take every principal
+        component); the scale is folded into ``pca_components``, the file format is the same.
+        """
         from sklearn.decomposition import PCA
         from sklearn.mixture import GaussianMixture
 
@@ -257,17 +265,23 @@ class StabilityModel:
         if len(K) < max(2 * n_components, n_tactile + 1):
             raise InvalidInputError(f"{len(K)} stable grasps are too few for {n_components} components")
         T = tactile_features(S, tactile_kind)
-        pca = PCA(n_components=min(n_tactile, T.shape[1]), random_state=seed).fit(T)
-        g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, pca.transform(T)])
+        t_scale = np.ones(T.shape[1])
+        if standardise_tactile:
+            t_scale = T.std(axis=0)
+            t_scale = np.where(t_scale > 1e-9, t_scale, 1.0)
+        pca = PCA(n_components=min(n_tactile, T.shape[1]), random_state=seed).fit(T / t_scale)
+        components = pca.components_ / t_scale[None, :]  # (T - μ) @ (C / σ).T = ((T - μ) / σ) @ C.T
+        pca_mean = pca.mean_ * t_scale
+        g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, (T - pca_mean) @ components.T])
         mean, scale = g.mean(axis=0), g.std(axis=0)
         scale = np.where(scale > 1e-9, scale, 1.0)
         z = (g - mean) / scale
         gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
                              random_state=seed, n_init=2).fit(z)
         return cls(weights=gm.weights_, means=gm.means_, covariances=gm.covariances_, feature_mean=mean,
-                   feature_scale=scale, pca_mean=pca.mean_, pca_components=pca.components_,
+                   feature_scale=scale, pca_mean=pca_mean, pca_components=components,
                    threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
-                   info={"n_stable": int(len(K)), "seed": int(seed)})
+                   info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
 
 
 class GmmStabilityEstimator(LeafSystem):

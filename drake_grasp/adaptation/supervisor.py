@@ -9,14 +9,42 @@ Phases (``PHASES``) and their switches:
   (its joint targets frozen) as soon as its tactile array feels ``contact_force`` N.
   When all three touch, or ``close_duration`` has passed, →
 * ``hold``: impedance control with K0, rest lengths ℓ = L − squeeze depth and the
-  grasp centre held where it was on entering hold (``grasp_centre``; re-taken after a
-  gait and after a safe hold, see :mod:`~drake_grasp.adaptation.impedance`). The
+  grasp centre held where it was on entering hold (``grasp_centre``, see
+  :mod:`~drake_grasp.adaptation.impedance`; shifted by a third of a gaiting fingertip's
+  move, never re-taken at the centroid, which sags under the load). The
   stability estimator's decision then drives the switches:
   ``stable`` (for ``stable_time``) → ``hold``; ``adapt`` → ``adapt`` (K moves toward
   E[K | L, S], rate-limited, bounded, and never softer while unstable); ``gait`` → a gaiting request (``gait_request`` output: id, L*); when the
-  planner answers → ``gait`` (virtual spring toward p̂) until the fingertip is within
-  ``gait_tolerance`` of p̂, the grasp is stable again, or ``gait_timeout``; then ℓ is
-  re-measured → ``hold``.
+  planner answers → ``gait``: first ``gait_pregrip`` s in which the two remaining
+  fingertips squeeze ``gait_extra_squeeze`` deeper (the paper raises their grip before
+  the gaiting finger lets go), then the virtual spring toward p̂, until the fingertip is
+  within ``gait_tolerance`` of p̂, the grasp is stable again, ``gait_timeout``, or the
+  log-likelihood has stayed ``gait_abort_drop`` below its value when the gait began for
+  ``gait_abort_time`` s (abort); then ℓ is re-measured → ``hold``. While a fingertip gaits, the grasp-centre
+  reference moves with a third of its displacement: the centre spring holds the object,
+  not the centroid, and would otherwise pull all three fingertips back against the gait
+  (400 N/m × 3 against 2 cm is 8 N, ten times the gait spring's pull). After a gait,
+  ``gait_refractory`` s of force adaptation only before the next. A gaiting decision
+  starts a gait only once force adaptation is exhausted (K's largest component at
+  ``gait_when_stiffness`` × ``max_stiffness``; HFTS §V: gaiting "when stiffness adaptation
+  is not enough"); before that it adapts the force. Without this rule the v3 model's
+  flicker between "adapt" and "gait" at the empty rivella (m_d ≈ 4.0–4.5 against a
+  radius of 4.3) gaited twice in the first second, and three of five runs never
+  recovered (229 g against 1.2 kg with force adaptation alone). Nor does a gait start
+  when the two other fingertips could not carry the load alone (:func:`two_fingers_hold`):
+  at 1 kg on rivella the pre-grip asked the thumb for 14.7 N, three joints hit their
+  0.7 N·m limit and the object fell 0.1 s later.
+
+Decisions count only from ``monitor_start`` (absolute time; the episode sets it to the
+end of the lift: on the table the grasp is not loaded as in the training holds) and
+``monitor_delay`` s after entering ``hold``.
+
+**Escalation** (``escalate``, our addition): E[K | L, S] is anchored to the current K,
+because the tactile normal force is about K × squeeze depth: over a whole filling at K0
+it stayed within ±15 % of K0 on five of the six paper objects (docs/adaptation.md).
+So when the estimator still reports an unstable grasp ``escalate_after`` s after K has
+reached E[K | L, S], K keeps rising at ``stiffness_rate`` (bounded by
+``max_stiffness``) until the grasp is stable.
 * ``safe_hold``: a fingertip's tactile array is invalid (dropout/NaN). K and ℓ freeze,
   no adaptation, no gaiting, until all arrays are valid for ``recover_time`` s.
 
@@ -39,7 +67,7 @@ from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "step"]
+__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "step", "two_fingers_hold"]
 
 PHASES = ("approach", "close", "hold", "adapt", "gait", "safe_hold")
 APPROACH, CLOSE, HOLD, ADAPTING, GAITING, SAFE_HOLD = range(6)
@@ -68,6 +96,17 @@ class SupervisorConfig:
     reanchor: float = 0.003  # m: re-measure ℓ when L - depth drifts this far from it
     monitor_delay: float = 0.3  # s after entering hold before decisions count
     stable_time: float = 0.2  # s of "stable" before adapt -> hold (no flicker)
+    monitor_start: float = 0.0  # s (absolute): decisions before it are ignored
+    gait_pregrip: float = 0.2  # s of deeper squeeze on the two other fingertips before a gait moves
+    gait_extra_squeeze: float = 0.003  # m, added to their squeeze depth during a gait
+    gait_abort_drop: float = 10.0  # log-likelihood fall (standardised units) that aborts a gait...
+    gait_abort_time: float = 0.15  # s ...when it lasts this long (one finger unloading dips it briefly)
+    gait_refractory: float = 1.0  # s after a gait before another may start
+    gait_when_stiffness: float = 0.9  # gait only once max(K) >= this x max_stiffness (force first)
+    gait_friction: float = 0.5  # μ assumed for "can the other two fingertips carry the load"
+    centre_stiffness: float = 400.0  # N/m per fingertip: the impedance controller's k_c (load estimate)
+    escalate: bool = True
+    escalate_after: float = 0.3  # s unstable at K ≈ E[K | L, S] before K climbs on
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -81,6 +120,12 @@ class SupervisorConfig:
                      "gait_tolerance", "gait_timeout"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise InvalidInputError(f"supervisor {name} must be > 0, got {getattr(self, name)}")
+        for name in ("monitor_start", "gait_pregrip", "gait_extra_squeeze", "gait_abort_drop", "gait_abort_time",
+                     "gait_refractory", "gait_when_stiffness",
+                     "gait_friction", "centre_stiffness",
+                     "escalate_after"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise InvalidInputError(f"supervisor {name} must be >= 0, got {getattr(self, name)}")
         return self
 
 
@@ -102,6 +147,14 @@ class SupervisorState:
     stable_since: float = np.inf
     gaits: int = 0
     log: list = dataclasses.field(default_factory=list)
+    gait_plan: np.ndarray = dataclasses.field(default_factory=lambda: np.r_[-1.0, 0.0, 0.0, 0.0])  # finger, p̂
+    gait_tip0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # its tip when it began
+    gait_centre0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # centre ref then
+    gait_ll0: float = 0.0  # log-likelihood then
+    gait_end: float = -np.inf
+    at_goal_since: float = np.inf  # unstable with K at E[K | L, S] since
+    fallen_since: float = np.inf  # gaiting with the likelihood fallen since
+    refused_id: int = -1  # the request whose plan was refused (load too high)
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -158,7 +211,10 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
     if not valid:
         s.valid_since = np.inf
         if s.phase != SAFE_HOLD:
+            if s.phase == GAITING:
+                s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
             s.gait[:] = (-1, 0, 0, 0)
+            s.gait_plan[:] = (-1, 0, 0, 0)
             _switch(s, t, SAFE_HOLD, "tactile invalid")
         return s
     # The object is rigid, so L only drifts when the grasp itself changes (rolling, creep);
@@ -173,9 +229,10 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if t - s.valid_since < cfg.recover_time:
             return s
         s.hold_since = t
-        s.centre = _centre(fingertips)
+        if s.centre[0] < 0.5:  # kept otherwise: re-taking it at the sagged centroid drops the load
+            s.centre = _centre(fingertips)
         _switch(s, t, HOLD, "tactile valid again")
-    if cfg.adaptation == "none" or t - s.hold_since < cfg.monitor_delay:
+    if cfg.adaptation == "none" or t - s.hold_since < cfg.monitor_delay or t < cfg.monitor_start:
         return s
 
     decision = int(stability[3])
@@ -183,32 +240,14 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         return s
     if decision == GAIT and cfg.adaptation == "force":
         decision = ADAPT
+    tips = np.asarray(fingertips, float).reshape(3, 3)
     if s.phase == GAITING:
-        f = int(s.gait[0])
-        p_f = np.asarray(fingertips).reshape(3, 3)[f]
-        if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2):
-            if int(plan[1]) != f:
-                s.log.append((round(t, 4), "gait", "gait", f"switch finger {f} -> {int(plan[1])}"))
-            s.gait[:] = plan[1:5]  # redirect (same finger) or switch finger
-            f = int(s.gait[0])
-            p_f = np.asarray(fingertips).reshape(3, 3)[f]
-        reached = np.linalg.norm(p_f - s.gait[1:]) < cfg.gait_tolerance
-        timeout = t - s.phase_start > cfg.gait_timeout
-        if reached or timeout or decision == STABLE:
-            s.gait[:] = (-1, 0, 0, 0)
-            s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
-            s.centre = _centre(fingertips)  # one fingertip moved: so did the centroid
-            s.hold_since = t
-            _switch(s, t, HOLD, "reached" if reached else ("timeout" if timeout else "stable"))
-            return s
-        if decision == GAIT and t - s.last_request > cfg.gait_cooldown:
-            s.request_id += 1  # a new request while gaiting: redirect or switch when answered
-            s.request_target = np.asarray(estimate[3:6], float)
-            s.last_request = t
-        return s
+        return _gait_step(s, cfg, t, decision=decision, stability=stability, estimate=estimate, plan=plan,
+                          tips=tips, rest_length=rest_length)
 
     if decision == STABLE:
         s.stable_since = min(s.stable_since, t)
+        s.at_goal_since = np.inf
         if s.phase == ADAPTING and t - s.stable_since >= cfg.stable_time:
             _switch(s, t, HOLD, "stable")
         return s
@@ -218,20 +257,112 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
     # extrapolates, and we saw it drive K to its floor and drop the jug).
     K_goal = np.clip(np.maximum(np.asarray(estimate[:3], float), s.stiffness), cfg.min_stiffness,
                      cfg.max_stiffness)
+    if np.all(K_goal - s.stiffness <= cfg.stiffness_rate * dt):  # K has reached E[K | L, S]
+        s.at_goal_since = min(s.at_goal_since, t)
+        if cfg.escalate and t - s.at_goal_since >= cfg.escalate_after:
+            # in proportion (K's shape is the model's), the largest component at stiffness_rate
+            K_goal = np.minimum(s.stiffness * (1.0 + cfg.stiffness_rate * dt / np.max(s.stiffness)),
+                                cfg.max_stiffness)
+    else:
+        s.at_goal_since = np.inf
     dK = np.clip(K_goal - s.stiffness, -cfg.stiffness_rate * dt, cfg.stiffness_rate * dt)
     s.stiffness = s.stiffness + dK
     if s.phase != ADAPTING:
         _switch(s, t, ADAPTING, "unstable: adapt force" if decision == ADAPT else "unstable: request gait")
-    if decision == GAIT:
-        if int(plan[0]) == s.request_id and s.request_id > 0 and int(plan[1]) in (1, 2) \
-                and t - s.last_request < 1.0:
-            s.gait[:] = plan[1:5]
+    force_exhausted = np.max(s.stiffness) >= cfg.gait_when_stiffness * cfg.max_stiffness - 1e-9
+    if decision == GAIT and t - s.gait_end >= cfg.gait_refractory and force_exhausted:
+        answered = int(plan[0]) == s.request_id and s.request_id > 0 and s.request_id != s.refused_id
+        if answered and int(plan[1]) in (1, 2) and not two_fingers_hold(s, cfg, int(plan[1]), tips, tip_force):
+            s.refused_id = s.request_id  # no gait from this plan; ask again after the cooldown
+            s.log.append((round(t, 4), "adapt", "adapt", "gait refused: load too high for two fingertips"))
+        elif answered and int(plan[1]) in (1, 2) and t - s.last_request < 1.0:
+            _start_gait(s, cfg, t, plan, tips, stability, rest_length)
             s.gaits += 1
             _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle"))
         elif t - s.last_request > cfg.gait_cooldown:
             s.request_id += 1
             s.request_target = np.asarray(estimate[3:6], float)
             s.last_request = t
+    return s
+
+
+def two_fingers_hold(s: SupervisorState, cfg: SupervisorConfig, finger: int, tips, tip_force) -> bool:
+    """Whether the fingertips other than ``finger`` can carry the load alone.
+
+    The load is estimated from the grasp-centre spring, which carries the object: its
+    force is 3 k_c (c - o), o the fingertips' centroid (quasi-static). The two fingertips
+    hold at most μ (N_a + N_b), N from their tactile sums, with μ = ``gait_friction``."""
+    if s.centre[0] < 0.5:
+        return True  # no centre reference: no load estimate, do not block
+    load = 3.0 * cfg.centre_stiffness * np.linalg.norm(s.centre[1:] - np.asarray(tips).mean(axis=0))
+    others = [i for i in range(3) if i != finger]
+    return bool(load <= cfg.gait_friction * float(np.sum(np.asarray(tip_force)[others])))
+
+
+def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips, stability, rest_length) -> None:
+    """Begins (or switches to) gaiting fingertip plan[1] toward plan[2:5]: the other two
+    squeeze deeper, the gait spring waits ``gait_pregrip`` s (see the module docstring)."""
+    f = int(plan[1])
+    s.gait_plan[:] = plan[1:5]
+    s.gait_tip0 = tips[f].copy()
+    s.gait_centre0 = s.centre[1:].copy()
+    s.gait_ll0 = float(stability[0])
+    s.fallen_since = np.inf
+    s.gait[:] = (-1, 0, 0, 0) if cfg.gait_pregrip > 0 else s.gait_plan
+    ell = np.maximum(np.asarray(rest_length, float) - cfg.squeeze_depth, 0.005)
+    others = [i for i in range(3) if i != f]
+    ell[others] = np.maximum(ell[others] - cfg.gait_extra_squeeze, 0.005)
+    s.rest_length = ell
+
+
+def _end_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, tips, rest_length, reason: str) -> None:
+    s.gait[:] = (-1, 0, 0, 0)
+    s.gait_plan[:] = (-1, 0, 0, 0)
+    s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+    # The centre reference keeps what it followed (a third of the gaiting tip's move), not
+    # the centroid now: the centroid sags under the load (m g / (3 k_c), 4 mm at 0.5 kg),
+    # and re-taking it there dropped the centre spring's preload and the object with it.
+    s.hold_since = t
+    s.gait_end = t
+    s.at_goal_since = np.inf
+    _switch(s, t, HOLD, reason)
+
+
+def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision, stability, estimate, plan, tips,
+               rest_length) -> SupervisorState:
+    f = int(s.gait_plan[0])
+    if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2) and not np.allclose(plan[1:5], s.gait_plan):
+        if int(plan[1]) != f:  # stop this gait and start one with the other fingertip
+            s.log.append((round(t, 4), "gait", "gait", f"switch finger {f} -> {int(plan[1])}"))
+            _start_gait(s, cfg, t, plan, tips, stability, rest_length)
+            s.phase_start = t
+        else:  # redirect the same fingertip
+            s.gait_plan[:] = plan[1:5]
+            if s.gait[0] >= 0:
+                s.gait[:] = s.gait_plan
+        f = int(s.gait_plan[0])
+    engaged = s.gait[0] >= 0
+    if not engaged and t - s.phase_start >= cfg.gait_pregrip:
+        s.gait[:] = s.gait_plan
+        engaged = True
+    if s.centre[0] > 0.5:
+        s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0
+    reached = engaged and np.linalg.norm(tips[f] - s.gait_plan[1:]) < cfg.gait_tolerance
+    timeout = t - s.phase_start > cfg.gait_timeout + cfg.gait_pregrip
+    if float(stability[0]) < s.gait_ll0 - cfg.gait_abort_drop:
+        s.fallen_since = min(s.fallen_since, t)
+        if t - s.fallen_since >= cfg.gait_abort_time:
+            _end_gait(s, cfg, t, tips, rest_length, "aborted: stability fell")
+            return s
+    else:
+        s.fallen_since = np.inf
+    if reached or timeout or decision == STABLE:
+        _end_gait(s, cfg, t, tips, rest_length, "reached" if reached else ("timeout" if timeout else "stable"))
+        return s
+    if decision == GAIT and t - s.last_request > cfg.gait_cooldown:
+        s.request_id += 1  # a new request while gaiting: redirect or switch when answered
+        s.request_target = np.asarray(estimate[3:6], float)
+        s.last_request = t
     return s
 
 

@@ -2,7 +2,8 @@
 
 The paper's grasp state carries S ∈ R^57: three SynTouch BioTac sensors (thumb, index,
 middle) with 19 impedance electrodes each (HFTS §IV). Here each electrode reads a share
-of the point-contact force acting on its fingertip sphere.
+of the contact force acting on its fingertip sphere: point-contact forces through a
+kernel, or, in hydroelastic scenarios, the pressure field over the electrode's area.
 
 **Electrode layout** (:func:`electrode_directions`), in the distal link frame L (the
 sphere centre is the ``<finger>_tip`` frame; +z of L runs along the finger, +x is the
@@ -31,6 +32,25 @@ fall to 1/e at 24° from the contact) and ``shear_gain`` = 0.5 (a gain of 2 gave
 stability model: held-out AUC 0.6 instead of 0.75–0.8 on 70–140 training grasps).
 Readings are in N.
 
+**Hydroelastic pressure** (:func:`pressure_readings`). When the plant uses hydroelastic
+contact (the scenario's ``plant.contact_model: hydroelastic``; ``source="auto"``, the
+default, picks it from the plant, point contact otherwise), the readings integrate the
+contact surface's pressure field over each electrode's area instead: electrode k's
+area is its Voronoi cell on the fingertip sphere (the directions from the sphere
+centre nearer to e_k than to any other electrode; the outer ring's cells reach round
+to the back of the sphere), and
+
+    s_k = ∫_{cell k} p dA ≈ Σ_{samples j in cell k}  p_j · A_j   (N),
+
+the samples j being the triangles that each face of Drake's contact surface is cut into
+about its centroid, with their area A_j, their mean pressure p_j, and their centroid
+deciding the cell. The field is linear on a face, so the sum over all cells is the exact
+pressure integral; the cut makes the cell assignment finer than the surface's faces
+(~2 mm on a 12 mm fingertip). So, as with the kernel, one fingertip's readings sum to its
+pressure integral (≈ the normal force when the contact is quasi-static). The pressure
+field carries no shear, so this source has no shear tilt. Point pairs that Drake still reports (its fallback for
+geometries without hydroelastic properties) are added through the kernel.
+
 **Faults** (seeded): additive Gaussian noise (N), a constant bias per electrode (N),
 and dropout (each electrode independently reads NaN with probability ``dropout``,
 like a lost sample). :class:`TactileSensor` replaces non-finite readings with 0 (a
@@ -52,10 +72,13 @@ from drake_grasp.errors import InvalidInputError
 __all__ = [
     "ELECTRODES_PER_TIP",
     "TACTILE_FINGERS",
+    "TACTILE_SOURCES",
     "TactileNoise",
     "TactileSensor",
+    "electrode_cells",
     "electrode_directions",
     "electrode_readings",
+    "pressure_readings",
     "sanitize_readings",
 ]
 
@@ -120,6 +143,61 @@ def electrode_readings(directions, normal_forces, tangential_forces=None, *, kap
     return fn @ w
 
 
+def electrode_cells(directions, electrodes: np.ndarray | None = None) -> np.ndarray:
+    """The electrode (0..18) whose Voronoi cell on the sphere holds each direction (n,)."""
+    e = _ELECTRODES if electrodes is None else electrodes
+    c = np.atleast_2d(np.asarray(directions, float))
+    return np.argmax(c @ e.T, axis=1)  # nearest on the sphere = largest cosine; |c| does not matter
+
+
+def pressure_readings(directions, pressures, areas, *, electrodes: np.ndarray | None = None) -> np.ndarray:
+    """Readings (19,) in N of one fingertip from a sampled pressure field (module docstring).
+
+    Args:
+        directions: (n, 3) from the sphere centre to each surface sample, link frame.
+        pressures: (n,) Pa at the samples (negatives count 0).
+        areas: (n,) m² of surface each sample stands for.
+    """
+    e = _ELECTRODES if electrodes is None else electrodes
+    p = np.clip(np.atleast_1d(np.asarray(pressures, float)), 0.0, None)
+    a = np.atleast_1d(np.asarray(areas, float))
+    if p.shape != a.shape or len(np.atleast_2d(directions)) != len(p):
+        raise InvalidInputError(f"need one pressure and area per direction, got {np.shape(directions)}, "
+                                f"{p.shape}, {a.shape}")
+    if len(p) == 0:
+        return np.zeros(len(e))
+    return np.bincount(electrode_cells(directions, e), weights=p * a, minlength=len(e))
+
+
+def _surface_samples(surface) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples of a ContactSurface's pressure: every face (triangle or polygon) is cut
+    into triangles (its centroid, v_j, v_j+1); each sample is one such triangle's centroid
+    (n, 3, world), mean pressure (n, Pa) and area (n, m²). The pressure is linear on each
+    face, so Σ pressure · area is the exact integral of p over the surface."""
+    if surface.is_triangle():
+        mesh, field = surface.tri_mesh_W(), surface.tri_e_MN()
+    else:
+        mesh, field = surface.poly_mesh_W(), surface.poly_e_MN()
+    pos = np.array([mesh.vertex(v) for v in range(mesh.num_vertices())]).reshape(-1, 3)
+    pv = np.array([field.EvaluateAtVertex(v) for v in range(mesh.num_vertices())])
+    cents, press, areas = [], [], []
+    for f in range(surface.num_faces()):
+        el = mesh.element(f)
+        idx = np.array([el.vertex(j) for j in range(el.num_vertices())])
+        c = np.asarray(mesh.element_centroid(f), float)
+        pc = float(field.EvaluateCartesian(f, c))
+        a, b = pos[idx], pos[np.roll(idx, -1)]
+        cents.append((c + a + b) / 3.0)
+        press.append((pc + pv[idx] + pv[np.roll(idx, -1)]) / 3.0)
+        areas.append(0.5 * np.linalg.norm(np.cross(a - c, b - c), axis=1))
+    if not cents:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0)
+    return np.concatenate(cents), np.concatenate(press), np.concatenate(areas)
+
+
+TACTILE_SOURCES = ("auto", "point", "hydroelastic")
+
+
 @dataclasses.dataclass
 class TactileNoise:
     """Sensor faults. ``noise`` and ``bias`` are standard deviations in N; ``dropout``
@@ -155,8 +233,13 @@ class TactileSensor(LeafSystem):
 
     Sampled at ``period`` (s); outputs hold between samples.
 
+    ``source``: ``point`` (point-pair forces through the kernel), ``hydroelastic`` (the
+    pressure fields integrated over the electrode cells, plus any fallback point pairs)
+    or ``auto`` (default: ``hydroelastic`` if the plant's contact model is hydroelastic,
+    else ``point``). See the module docstring.
+
     Ports:
-        input ``contact_results`` (ContactResults): the station's point contacts.
+        input ``contact_results`` (ContactResults): the station's contact results.
         input ``body_poses`` (list of RigidTransform): the station's body poses X_WB.
         output ``tactile`` (57, N): electrode readings, thumb 0–18, index 19–37,
             middle 38–56; non-finite samples replaced by 0.
@@ -166,10 +249,19 @@ class TactileSensor(LeafSystem):
     """
 
     def __init__(self, plant, allegro_instance, *, noise: TactileNoise | None = None,
-                 period: float = 0.01, kappa: float = 12.0, shear_gain: float = 0.5):
+                 period: float = 0.01, kappa: float = 12.0, shear_gain: float = 0.5, source: str = "auto"):
         super().__init__()
         if not (np.isfinite(period) and period > 0):
             raise InvalidInputError(f"tactile period must be > 0 s, got {period}")
+        if source not in TACTILE_SOURCES:
+            from drake_grasp.errors import UnknownNameError
+
+            raise UnknownNameError("tactile source", source, TACTILE_SOURCES)
+        if source == "auto":
+            from pydrake.multibody.plant import ContactModel
+
+            source = "point" if plant.get_contact_model() == ContactModel.kPoint else "hydroelastic"
+        self.source = source
         self._noise = (noise or TactileNoise()).validate()
         self._kappa, self._shear = float(kappa), float(shear_gain)
         bodies = [plant.GetBodyByName(TIP_BODIES[f], allegro_instance) for f in TACTILE_FINGERS]
@@ -177,6 +269,7 @@ class TactileSensor(LeafSystem):
         self._tip_offsets = [plant.GetFrameByName(f"{f}_tip", allegro_instance).GetFixedPoseInBodyFrame()
                              for f in TACTILE_FINGERS]
         self._bodies = [int(b.index()) for b in bodies]
+        self._geometry_tip = {gid: k for k, b in enumerate(bodies) for gid in plant.GetCollisionGeometriesForBody(b)}
         self._period = float(period)
         n = ELECTRODES_PER_TIP * len(TACTILE_FINGERS)
         bias_rng = np.random.default_rng([self._noise.seed, 0])
@@ -218,15 +311,28 @@ class TactileSensor(LeafSystem):
                 per_tip[k][0].append(R_LW.multiply(c_W))
                 per_tip[k][1].append(fn)
                 per_tip[k][2].append(R_LW.multiply(ft_W))
-        readings, forces = [], np.zeros(len(TACTILE_FINGERS))
+        readings = np.zeros((len(TACTILE_FINGERS), ELECTRODES_PER_TIP))
+        forces = np.zeros(len(TACTILE_FINGERS))
         for k, (dirs, fns, fts) in enumerate(per_tip):
             if dirs:
-                readings.append(electrode_readings(np.array(dirs), np.array(fns), np.array(fts),
-                                                   kappa=self._kappa, shear_gain=self._shear))
-                forces[k] = float(np.clip(fns, 0, None).sum())
-            else:
-                readings.append(np.zeros(ELECTRODES_PER_TIP))
-        return np.concatenate(readings), forces
+                readings[k] += electrode_readings(np.array(dirs), np.array(fns), np.array(fts),
+                                                  kappa=self._kappa, shear_gain=self._shear)
+                forces[k] += float(np.clip(fns, 0, None).sum())
+        if self.source == "hydroelastic":
+            for i in range(contact_results.num_hydroelastic_contacts()):
+                surface = contact_results.hydroelastic_contact_info(i).contact_surface()
+                tips = {self._geometry_tip.get(gid) for gid in (surface.id_M(), surface.id_N())} - {None}
+                if not tips:
+                    continue
+                centroids, pressures, areas = _surface_samples(surface)
+                for k in tips:  # both ids on fingertips: two fingertips pressed together
+                    X_WL = poses[self._bodies[k]]
+                    p_WT = X_WL.multiply(self._tip_offsets[k].translation())
+                    dirs_L = (X_WL.rotation().inverse().matrix() @ (centroids - p_WT).T).T
+                    s = pressure_readings(dirs_L, pressures, areas)
+                    readings[k] += s
+                    forces[k] += float(s.sum())
+        return readings.ravel(), forces
 
     def _update(self, context, discrete_state):
         raw, forces = self.ideal_readings(self._contacts.Eval(context), self._poses.Eval(context))

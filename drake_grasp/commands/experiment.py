@@ -1,4 +1,4 @@
-"""``drake-grasp experiment weight``: the HFTS weight test (Fig. 15) in simulation."""
+"""``drake-grasp experiment weight|shake``: the HFTS weight (Fig. 15) and shaking (Figs. 20, 21) tests."""
 
 from __future__ import annotations
 
@@ -9,20 +9,32 @@ from pathlib import Path
 from drake_grasp.errors import InvalidInputError
 
 NAME = "experiment"
-HELP = "adaptation experiments: `weight` fills the grasped object until it is unstable or drops (HFTS Fig. 15)"
+HELP = ("adaptation experiments: `weight` fills the grasped object until it is unstable or drops (HFTS Fig. 15); "
+        "`shake` shakes it at 2-8 m/s² (Fig. 20)")
 
 
 def add_arguments(p) -> None:
-    p.add_argument("which", choices=["weight"], help="the experiment (shaking is not implemented yet)")
+    p.add_argument("which", choices=["weight", "shake"], help="the experiment")
     p.add_argument("--objects", nargs="+", default=["bottle1", "rivella"], help="objects (default bottle1 rivella)")
     p.add_argument("--conditions", nargs="+", default=["none", "force", "gait"],
                    help="adaptation conditions: none force gait (default all three)")
     p.add_argument("--seeds", type=int, default=5, help="seeds per object and condition (default 5)")
-    p.add_argument("--rate", type=float, default=0.02, help="filling rate (kg/s, default 0.02)")
-    p.add_argument("--max-time", type=float, default=12.0, help="longest hold (s, default 12)")
+    p.add_argument("--rate", type=float, default=0.1,
+                   help="filling rate (kg/s, default 0.1: without adaptation our grasps drop at 0.35-0.7 kg)")
+    p.add_argument("--max-time", type=float, default=15.0,
+                   help="longest hold (s, default 15: up to 1.5 kg more than the empty object at 0.1 kg/s)")
     p.add_argument("--model", type=Path, help="a stability model .npz (default: the shipped one)")
-    p.add_argument("--out", type=Path, default=Path("out/weight"), help="output folder (default out/weight)")
+    p.add_argument("--workers", type=int, default=1, help="weight: parallel simulation processes (default 1)")
+    p.add_argument("--out", type=Path, help="output folder (default out/<experiment>)")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
+    shake = p.add_argument_group("shake (HFTS Figs. 20, 21)")
+    shake.add_argument("--axis", nargs="+", default=["horizontal"],
+                       help="shaking axes: horizontal (palm normal) vertical (default horizontal)")
+    shake.add_argument("--payloads", nargs="+", type=float, default=[0.02],
+                       help="payloads added to the object, kg (default 0.02; the paper: 0.01-0.05)")
+    shake.add_argument("--cycles", type=int, default=2, help="shakes per acceleration level (default 2)")
+    shake.add_argument("--accelerations", nargs="+", type=float,
+                       help="peak accelerations of the levels, m/s² (default 2 3 4 5 6 7 8, as the paper)")
 
 
 def run(args) -> int:
@@ -30,20 +42,30 @@ def run(args) -> int:
     from drake_grasp.adaptation.experiments import summarise, weight_run
     from drake_grasp.adaptation.stability import StabilityModel
 
+    args.out = args.out or Path("out") / args.which
+    if args.which == "shake":
+        return _run_shake(args)
     if args.seeds < 1:
         raise InvalidInputError(f"--seeds must be >= 1, got {args.seeds}")
     if not 0 < args.rate <= 1:
         raise InvalidInputError(f"--rate must be in (0, 1] kg/s, got {args.rate}")
     if not 0 < args.max_time <= 120:
         raise InvalidInputError(f"--max-time must be in (0, 120] s, got {args.max_time}")
+    if not 1 <= args.workers <= 64:
+        raise InvalidInputError(f"--workers must be in [1, 64], got {args.workers}")
     model = StabilityModel.load(args.model)
+    records = {(args.objects[0], c, 0): None for c in args.conditions}  # for the Fig. 18-style plots
     runs = run_weight_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), model=model,
-                                 out_dir=args.out, rate=args.rate, max_time=args.max_time)
+                                 out_dir=args.out, rate=args.rate, max_time=args.max_time, workers=args.workers,
+                                 records=records)
     figure = plot_weights(runs, args.out / "weight.png")
-    for condition in args.conditions:  # Fig. 18-style plot of seed 0 on the first object
-        weight_run(args.objects[0], condition, 0, model=model, rate=args.rate, max_time=args.max_time,
-                   record=lambda rec, c=condition: plot_time_series(
-                       rec, args.out / f"time_{args.objects[0]}_{c}.png", f"{args.objects[0]}, {c}", model.threshold))
+    for (name, condition, seed), rec in records.items():  # seed 0 of the first object
+        def plot(rec, c=condition):
+            plot_time_series(rec, args.out / f"time_{name}_{c}.png", f"{name}, {c}", model.threshold)
+        if rec is None:  # done in an earlier, resumed run: simulate it again
+            weight_run(name, condition, seed, model=model, rate=args.rate, max_time=args.max_time, record=plot)
+        else:
+            plot(rec)
     table = summarise(runs)
     out = {"summary_g": table, "figure": str(figure), "runs": len(runs)}
     print(json.dumps(out))
@@ -51,5 +73,30 @@ def run(args) -> int:
         for o, cs in table.items():
             cells = ", ".join(f"{c} {m:.0f} ± {s:.0f} g" for c, (m, s, _) in cs.items())
             print(f"{o}: {cells}", file=sys.stderr)
+    check_runs(runs)
+    return 0
+
+
+def _run_shake(args) -> int:
+    from drake_grasp.adaptation.shake import ShakeProfile, check_runs, plot_max_accelerations, run_shake_experiment
+    from drake_grasp.adaptation.shake import summarise
+    from drake_grasp.adaptation.stability import StabilityModel
+
+    if args.seeds < 1:
+        raise InvalidInputError(f"--seeds must be >= 1, got {args.seeds}")
+    levels = {"accelerations": tuple(args.accelerations)} if args.accelerations else {}
+    profile = ShakeProfile(cycles=args.cycles, **levels)  # InvalidInputError on bad --cycles/--accelerations
+    model = StabilityModel.load(args.model)
+    runs = run_shake_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), axes=args.axis,
+                                payloads=args.payloads, model=model, out_dir=args.out, profile=profile)
+    figure = plot_max_accelerations(runs, args.out / "shake.png")
+    table = summarise(runs)
+    print(json.dumps({"summary": table, "figure": str(figure), "runs": len(runs)}))
+    if not args.json:
+        for axis, objs in table.items():
+            for o, cs in objs.items():
+                cells = ", ".join(f"{c} {v['max_acc_mean']:.1f} ± {v['max_acc_std']:.1f} m/s² "
+                                  f"(achieved/commanded {v['achieved_over_commanded']:.3f})" for c, v in cs.items())
+                print(f"{axis} {o}: {cells}", file=sys.stderr)
     check_runs(runs)
     return 0

@@ -1,4 +1,5 @@
-"""``drake-grasp train-stability``: simulate labelled grasps and train the GMM stability model."""
+"""``drake-grasp train-stability``: simulate labelled grasps, train the GMM stability model,
+report its held-out ROC AUC by nested cross-validation over grasps."""
 
 from __future__ import annotations
 
@@ -13,6 +14,16 @@ DEFAULT_TACTILE = "centroid"
 HELP = "simulate randomised grasps, label drops within 2 s, train the GMM stability model, report ROC AUC"
 
 
+def _int_list(text: str) -> list[int]:
+    try:
+        values = [int(v) for v in str(text).split(",") if v.strip()]
+    except ValueError:
+        raise InvalidInputError(f"--components takes integers separated by commas, got {text!r}") from None
+    if not values or min(values) < 1:
+        raise InvalidInputError(f"--components must be >= 1, got {text!r}")
+    return values
+
+
 def add_arguments(p) -> None:
     p.add_argument("--grasps", type=int, default=200, help="number of simulated grasps (default 200)")
     p.add_argument("--workers", type=int, default=1, help="parallel simulation processes (default 1)")
@@ -20,33 +31,68 @@ def add_arguments(p) -> None:
     p.add_argument("--out", type=Path, default=Path("out/stability"),
                    help="folder for the episode cache, model and report (default out/stability); "
                         "a rerun resumes the cached episodes")
-    p.add_argument("--components", type=int, default=3, help="Gaussian components (default 3)")
+    p.add_argument("--components", default="1,2,3,4,6",
+                   help="Gaussian components: one number, or candidates separated by commas chosen by "
+                        "cross-validation on the training grasps (default 1,2,3,4,6)")
     p.add_argument("--tactile-components", type=int, default=4,
-                   help="principal components kept of the 57 tactile readings (default 4)")
+                   help="principal components kept of the tactile features (default 4)")
     p.add_argument("--tactile-features", choices=["pca", "moments", "centroid"], default=DEFAULT_TACTILE,
                    help=f"what the PCA reduces: the raw readings or 12 per-fingertip moments (default {DEFAULT_TACTILE})")
+    p.add_argument("--folds", type=int, default=4, help="cross-validation folds over grasps (default 4: 25%% held out)")
+    p.add_argument("--repeats", type=int, default=3, help="repetitions of the folds with new shuffles (default 3)")
+    p.add_argument("--false-alarm", type=float, default=0.1,
+                   help="threshold: the log-likelihood that flags this fraction of the stable training "
+                        "samples as unstable (default 0.1); 0 chooses Youden's J instead")
+    p.add_argument("--baseline", type=Path, default=None,
+                   help="a model file scored on the same held-out grasps (default: the shipped model)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
 
 
 def run(args) -> int:
-    from drake_grasp.adaptation.training import collect, train
+    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.training import ModelConfig, collect, cross_validate, labelled_samples, train_selected
 
-    for name in ("grasps", "workers", "components", "tactile_components"):
+    for name in ("grasps", "workers", "tactile_components", "repeats"):
         if getattr(args, name) < 1:
             raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.folds < 2:
+        raise InvalidInputError(f"--folds must be >= 2, got {args.folds}")
+    components = _int_list(args.components)
+    if not 0.0 <= args.false_alarm < 1.0:
+        raise InvalidInputError(f"--false-alarm must be in [0, 1), got {args.false_alarm}")
+    false_alarm = args.false_alarm or None
+    baseline = StabilityModel.load(args.baseline)  # None: the shipped model
     folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
                      progress=not args.no_progress)
-    model, report = train(folder, grasps=args.grasps, seed=args.seed, n_components=args.components,
-                          n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
-                          log_stiffness=True)
+    data = labelled_samples(folder, args.grasps)
+    candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features)
+                  for c in components]
+    cv = cross_validate(data, candidates, folds=args.folds, repeats=args.repeats, seed=args.seed,
+                        baseline=baseline, false_alarm=false_alarm, progress=not args.no_progress)
+    model, selection = train_selected(data, candidates, seed=args.seed, false_alarm=false_alarm)
+    y = data["y"]
+    report = {"episodes": int(len(set(data["episode"].tolist()))), "samples": int(len(y)),
+              "dropping_episodes": int(len(set(data["episode"][y == 1].tolist()))),
+              "unstable_fraction": float(y.mean()), "auc_heldout": cv.auc_mean, "auc_sd": cv.auc_sd,
+              "auc_ci95": list(cv.auc_ci), "baseline_auc": cv.baseline_mean,
+              "baseline_ci95": list(cv.baseline_ci), "difference_ci95": list(cv.difference_ci),
+              "heldout_tpr": cv.threshold_tpr, "heldout_fpr": cv.threshold_fpr, "threshold": model.threshold,
+              "threshold_rule": model.info["threshold_rule"],
+              "config": model.info["config"], "selection": [{"config": r["config"].label(), "inner_auc": r["inner_auc"]}
+                                                              for r in selection],
+              "splits": cv.to_json()["splits"], "seed": args.seed}
+    model.info.update({k: report[k] for k in ("episodes", "samples", "auc_heldout", "auc_sd", "auc_ci95",
+                                              "baseline_auc", "heldout_tpr", "heldout_fpr")})
     path = model.save(Path(args.out) / "stability_model.npz")
-    out = report.to_json() | {"model": str(path)}
+    out = report | {"model": str(path)}
     (Path(args.out) / "report.json").write_text(json.dumps(out, indent=2))
     print(json.dumps(out))
     if not args.json:
-        target = "meets" if report.auc_heldout >= 0.9 else "is BELOW"
-        print(f"held-out ROC AUC {report.auc_heldout:.3f} ({target} the 0.9 target) on {report.samples} samples "
-              f"of {report.episodes} grasps; log-likelihood threshold {report.threshold:.2f}; model: {path}",
+        target = "meets" if cv.auc_mean >= 0.9 else "is BELOW"
+        print(f"held-out ROC AUC {cv.auc_mean:.3f} ± {cv.auc_sd:.3f} over {len(cv.splits)} grasp splits, "
+              f"95% CI {cv.auc_ci[0]:.3f}-{cv.auc_ci[1]:.3f} ({target} the 0.9 target); baseline "
+              f"{cv.baseline_mean:.3f}; {report['samples']} samples of {report['episodes']} grasps; "
+              f"config {model.info['config']}, log-likelihood threshold {model.threshold:.2f}; model: {path}",
               file=sys.stderr)
     return 0

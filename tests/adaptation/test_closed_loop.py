@@ -32,12 +32,12 @@ def test_shipped_model_loads_with_its_report(model):
 def test_added_mass_triggers_force_adaptation_and_the_object_stays(model, kinematics):
     m0 = 0.024
     rec = _run(kinematics, duration=2.5, model=model, adaptation="force",
-               mass_schedule=lambda t: m0 + 0.04 * max(t, 0.0))
+               mass_schedule=lambda t: m0 + 0.3 * max(t, 0.0))
     reasons = [e[3] for e in rec.switch_log]
     assert rec.finite and not rec.dropped, rec.switch_log
     assert "unstable: adapt force" in reasons
     assert rec.stiffness[-1, 0] > DEFAULT_STIFFNESS[0]  # force adaptation raised K
-    assert rec.mass[-1] == pytest.approx(m0 + 0.1, abs=0.01)  # 124 g: five times its empty weight
+    assert rec.mass[-1] == pytest.approx(m0 + 0.75, abs=0.02)  # 774 g: 30 times its empty weight
 
 
 def test_tactile_dropout_degrades_to_a_safe_hold(model, kinematics):

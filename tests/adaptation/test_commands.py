@@ -29,6 +29,7 @@ def test_train_stability_on_a_cached_dataset(tmp_path, capsys, fake_episode):
     (["experiment", "weight", "--seeds", "0"], "--seeds must be >= 1"),
     (["experiment", "weight", "--objects", "teapot"], "unknown object 'teapot'"),
     (["experiment", "weight", "--rate", "5"], "--rate must be in"),
+    (["experiment", "weight", "--workers", "0"], "--workers must be in"),
 ])
 def test_bad_input_exits_2(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path)]) == 2

@@ -108,3 +108,25 @@ def test_estimator_without_valid_tactile_reports_no_data():
     est.GetInputPort("stiffness").FixValue(ctx, np.zeros(3))
     est.ExecuteForcedEvents(ctx)
     assert est.GetOutputPort("stability").Eval(ctx)[3] == STABLE
+
+
+def test_standardised_tactile_pca_is_folded_into_the_saved_projection(tmp_path):
+    rng = np.random.default_rng(2)
+    n = 200
+    K = np.exp(rng.uniform(5, 6.5, (n, 3)))
+    L = 0.05 + 0.005 * rng.normal(size=(n, 3))
+    S = rng.gamma(2.0, 0.3, (n, 57))
+    plain = StabilityModel.fit(K, L, S, n_components=2, n_tactile=3, tactile_kind="centroid", log_stiffness=True)
+    std = StabilityModel.fit(K, L, S, n_components=2, n_tactile=3, tactile_kind="centroid", log_stiffness=True,
+                             standardise_tactile=True)
+    from drake_grasp.adaptation.stability import tactile_features
+    from sklearn.decomposition import PCA
+
+    T = tactile_features(S, "centroid")
+    mu, sd = T.mean(axis=0), T.std(axis=0)
+    expected = PCA(3, random_state=0).fit_transform((T - mu) / sd)
+    got = (T - std.pca_mean) @ std.pca_components.T
+    np.testing.assert_allclose(np.abs(got), np.abs(expected), atol=1e-8)  # PCA signs are arbitrary
+    assert not np.allclose(np.abs(plain.pca_components), np.abs(std.pca_components))
+    loaded = StabilityModel.load(std.save(tmp_path / "s.npz"))
+    np.testing.assert_allclose(loaded.encode(K, L, S), std.encode(K, L, S))

@@ -1,14 +1,17 @@
 """The supervisor's phase machine, one pure step at a time."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
+from drake_grasp.adaptation.impedance import impedance_forces
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.adaptation.supervisor import PHASES, Supervisor, SupervisorConfig, SupervisorState, step
 from drake_grasp.errors import UnknownNameError
 
-CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0)
+CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0, gait_when_stiffness=0.0)
 TIPS = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]]).ravel()
 
 
@@ -50,16 +53,17 @@ def test_position_control_to_contact_then_impedance():
 
 
 def test_unstable_grasp_adapts_the_stiffness_at_a_bounded_rate():
-    s = _in_hold()
-    s = step(s, CFG, 0.4, **_inputs(stability=np.array([-50.0, 1.0, 0, ADAPT])))
+    cfg = dataclasses.replace(CFG, escalate=False)
+    s = _in_hold(cfg)
+    s = step(s, cfg, 0.4, **_inputs(stability=np.array([-50.0, 1.0, 0, ADAPT])))
     assert _phase(s) == "adapt"
-    assert s.stiffness[0] == pytest.approx(CFG.stiffness[0] + CFG.stiffness_rate * 0.01)
+    assert s.stiffness[0] == pytest.approx(cfg.stiffness[0] + cfg.stiffness_rate * 0.01)
     for k in range(200):
-        s = step(s, CFG, 0.41 + 0.01 * k, **_inputs(stability=np.array([-50.0, 1.0, 0, ADAPT])))
+        s = step(s, cfg, 0.41 + 0.01 * k, **_inputs(stability=np.array([-50.0, 1.0, 0, ADAPT])))
     np.testing.assert_allclose(s.stiffness, [400, 60, 60])  # reached E[K | L, S]
-    s = step(s, CFG, 3.0, **_inputs())
+    s = step(s, cfg, 3.0, **_inputs())
     assert _phase(s) == "adapt"  # one stable sample is not enough (no flicker)
-    s = step(s, CFG, 3.0 + CFG.stable_time, **_inputs())
+    s = step(s, cfg, 3.0 + cfg.stable_time, **_inputs())
     assert _phase(s) == "hold" and s.stiffness[0] == pytest.approx(400)  # K is kept
 
 
@@ -80,12 +84,104 @@ def test_gaiting_request_plan_and_completion():
     p_hat = TIPS.reshape(3, 3)[1] + [0, 0.01, 0]
     plan = np.r_[1, 1, p_hat, 0.01, 2.0, 100]
     s = step(s, CFG, 0.41, **_inputs(stability=unstable, plan=plan))
+    assert _phase(s) == "gait" and s.gait[0] == -1  # first the other two squeeze harder
+    s = step(s, CFG, 0.41 + CFG.gait_pregrip, **_inputs(stability=unstable, plan=plan))
     assert _phase(s) == "gait" and s.gait[0] == 1
     np.testing.assert_allclose(s.gait[1:], p_hat)
     reached = TIPS.reshape(3, 3).copy()
     reached[1] = p_hat
-    s = step(s, CFG, 0.6, **_inputs(stability=unstable, plan=plan, fingertips=reached.ravel()))
+    s = step(s, CFG, 0.7, **_inputs(stability=unstable, plan=plan, fingertips=reached.ravel()))
     assert _phase(s) == "hold" and s.gait[0] == -1 and s.log[-1][3] == "reached"
+    s = step(s, CFG, 0.8, **_inputs(stability=unstable, plan=np.r_[2, 2, p_hat, 0.01, 2.0, 100]))
+    assert _phase(s) != "gait"  # no second gait within gait_refractory
+
+
+def _gaiting(cfg=CFG, ll0=-80.0):
+    s = _in_hold(cfg)
+    unstable = np.array([ll0, 9.0, 1, GAIT])
+    s = step(s, cfg, 0.4, **_inputs(stability=unstable))
+    plan = np.r_[1, 1, TIPS.reshape(3, 3)[1] + [0, 0.02, 0], 0.01, 2.0, 100]
+    return step(s, cfg, 0.41, **_inputs(stability=unstable, plan=plan)), plan
+
+
+def test_the_other_two_fingertips_grip_harder_before_the_gaiting_one_moves():
+    s0 = _in_hold()
+    s, plan = _gaiting()
+    p = TIPS.reshape(3, 3)
+    before = np.linalg.norm(impedance_forces(p, s0.stiffness, s0.rest_length), axis=1)
+    during = np.linalg.norm(impedance_forces(p, s.stiffness, s.rest_length, gait_finger=int(s.gait[0]),
+                                             gait_target=s.gait[1:]), axis=1)
+    assert s.gait[0] == -1  # no gait spring yet
+    assert during[0] > before[0] + 0.5 and during[2] > before[2] + 0.3  # thumb and middle: + K * 3 mm
+    np.testing.assert_allclose(s.rest_length[[0, 2]], s0.rest_length[[0, 2]] - CFG.gait_extra_squeeze)
+
+
+def test_the_grasp_centre_follows_the_gaiting_fingertip():
+    s, plan = _gaiting()
+    c0 = s.centre[1:].copy()
+    moved = TIPS.reshape(3, 3).copy()
+    moved[1] += [0, 0.012, 0]
+    s = step(s, CFG, 0.7, **_inputs(stability=np.array([-80.0, 9.0, 1, GAIT]), plan=plan, fingertips=moved.ravel()))
+    assert _phase(s) == "gait"
+    np.testing.assert_allclose(s.centre[1:], c0 + [0, 0.004, 0])  # a third of its displacement
+
+
+def test_a_gait_aborts_when_the_likelihood_falls():
+    s, plan = _gaiting(ll0=-20.0)
+    fallen = np.array([-20.0 - CFG.gait_abort_drop - 1, 9.0, 1, GAIT])
+    s = step(s, CFG, 0.5, **_inputs(stability=fallen, plan=plan))
+    assert _phase(s) == "gait"  # a brief dip is not enough
+    s = step(s, CFG, 0.5 + CFG.gait_abort_time, **_inputs(stability=fallen, plan=plan))
+    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: stability fell" and s.gait[0] == -1
+
+
+def test_escalation_raises_k_when_the_regression_answers_the_current_k():
+    s = _in_hold()
+    K0 = s.stiffness.copy()
+    same = np.r_[K0, 0.05, 0.05, 0.05]
+    unstable = np.array([-50.0, 1.0, 0, ADAPT])
+    for k in range(int(CFG.escalate_after / 0.01) + 50):
+        s = step(s, CFG, 0.4 + 0.01 * k, **_inputs(stability=unstable, estimate=same))
+    assert s.stiffness[0] > K0[0] + 100
+    np.testing.assert_allclose(s.stiffness / s.stiffness[0], K0 / K0[0])  # the shape of K is kept
+    for k in range(300):
+        s = step(s, CFG, 1.4 + 0.01 * k, **_inputs(stability=unstable, estimate=same))
+    assert s.stiffness[0] == pytest.approx(CFG.max_stiffness)
+
+
+def test_gaiting_waits_until_force_adaptation_is_exhausted():
+    cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, escalate=False)
+    s = _in_hold(cfg)
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    firm = np.r_[cfg.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    s = step(s, cfg, 0.4, **_inputs(stability=unstable, estimate=firm))
+    assert _phase(s) == "adapt" and s.request_id == 0  # K0 is far below the bound: adapt the force first
+    k = 0
+    while s.stiffness[0] < 0.9 * cfg.max_stiffness:
+        k += 1
+        s = step(s, cfg, 0.4 + 0.01 * k, **_inputs(stability=unstable, estimate=firm))
+    s = step(s, cfg, 0.41 + 0.01 * k, **_inputs(stability=unstable, estimate=firm))
+    assert s.request_id == 1  # now a gait is requested
+
+
+def test_no_gait_when_two_fingertips_cannot_carry_the_load():
+    s = _in_hold()
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    s = step(s, CFG, 0.4, **_inputs(stability=unstable))
+    sagged = TIPS.reshape(3, 3) - [0, 0.01, 0]  # 10 mm below the centre reference: 12 N carried
+    plan = np.r_[1, 1, sagged[1] + [0, 0.02, 0], 0.01, 2.0, 100]
+    s = step(s, CFG, 0.41, **_inputs(stability=unstable, plan=plan, fingertips=sagged.ravel(),
+                                     tip_force=np.full(3, 2.0)))  # 0.5 x (2 + 2) N = 2 N < 12 N
+    assert _phase(s) == "adapt" and "gait refused" in s.log[-1][3]
+    s = step(s, CFG, 0.42, **_inputs(stability=unstable, plan=plan, fingertips=sagged.ravel(),
+                                     tip_force=np.full(3, 15.0)))  # 15 N > 12 N, but this plan was refused
+    assert _phase(s) == "adapt"
+    s = step(s, CFG, 1.0, **_inputs(stability=unstable, plan=plan, fingertips=sagged.ravel(),
+                                    tip_force=np.full(3, 15.0)))
+    assert s.request_id == 2  # asked again after the cooldown
+    s = step(s, CFG, 1.01, **_inputs(stability=unstable, plan=np.r_[2, plan[1:]], fingertips=sagged.ravel(),
+                                     tip_force=np.full(3, 15.0)))
+    assert _phase(s) == "gait"
 
 
 def test_force_only_mode_never_gaits_and_none_never_adapts():

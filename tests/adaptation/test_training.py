@@ -1,10 +1,25 @@
-"""Training: labels from cached episodes, a tiny fit, the held-out report, resume."""
+"""Training: labels from cached episodes, a tiny fit, the held-out report, grasp-grouped
+cross-validation and model selection, resume."""
+
+import json
 
 import numpy as np
 import pytest
 
 from drake_grasp.adaptation.stability import StabilityModel
-from drake_grasp.adaptation.training import HORIZON, SETTLE, collect, episode_parameters, labelled_samples, train
+from drake_grasp.adaptation.training import (
+    HORIZON,
+    SETTLE,
+    ModelConfig,
+    collect,
+    cross_validate,
+    episode_parameters,
+    grasp_folds,
+    labelled_samples,
+    select_config,
+    train,
+    train_selected,
+)
 from drake_grasp.errors import InvalidInputError
 
 
@@ -52,3 +67,84 @@ def test_collect_resumes_and_refuses_another_seed(tmp_path):
         collect(tmp_path, grasps=1, seed=6, progress=False, hold_time=0.3)
     with pytest.raises(InvalidInputError, match="grasps"):
         collect(tmp_path, grasps=0)
+
+
+def test_a_push_that_had_not_begun_does_not_label_the_samples_before_it(tmp_path, fake_episode):
+    rng = np.random.default_rng(1)
+    fake_episode(tmp_path, 0, rng, drop=True)  # hold at 1 s, lost at 4.5 s
+    path = tmp_path / "ep_00000.npz"
+    with np.load(path) as f:
+        d = dict(f)
+    d["params"] = json.dumps({"push": [2.0, 0.3, [0.5, 0.0, 0.0]]})  # push 2 s into the hold, at t = 3 s
+    np.savez(path, **d)
+    t = labelled_samples(tmp_path)
+    n_after_push = round((4.5 - 3.0) / 0.05)
+    assert len(t["y"]) == pytest.approx(n_after_push, abs=1) and t["y"].all()
+
+
+def test_folds_are_by_grasp_and_every_fold_holds_dropping_grasps(fake_folder):
+    d = labelled_samples(fake_folder)
+    masks = grasp_folds(d["episode"], d["y"], folds=4, repeats=2, seed=3)
+    assert len(masks) == 8
+    for r in range(2):
+        rep = masks[4 * r:4 * r + 4]
+        np.testing.assert_array_equal(np.sum(rep, axis=0), 1)  # each sample tested once per repeat
+        for test in rep:
+            held = set(d["episode"][test].tolist())
+            assert held.isdisjoint(d["episode"][~test].tolist())  # no grasp on both sides
+            assert d["y"][test].any() and not d["y"][test].all()
+    assert not all(np.array_equal(a, b) for a, b in zip(masks[:4], masks[4:]))  # a repeat reshuffles
+    with pytest.raises(InvalidInputError, match="too few"):
+        grasp_folds(d["episode"], d["y"], folds=20)
+
+
+def test_selection_never_looks_at_held_out_grasps(fake_folder):
+    d = labelled_samples(fake_folder)
+    test = grasp_folds(d["episode"], d["y"], folds=4, repeats=1, seed=0)[0]
+    candidates = [ModelConfig(n_components=c, n_tactile=2) for c in (1, 2, 3)]
+    best, rows = select_config(d, ~test, candidates)
+    garbled = dict(d)
+    garbled["S"] = d["S"].copy()
+    garbled["S"][test] = np.random.default_rng(0).uniform(0, 50, (int(test.sum()), 57))
+    garbled["y"] = d["y"].copy()
+    garbled["y"][test] = ~d["y"][test]
+    best2, rows2 = select_config(garbled, ~test, candidates)
+    assert best2 == best and [r["inner_auc"] for r in rows2] == [r["inner_auc"] for r in rows]
+    assert best in candidates and len(rows) == 3
+
+
+def test_cross_validation_reports_splits_a_ci_and_a_paired_baseline(fake_folder):
+    d = labelled_samples(fake_folder)
+    # A baseline that knows nothing: fitted on tactile noise.
+    rng = np.random.default_rng(5)
+    baseline = StabilityModel.fit(d["K"][:60], d["L"][:60], rng.uniform(0, 3, (60, 57)), n_components=1,
+                                  n_tactile=2)
+    cv = cross_validate(d, [ModelConfig(n_components=2, n_tactile=2)], folds=3, repeats=2, seed=0,
+                        baseline=baseline, n_boot=40)
+    assert len(cv.splits) == 6 and all(r["dropping_grasps"] >= 1 for r in cv.splits)
+    assert cv.auc_mean > 0.9  # the load in S predicts the drop in these episodes
+    assert cv.auc_ci[0] <= cv.auc_mean <= cv.auc_ci[1] + 1e-9
+    assert cv.baseline_mean < cv.auc_mean and cv.difference_ci[0] > 0
+    assert 0 <= cv.threshold_fpr < cv.threshold_tpr <= 1
+    json.dumps(cv.to_json())  # serialisable for report.json
+
+
+def test_train_selected_fits_on_every_grasp_with_a_threshold(fake_folder, tmp_path):
+    d = labelled_samples(fake_folder)
+    model, rows = train_selected(d, [ModelConfig(n_components=c, n_tactile=2) for c in (1, 2)])
+    assert model.info["config"] in {"1c/centroid-2/logK", "2c/centroid-2/logK"} and len(rows) == 2
+    assert model.info["n_stable"] == int((~d["y"]).sum())
+    ll = model.log_likelihood(model.encode(d["K"], d["L"], d["S"]))
+    assert np.mean(ll[d["y"]] < model.threshold) > 0.5 > np.mean(ll[~d["y"]] < model.threshold)
+    loaded = StabilityModel.load(model.save(tmp_path / "m.npz"))
+    np.testing.assert_allclose(loaded.log_likelihood(loaded.encode(d["K"], d["L"], d["S"])), ll)
+
+
+def test_a_false_alarm_threshold_flags_that_share_of_stable_samples(fake_folder):
+    d = labelled_samples(fake_folder)
+    model, _ = train_selected(d, [ModelConfig(n_components=1, n_tactile=2)], false_alarm=0.2)
+    ll = model.log_likelihood(model.encode(d["K"], d["L"], d["S"]))
+    assert np.mean(ll[~d["y"]] < model.threshold) == pytest.approx(0.2, abs=0.01)
+    assert model.info["threshold_rule"] == "false alarm 0.2"
+    with pytest.raises(InvalidInputError, match="false-alarm"):
+        train_selected(d, [ModelConfig(n_components=1, n_tactile=2)], false_alarm=1.5)

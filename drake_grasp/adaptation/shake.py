@@ -1,0 +1,698 @@
+"""The shaking experiment of HFTS §VI-B.2 (Figs. 19–21).
+
+The object (with a ``payload`` added to its mass, the paper's 10–50 g of pepper beans) is
+grasped and lifted as in the weight experiment (:mod:`~drake_grasp.adaptation.experiments`,
+same seeds, conditions and tactile noise), brought to the shaking pose, held still for
+``settle`` s, and then the arm shakes it along a straight line: ``horizontal`` along the
+palm normal (the paper: "the shaking direction is fixed to be perpendicular to the
+palm"; our palm normal is horizontal) or ``vertical`` (up, away from the table).
+
+**Shaking pose.** The paper turns the arm to a fixed shaking configuration (Fig. 19). After
+our lift the palm normal points radially away from the arm's base, and a radial 10 cm
+stroke is mostly elbow: at 8 m/s² (0.63 m/s peak palm speed) joint 4 would need 2.2 rad/s,
+1.7 times the iiwa 14's limit (1.31 rad/s), already too fast from 3 m/s². So for the
+horizontal test the palm first turns by ``turn`` = 90° about the vertical through its
+origin (min-jerk, 2 s; the object swings round with it), which makes the palm normal
+tangential: the stroke is then mostly joint 1 and the fastest joint stays below 0.6 of
+its limit at 8 m/s². The vertical test shakes at the lift pose (below 0.86 of the
+limits at 8 m/s²; from the turned pose the wrist runs into its joint limit).
+
+**Profile.** At level k the palm moves s(t) = A (1 − cos ω_k t) along the axis for
+``cycles`` full periods, A = 5 cm: a 10 cm stroke, accelerating over the first 5 cm and
+decelerating over the second, as in the paper, with peak acceleration a_k = A ω_k², so
+ω_k = sqrt(a_k / A). a_k runs from 2 to 8 m/s² in steps of 1 m/s². Each period ends at
+rest at the hold pose, so levels join continuously in position and velocity (the
+acceleration steps from a_k to a_{k+1} there). Two cycles per level give the paper's
+"14 shakes".
+
+**Arm trajectory.** The palm path is the same segment at every level, so the arm's joint
+path q(s) is computed once: IK at 21 knots 5 mm apart along it (each seeded with the last,
+position tolerance 10 µm, orientation 1e-4 rad), interpolated by a cubic spline in s; then
+q(t) = q(s(t)), q̇ = q' ṡ, q̈ = q'' ṡ² + q' s̈. The station's arm is a joint PD with
+gravity compensation only, which lags a 2 Hz stroke; so (``feedforward``) the commanded
+state carries the inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ (the robot-only plant, hand
+held rigid; the object's 30–160 g is left out) as an offset δ with kp δ + kd δ̇ = τ —
+the in-plant PD then applies τ when the arm is on the path. The palm's *achieved* peak
+acceleration per level is measured (the amplitude of the fitted cos/sin at ω_k of the
+recorded palm position times ω_k², and the largest sampled palm acceleration along the
+axis) and reported next to the commanded one.
+
+**Failure.** As in the weight experiment: the object is lost (its COM moves more than
+``slip_distance`` = 20 mm relative to the palm since the hold began, or fewer than two
+fingertips touch it for 0.2 s), or the estimator predicts an unstable grasp for more
+than 2 s — counted from the start of the shake (the test), so a grasp the estimator
+already calls unstable at rest fails 2 s into the first level. The run's **max
+acceleration** is the highest level all of whose cycles ended before the failure (0 if
+the grasp failed before finishing the first level, 8 if it survived the test);
+``failed_at`` is the level running at the failure (the paper's Fig. 20 value, which it
+sets to 8 for a grasp that survived). The simulation goes on until the object is lost
+(the estimator's verdict does not stop it), so each run also reports the same numbers
+by the drop criterion alone (``max_acceleration_held``, ``dropped_at``) and the fraction
+of the still hold before the shake that the estimator called unstable
+(``unstable_at_rest``, a check of the model's calibration).
+
+**Gaiting statistics (Fig. 21)** from the supervisor's switch log and the samples: the
+duration of each gait (entering ``gait`` to leaving it), the log-likelihood improvement
+(mean over the 0.2 s after the gait minus the mean over the 0.2 s before), the planner's
+time and nodes explored per plan, the rest-length error |L achieved − L planned| (m)
+where L planned are the rest lengths with the gaiting fingertip at the plan's p̂ and the
+others where they were at the gait's last sample, L achieved those measured at the first
+sample after the gait, and the number of gaits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
+from drake_grasp.errors import InvalidInputError, TaskFailedError, UnknownNameError
+
+__all__ = ["ACCELERATIONS", "AXES", "PAYLOADS", "PalmPath", "ShakeProfile", "ShakeRun", "check_runs",
+           "gait_statistics", "plot_max_accelerations", "run_shake_experiment", "shake_arm_trajectory",
+           "shake_direction", "shake_path", "shake_run", "summarise", "turn_path"]
+
+AMPLITUDE = 0.05  # m: half the paper's 10 cm stroke
+ACCELERATIONS = tuple(float(a) for a in range(2, 9))  # m/s², HFTS Fig. 19
+PAYLOADS = (0.01, 0.02, 0.03, 0.04, 0.05)  # kg
+TURN = np.pi / 2  # rad: palm yaw from the grasp pose to the shaking pose
+AXES = ("horizontal", "vertical")
+
+
+@dataclasses.dataclass(frozen=True)
+class ShakeProfile:
+    """The palm's displacement s(t) ≥ 0 (m) along the shaking axis (module docstring).
+
+    Args:
+        accelerations: peak accelerations a_k of the levels, m/s² (> 0).
+        cycles: full periods per level (≥ 1).
+        amplitude: A, m (half the stroke).
+    """
+
+    accelerations: tuple = ACCELERATIONS
+    cycles: int = 2
+    amplitude: float = AMPLITUDE
+
+    def __post_init__(self):
+        a = np.asarray(self.accelerations, float)
+        if a.ndim != 1 or not len(a) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+            raise InvalidInputError(f"shake accelerations must be finite numbers > 0 (m/s²), got {self.accelerations}")
+        if np.any(a > 50):
+            raise InvalidInputError(f"shake accelerations must be at most 50 m/s², got {self.accelerations}")
+        if int(self.cycles) != self.cycles or self.cycles < 1:
+            raise InvalidInputError(f"shake cycles must be an integer >= 1, got {self.cycles}")
+        if not (np.isfinite(self.amplitude) and 0 < self.amplitude <= 0.2):
+            raise InvalidInputError(f"shake amplitude must be in (0, 0.2] m, got {self.amplitude}")
+        object.__setattr__(self, "accelerations", tuple(float(x) for x in a))
+        object.__setattr__(self, "cycles", int(self.cycles))
+
+    @property
+    def omegas(self) -> np.ndarray:
+        """ω_k = sqrt(a_k / A), rad/s."""
+        return np.sqrt(np.asarray(self.accelerations) / self.amplitude)
+
+    @property
+    def level_starts(self) -> np.ndarray:
+        """Start of each level and the end of the last (len + 1), s since the shake began."""
+        return np.r_[0.0, np.cumsum(self.cycles * 2 * np.pi / self.omegas)]
+
+    @property
+    def duration(self) -> float:
+        return float(self.level_starts[-1])
+
+    @property
+    def stroke(self) -> float:
+        return 2 * self.amplitude
+
+    def level(self, t) -> np.ndarray:
+        """Level index running at t (s since the shake began); -1 before, len(levels) after."""
+        t = np.asarray(t, float)
+        k = np.searchsorted(self.level_starts, t, side="right") - 1
+        return np.where(t < 0, -1, np.minimum(k, len(self.accelerations)))
+
+    def displacement(self, t):
+        """(s, ṡ, s̈) at times t (s since the shake began): m, m/s, m/s²; 0 outside the shake."""
+        t = np.atleast_1d(np.asarray(t, float))
+        k = self.level(t)
+        inside = (k >= 0) & (k < len(self.accelerations))
+        kk = np.clip(k, 0, len(self.accelerations) - 1)
+        w = self.omegas[kk]
+        tau = t - self.level_starts[kk]
+        A = self.amplitude
+        s = np.where(inside, A * (1 - np.cos(w * tau)), 0.0)
+        sd = np.where(inside, A * w * np.sin(w * tau), 0.0)
+        sdd = np.where(inside, A * w**2 * np.cos(w * tau), 0.0)
+        return s, sd, sdd
+
+
+def shake_direction(axis: str, X_WH) -> np.ndarray:
+    """The unit shaking direction in W: the palm normal made horizontal, or up."""
+    if axis not in AXES:
+        raise UnknownNameError("shake axis", axis, AXES)
+    if axis == "vertical":
+        return np.array([0.0, 0.0, 1.0])
+    n = np.asarray(X_WH.rotation().col(0), float).copy()  # hand x: out of the palm
+    n[2] = 0.0
+    if np.linalg.norm(n) < 0.5:
+        raise InvalidInputError("the palm faces up or down: no horizontal direction perpendicular to it")
+    return n / np.linalg.norm(n)
+
+
+class PalmPath:
+    """An arm joint path q(u) (7, rad) through palm poses X_WH(u), u in [0, length]: IK at
+    ``knots`` evenly spaced u (each seeded with the last; 10 µm, 1e-4 rad) and a cubic
+    spline in u. ``path_error`` is the largest palm position error (m) of the spline
+    between knots.
+
+    Raises:
+        UnreachableTargetError: a knot has no IK solution.
+        PlanningError: the spline leaves the poses by more than 0.5 mm or 0.01 rad.
+    """
+
+    def __init__(self, kin, q_start, hand_q, pose_at, length: float, *, knots: int = 21):
+        from scipy.interpolate import CubicSpline
+
+        from drake_grasp.errors import PlanningError
+
+        self.kin, self.hand_q, self.pose_at = kin, np.asarray(hand_q, float), pose_at
+        u = np.linspace(0.0, length, knots)
+        q = [np.asarray(q_start, float)]
+        for ui in u[1:]:
+            q.append(kin.palm_ik(pose_at(ui), q[-1], self.hand_q, position_tol=1e-5, angle_tol=1e-4))
+        self.s_knots, self.q_knots = u, np.array(q)
+        self._spline = CubicSpline(u, self.q_knots, axis=0)
+        position, angle = 0.0, 0.0
+        for m in 0.5 * (u[1:] + u[:-1]):
+            X, X_goal = kin.palm_pose(self(m), self.hand_q), pose_at(m)
+            position = max(position, float(np.linalg.norm(X.translation() - X_goal.translation())))
+            angle = max(angle, float((X.rotation().inverse() @ X_goal.rotation()).ToAngleAxis().angle()))
+        self.path_error, self.angle_error = position, angle
+        if position > 5e-4 or angle > 0.01:
+            raise PlanningError(f"the arm's joint path leaves the palm path by {1000 * position:.2f} mm, "
+                                f"{angle:.3f} rad")
+
+    def __call__(self, s, derivative: int = 0) -> np.ndarray:
+        return self._spline(np.asarray(s, float), derivative)
+
+
+def shake_path(kin, q_start, hand_q, direction, length: float) -> PalmPath:
+    """The palm moves ``length`` m along ``direction`` (W) from its pose at ``q_start``,
+    its orientation fixed (21 knots: 5 mm apart for the 10 cm stroke)."""
+    from pydrake.math import RigidTransform
+
+    X0 = kin.palm_pose(q_start, hand_q)
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    return PalmPath(kin, q_start, hand_q, lambda s: RigidTransform(X0.rotation(), X0.translation() + s * d), length)
+
+
+def turn_path(kin, q_start, hand_q, angle: float) -> PalmPath:
+    """The palm turns by ``angle`` (rad) about the vertical through its origin (13 knots)."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    X0 = kin.palm_pose(q_start, hand_q)
+    return PalmPath(kin, q_start, hand_q, lambda u: RigidTransform(
+        RotationMatrix.MakeZRotation(u) @ X0.rotation(), X0.translation()), angle, knots=13)
+
+
+def _feedforward_offset(kin, q, qd, qdd, hand_q, times, kp, kd):
+    """δ (n, 7) and δ̇ with kp δ + kd δ̇ = τ, τ = M q̈ + C q̇ (robot-only plant)."""
+    plant, ctx = kin.plant, kin.context
+    tau = np.empty_like(q)
+    for i in range(len(q)):
+        kin.set(q[i], hand_q)
+        plant.SetVelocities(ctx, np.r_[qd[i], np.zeros(16)])
+        M = plant.CalcMassMatrix(ctx)[:7, :7]
+        tau[i] = M @ qdd[i] + plant.CalcBiasTerm(ctx)[:7]
+    plant.SetVelocities(ctx, np.zeros(plant.num_velocities()))
+    kp, kd = np.asarray(kp, float), np.asarray(kd, float)
+    delta = np.zeros_like(q)
+    c = kd / kp
+    # δ̇ = (τ − kp δ) / kd with τ linear between samples: the exact first-order-hold step.
+    for i in range(1, len(q)):
+        h = times[i] - times[i - 1]
+        e = np.exp(-h / c)
+        slope = (tau[i] - tau[i - 1]) / h
+        delta[i] = delta[i - 1] * e + (tau[i] - slope * c) / kp - (tau[i - 1] - slope * c) / kp * e
+    delta_dot = (tau - kp * delta) / kd
+    return delta, delta_dot, tau
+
+
+def _min_jerk(x):
+    x = np.clip(x, 0.0, 1.0)
+    return 10 * x**3 - 15 * x**4 + 6 * x**5, (30 * x**2 - 60 * x**3 + 30 * x**4)
+
+
+def shake_arm_trajectory(arm, t_hold: float, profile: ShakeProfile, path: PalmPath, *, kp, kd,
+                         turn: PalmPath | None = None, turn_time: float = 2.0, settle: float = 1.0,
+                         feedforward: bool = True, dt: float = 0.004, t_end: float | None = None):
+    """The grasp's arm trajectory up to ``t_hold`` (s); then the ``turn`` (min-jerk over
+    ``turn_time`` s), if any; ``settle`` s still; the shake along ``path``; a hold.
+
+    Returns (PiecewisePolynomial of the commanded arm positions (rad), the shake's start
+    time (s), an info dict: the shake's peak joint speeds (rad/s), per level the largest
+    joint speed as a fraction of the iiwa's limit (> 1: the real arm could not do it; the
+    simulated plant does not limit speeds), the peak feedforward torques (N·m), the path
+    errors (m)).
+    """
+    from pydrake.trajectories import PiecewisePolynomial
+
+    if not (np.isfinite(settle) and settle > 0):
+        raise InvalidInputError(f"settle must be > 0 s, got {settle}")
+    times = [t for t in arm.get_segment_times() if t < t_hold - 1e-6] + [t_hold]
+    values = [arm.value(b).ravel() for b in times]
+    rates = [arm.EvalDerivative(b, 1).ravel() for b in times[:-1]] + [np.zeros(7)]
+    t_shake = t_hold + settle
+    if turn is not None:
+        tt = np.linspace(0.0, turn_time, int(np.ceil(turn_time / 0.02)) + 1)[1:]
+        x, xd = _min_jerk(tt / turn_time)
+        u = x * turn.s_knots[-1]
+        times += list(t_hold + tt)
+        values += list(turn(u))
+        rates += list(turn(u, 1) * (xd * turn.s_knots[-1] / turn_time)[:, None])
+        t_shake += turn_time
+    times.append(t_shake - 1e-3)  # rest at the shaking pose until the shake begins
+    values.append(path(0.0))
+    rates.append(np.zeros(7))
+    t = t_shake + np.linspace(0.0, profile.duration, int(np.ceil(profile.duration / dt)) + 1)
+    s, sd, sdd = profile.displacement(t - t_shake)
+    s = np.clip(s, 0.0, path.s_knots[-1])
+    q, qs, qss = path(s), path(s, 1), path(s, 2)
+    qd = qs * sd[:, None]
+    qdd = qss * (sd**2)[:, None] + qs * sdd[:, None]
+    limits = path.kin.plant.GetVelocityUpperLimits()[:7]
+    level = profile.level(t - t_shake)
+    fraction = [float(np.max(np.abs(qd[level == k]) / limits)) for k in range(len(profile.accelerations))]
+    speeds = np.abs(qd).max(axis=0)
+    tau = np.zeros_like(q)
+    if feedforward:
+        delta, delta_dot, tau = _feedforward_offset(path.kin, q, qd, qdd, path.hand_q, t, kp, kd)
+        q, qd = q + delta, qd + delta_dot
+    times += list(t)
+    values += list(q)
+    rates += list(qd)
+    end = max(t_end if t_end is not None else 0.0, t[-1] + 0.1)
+    times += [t[-1] + 0.05, end + 1.0]
+    values += [path(0.0), path(0.0)]
+    rates += [np.zeros(7), np.zeros(7)]
+    traj = PiecewisePolynomial.CubicHermite(np.array(times), np.array(values).T, np.array(rates).T)
+    info = {"max_joint_speed_rad_s": speeds.round(3).tolist(),
+            "joint_speed_limit_fraction": [round(f, 3) for f in fraction],
+            "max_feedforward_Nm": np.abs(tau).max(axis=0).round(2).tolist(),
+            "path_error_m": path.path_error,
+            "turn_path_error_m": turn.path_error if turn is not None else 0.0}
+    return traj, t_shake, info
+
+
+@dataclasses.dataclass
+class ShakeRun:
+    """One run; accelerations in m/s², masses in kg, times in the units named."""
+
+    object: str
+    condition: str
+    axis: str
+    payload_kg: float
+    seed: int
+    max_acceleration: float  # highest level completed (0: none)
+    failed_at: float | None  # level running at the failure, None if survived
+    reason: str  # "dropped", "predicted unstable > 2 s" or "survived"
+    max_acceleration_held: float  # the same by the drop criterion alone (the estimator ignored)
+    dropped_at: float | None  # level running when the object was lost, None if never
+    unstable_at_rest: float  # fraction of the still hold before the shake predicted unstable
+    commanded_acc: list  # levels (started) m/s²
+    achieved_acc: list  # per started level: fitted palm amplitude × ω², m/s²
+    sampled_peak_acc: list  # per started level: max |sampled palm acceleration · axis|, m/s²
+    gaits: int
+    switches: int
+    finite: bool
+    wall_time_s: float
+    plan_times_ms: list
+    nodes_explored: list
+    gait_durations_ms: list
+    likelihood_improvement: list
+    rest_length_error_m: list
+    arm: dict
+    code: str = ""  # fingerprint of drake_grasp/adaptation/*.py when the run was made
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def code_fingerprint() -> str:
+    """12 hex digits of the SHA-1 of the adaptation package's sources (runs made by
+    different code are told apart in a results file)."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for f in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+_CODE = code_fingerprint()
+
+
+def _unstable_stop(rec, t0: float, window: float) -> float:
+    """The first sample time after ``t0`` at which the estimator has predicted "unstable"
+    (adapt or gait) without a break for more than ``window`` s; inf if never."""
+    since = None
+    for t, decision in zip(rec.t, rec.stability[:, 3]):
+        if t < t0:
+            continue
+        since = (since if since is not None else t) if decision in (ADAPT, GAIT) else None
+        if since is not None and t - since > window:
+            return float(t)
+    return float("inf")
+
+
+def _outcome(end: float, starts, levels):
+    """(highest level whose cycles all ended by ``end`` (0: none), level running at ``end``
+    or None if ``end`` is after the last)."""
+    completed = starts[1:] <= end + 1e-9
+    best = float(levels[completed].max()) if completed.any() else 0.0
+    if completed.all():
+        return best, None
+    k = int(np.clip(np.searchsorted(starts, end, side="right") - 1, 0, len(levels) - 1))
+    return best, float(levels[k])
+
+
+def _fit_amplitude(t, x, w) -> float:
+    """Amplitude (m) of the cos/sin component at w (rad/s) of x(t), with an offset."""
+    B = np.column_stack([np.ones_like(t), np.cos(w * t), np.sin(w * t)])
+    c = np.linalg.lstsq(B, x, rcond=None)[0]
+    return float(np.hypot(c[1], c[2]))
+
+
+def gait_statistics(record, samples: dict) -> dict:
+    """Fig. 21's per-gait statistics from an EpisodeRecord and the shake's own samples
+    (``t``, ``tips`` (n, 3, 3) m in H, ``gait_target`` (n, 4)); see the module docstring."""
+    from drake_grasp.adaptation.virtual_frame import rest_lengths
+
+    log = record.switch_log
+    t, ll = record.t, record.stability[:, 0]
+    valid = record.stability[:, 3] < 3
+    st, tips, target = samples["t"], samples["tips"], samples["gait_target"]
+    out = {"gait_durations_ms": [], "likelihood_improvement": [], "rest_length_error_m": []}
+    start = None
+    for e in log:
+        if e[2] == "gait" and e[1] != "gait":
+            start = e[0]
+        elif e[1] == "gait" and e[2] != "gait" and start is not None:
+            end = e[0]
+            out["gait_durations_ms"].append(round(1000 * (end - start), 1))
+            before = valid & (t >= start - 0.2) & (t < start)
+            after = valid & (t > end) & (t <= end + 0.2)
+            if before.any() and after.any():
+                out["likelihood_improvement"].append(round(float(ll[after].mean() - ll[before].mean()), 3))
+            during = np.flatnonzero((st >= start) & (st <= end) & (target[:, 0] >= 0))
+            later = np.flatnonzero(st > end)
+            if len(during) and len(later):
+                i, j = during[-1], later[0]
+                planned = tips[i].copy()
+                planned[int(target[i, 0])] = target[i, 1:]
+                err = np.linalg.norm(rest_lengths(tips[j]) - rest_lengths(planned))
+                out["rest_length_error_m"].append(round(float(err), 5))
+            start = None
+    return out
+
+
+def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal", payload: float = 0.02,
+              model: StabilityModel, profile: ShakeProfile | None = None, settle: float = 1.0,
+              turn: float | None = None, turn_time: float = 2.0, feedforward: bool = True,
+              friction: float = 1.0, slip_distance: float = 0.02, record_period: float = 0.02,
+              unstable_time: float = 2.0, station=None, kinematics=None, on_start=None, record=None,
+              trace: dict | None = None) -> ShakeRun:
+    """One run of the shaking experiment (module docstring).
+
+    Args:
+        name, condition, seed: object, ``none``/``force``/``gait``, seed (placement and
+            tactile noise, as the weight experiment).
+        axis: ``horizontal`` (palm normal) or ``vertical``.
+        payload: kg added to the object's mass from the lift on.
+        model: the stability model (its 2 s "unstable" criterion ends a run).
+        profile: the levels (default 2–8 m/s², 2 cycles, 10 cm stroke).
+        turn, turn_time: after the lift the palm turns by ``turn`` rad about the vertical
+            (min-jerk, ``turn_time`` s) to the shaking pose (module docstring); 0: none;
+            default :data:`TURN` for ``horizontal``, 0 for ``vertical``.
+        settle: still hold at the shaking pose before the shake, s.
+        feedforward: add the arm's inverse dynamics to its command (module docstring).
+        record_period: sample period, s (the achieved acceleration is fitted on it).
+        unstable_time: the "predicted unstable for more than" window, s (counted from the
+            start of the shake; the run itself goes on until the object is lost, so the
+            drop-only result is reported too).
+        station: a station built for this run's scenario (e.g. with Meshcat), or None.
+        on_start, record: passed to run_episode / called with the EpisodeRecord.
+        trace: a dict to fill with the palm samples: ``t`` (s), ``p`` (n, 3, m, W),
+            ``direction`` (3), ``t0`` (the shake's start, s), ``profile``.
+    """
+    from drake_grasp.adaptation.episode import run_episode
+    from drake_grasp.adaptation.experiments import _scenario
+    from drake_grasp.adaptation.gaiting import gaiting_planner_for
+    from drake_grasp.adaptation.grasp import HAND_PRESHAPE
+    from drake_grasp.adaptation.tactile import TactileNoise
+    from drake_grasp.objects import get_object
+
+    if condition not in ADAPTATION_MODES:
+        raise UnknownNameError("condition", condition, ADAPTATION_MODES)
+    if axis not in AXES:
+        raise UnknownNameError("shake axis", axis, AXES)
+    if not (np.isfinite(payload) and 0 <= payload <= 0.5):
+        raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {payload}")
+    if not (np.isfinite(settle) and settle >= 0.05):
+        raise InvalidInputError(f"settle must be >= 0.05 s, got {settle}")
+    turn = (TURN if axis == "horizontal" else 0.0) if turn is None else float(turn)
+    if not (np.isfinite(turn) and abs(turn) <= np.pi and np.isfinite(turn_time) and turn_time > 0):
+        raise InvalidInputError(f"turn must be in [-pi, pi] rad and turn_time > 0 s, got {turn}, {turn_time}")
+    profile = profile or ShakeProfile()
+    m0 = get_object(name).mass
+    scenario = _scenario(name, seed, friction)
+    planners, arm_info, shake = [], {}, {}
+
+    def factory(st):
+        planners.append(gaiting_planner_for(st))
+        return planners[-1]
+
+    def plan_arm(arm, timing, kin):
+        q = arm.value(timing.hold_start).ravel()
+        turning = turn_path(kin, q, HAND_PRESHAPE, turn) if turn != 0 else None
+        if turning is not None:
+            q = turning.q_knots[-1]
+        direction = shake_direction(axis, kin.palm_pose(q, HAND_PRESHAPE))
+        path = shake_path(kin, q, HAND_PRESHAPE, direction, profile.stroke)
+        traj, t_shake, info = shake_arm_trajectory(
+            arm, timing.hold_start, profile, path, kp=scenario.gains.arm_kp, kd=scenario.gains.arm_kd,
+            turn=turning, turn_time=turn_time, settle=settle, feedforward=feedforward, t_end=timing.total)
+        arm_info.update(info)
+        shake.update(t0=t_shake, direction=direction)
+        return traj
+
+    rows: dict = {"t": [], "p": [], "a": [], "tips": [], "gait_target": []}
+    hand_body = {}
+
+    def sample(t, root, ad):
+        st = ad.station
+        pc = st.plant_context(root)
+        if "hand" not in hand_body:
+            hand_body["hand"] = st.plant.GetBodyByName("hand_root", st.robot.allegro)
+        hand = hand_body["hand"]
+        rows["t"].append(t)
+        rows["p"].append(hand.EvalPoseInWorld(pc).translation().copy())
+        acc = st.plant.get_body_spatial_accelerations_output_port().Eval(pc)[int(hand.index())]
+        rows["a"].append(acc.translational().copy())
+        rows["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
+            ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
+        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_target").Eval(
+            ad.supervisor.GetMyContextFromRoot(root)).copy())
+
+    wall = time.perf_counter()
+    hold = (turn_time if turn != 0 else 0.0) + settle + profile.duration + 0.1
+    rec = run_episode(scenario, duration=hold, model=model, adaptation=condition,
+                      mass_schedule=lambda t: m0 + payload, tactile_noise=TactileNoise(noise=0.01, seed=seed),
+                      planner_factory=factory if condition == "gait" else None, unstable_stop=None,
+                      slip_distance=slip_distance, record_period=record_period, station=station,
+                      kinematics=kinematics, on_start=on_start, on_sample=sample, arm_plan=plan_arm)
+    wall = time.perf_counter() - wall
+    if record is not None:
+        record(rec)
+    starts = shake["t0"] + profile.level_starts
+    levels = np.asarray(profile.accelerations)
+    stop_time = _unstable_stop(rec, shake["t0"], unstable_time)
+    lost = rec.drop_time if rec.dropped else (rec.t[-1] if not rec.finite and len(rec.t) else np.inf)
+    if rec.dropped and not rec.drop_time > stop_time:
+        end, reason = rec.drop_time, "dropped"
+    elif np.isfinite(stop_time):
+        end, reason = stop_time, f"predicted unstable > {unstable_time:g} s"
+    elif not rec.finite:
+        end, reason = lost, "crashed"
+    else:
+        end, reason = np.inf, "survived"
+    max_acc, failed_at = _outcome(end, starts, levels)
+    held, dropped_at = _outcome(lost, starts, levels)
+    rest = (rec.t >= shake["t0"] - settle) & (rec.t < shake["t0"])
+    unstable_rest = float(np.mean(np.isin(rec.stability[rest, 3], (ADAPT, GAIT)))) if rest.any() else float("nan")
+    end = lost  # the achieved acceleration is measured until the object is lost
+    t = np.asarray(rows["t"])
+    x = (np.asarray(rows["p"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
+    a = (np.asarray(rows["a"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
+    commanded, achieved, sampled = [], [], []
+    for k, (lo, hi) in enumerate(zip(starts[:-1], starts[1:])):
+        inside = (t >= lo) & (t < min(hi, end))
+        if inside.sum() < 6:
+            break
+        w = profile.omegas[k]
+        commanded.append(float(levels[k]))
+        achieved.append(round(_fit_amplitude(t[inside] - lo, x[inside], w) * w**2, 3))
+        sampled.append(round(float(np.max(np.abs(a[inside]))), 3))
+    samples = {"t": t, "tips": np.asarray(rows["tips"]).reshape(-1, 3, 3),
+               "gait_target": np.asarray(rows["gait_target"]).reshape(-1, 4)}
+    stats = gait_statistics(rec, samples)
+    if trace is not None:
+        trace.update(t=t, p=np.asarray(rows["p"]).reshape(-1, 3), direction=shake["direction"], t0=shake["t0"],
+                     profile=profile)
+    plans = planners[0].plans if planners else []
+    return ShakeRun(object=name, condition=condition, axis=axis, payload_kg=float(payload), seed=int(seed),
+                    max_acceleration=max_acc, failed_at=failed_at, reason=reason, max_acceleration_held=held,
+                    dropped_at=dropped_at, unstable_at_rest=round(unstable_rest, 3), commanded_acc=commanded,
+                    achieved_acc=achieved, sampled_peak_acc=sampled,
+                    gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait" and e[1] != "gait")),
+                    switches=len(rec.switch_log), finite=bool(rec.finite), wall_time_s=round(wall, 2),
+                    plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
+                    nodes_explored=[int(p.nodes_explored) for p in plans], **stats,
+                    arm={k: v for k, v in arm_info.items()} | {"feedforward": bool(feedforward)}, code=_CODE)
+
+
+def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), axes=("horizontal",),
+                         payloads=(0.02,), model: StabilityModel, out_dir=None, progress: bool = True,
+                         **kwargs) -> list[ShakeRun]:
+    """All runs; appended to ``out_dir/shake_runs.jsonl`` (a rerun skips the done ones)."""
+    from tqdm import tqdm
+
+    from drake_grasp.objects import get_object
+
+    for name in objects:
+        get_object(name)  # raises UnknownNameError listing the valid names
+    for c in conditions:
+        if c not in ADAPTATION_MODES:
+            raise UnknownNameError("condition", c, ADAPTATION_MODES)
+    for axis in axes:
+        if axis not in AXES:
+            raise UnknownNameError("shake axis", axis, AXES)
+    for p in payloads:
+        if not (np.isfinite(p) and 0 <= p <= 0.5):
+            raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {p}")
+    jobs = [(o, c, s, ax, float(p)) for o in objects for ax in axes for p in payloads for c in conditions
+            for s in seeds]
+    done: dict = {}
+    log = None
+    if out_dir is not None:
+        log = Path(out_dir) / "shake_runs.jsonl"
+        log.parent.mkdir(parents=True, exist_ok=True)
+        if log.exists():
+            for line in log.read_text().splitlines():
+                r = ShakeRun(**json.loads(line))
+                done[(r.object, r.condition, r.seed, r.axis, r.payload_kg)] = r
+    runs = []
+    for job in tqdm(jobs, desc="shake runs", disable=not progress):
+        if job in done:
+            runs.append(done[job])
+            continue
+        o, c, s, ax, p = job
+        r = shake_run(o, c, s, axis=ax, payload=p, model=model, **kwargs)
+        runs.append(r)
+        if log is not None:
+            with log.open("a") as f:
+                f.write(json.dumps(r.to_json()) + "\n")
+    return runs
+
+
+def summarise(runs: list[ShakeRun]) -> dict:
+    """{axis: {object: {condition: stats}}}: the max acceleration survived (mean, std, n,
+    m/s²) by the paper's criterion and by drops alone, the mean achieved/commanded peak
+    palm acceleration, and Fig. 21's means over all gaits of the runs (NaN where no gait
+    happened)."""
+    groups: dict = {}
+    for r in runs:
+        groups.setdefault(r.axis, {}).setdefault(r.object, {}).setdefault(r.condition, []).append(r)
+
+    def mean(values):
+        return round(float(np.mean(values)), 4) if len(values) else float("nan")
+
+    out: dict = {}
+    for axis, objs in groups.items():
+        for o, conds in objs.items():
+            for c, rs in conds.items():
+                acc = [r.max_acceleration for r in rs]
+                held = [r.max_acceleration_held for r in rs]
+                ratio = [a / c_ for r in rs for a, c_ in zip(r.achieved_acc, r.commanded_acc)]
+                out.setdefault(axis, {}).setdefault(o, {})[c] = {
+                    "max_acc_mean": round(float(np.mean(acc)), 3), "max_acc_std": round(float(np.std(acc)), 3),
+                    "n": len(rs), "survived": sum(r.reason == "survived" for r in rs),
+                    "max_acc_held_mean": round(float(np.mean(held)), 3),
+                    "max_acc_held_std": round(float(np.std(held)), 3),
+                    "dropped": sum(r.dropped_at is not None for r in rs),
+                    "unstable_at_rest": mean([r.unstable_at_rest for r in rs]),
+                    "achieved_over_commanded": mean(ratio),
+                    "gait_duration_ms": mean([d for r in rs for d in r.gait_durations_ms]),
+                    "likelihood_improvement": mean([d for r in rs for d in r.likelihood_improvement]),
+                    "plan_time_ms": mean([d for r in rs for d in r.plan_times_ms]),
+                    "rest_length_error_m": mean([d for r in rs for d in r.rest_length_error_m]),
+                    "nodes_explored": mean([d for r in rs for d in r.nodes_explored]),
+                    "gaits_per_run": mean([r.gaits for r in rs]),
+                }
+    return out
+
+
+def plot_max_accelerations(runs: list[ShakeRun], path) -> Path:
+    """Fig. 20: max acceleration survived (mean ± std, m/s²) per object (and payload),
+    condition and axis (H/V), as grouped bars; a black tick marks the mean by the drop
+    criterion alone."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = {"none": "A: no adaptation", "force": "B: force adaptation", "gait": "C: force + gaiting"}
+    groups = sorted({(r.object, r.payload_kg) for r in runs}, key=lambda g: (g[0], g[1]))
+    series = [(ax, c) for ax in AXES for c in ADAPTATION_MODES if any(r.axis == ax and r.condition == c for r in runs)]
+    fig, axes_ = plt.subplots(figsize=(max(5.0, 2.0 + 1.3 * len(groups) * max(1, len(series)) / 3), 3.8))
+    width = 0.8 / max(1, len(series))
+    colors = {"none": "tab:gray", "force": "tab:blue", "gait": "tab:red"}
+    for k, (ax, c) in enumerate(series):
+        means, stds, held = [], [], []
+        for g in groups:
+            rs = [r for r in runs if (r.object, r.payload_kg) == g and r.axis == ax and r.condition == c]
+            means.append(np.mean([r.max_acceleration for r in rs]) if rs else np.nan)
+            stds.append(np.std([r.max_acceleration for r in rs]) if rs else 0.0)
+            held.append(np.mean([r.max_acceleration_held for r in rs]) if rs else np.nan)
+        x = np.arange(len(groups)) + (k - (len(series) - 1) / 2) * width
+        axes_.bar(x, means, width, yerr=stds, capsize=2, color=colors[c], alpha=1.0 if ax == "horizontal" else 0.55,
+                  hatch="" if ax == "horizontal" else "//", label=f"{ax[0].upper()}-{labels[c]}")
+        axes_.plot(x, held, ls="none", marker="_", markersize=12, mew=2, color="k",
+                   label="drops only" if k == 0 else None)
+    multi = len({g[1] for g in groups}) > 1
+    axes_.set_xticks(np.arange(len(groups)), [f"{o}\n+{1000 * p:.0f} g" if multi else o for o, p in groups])
+    top = max([max(r.commanded_acc + [r.max_acceleration]) for r in runs] + [max(ACCELERATIONS)])
+    axes_.set_ylim(0, top + 1)
+    axes_.axhline(top, color="k", lw=0.6, ls=":")
+    axes_.set_ylabel("max acceleration survived (m/s²)")
+    payload = "" if multi else f", +{1000 * groups[0][1]:.0f} g" if groups else ""
+    axes_.set_title(f"Shaking (cf. HFTS Fig. 20){payload}", fontsize=10)
+    axes_.legend(frameon=False, fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def check_runs(runs: list[ShakeRun]) -> None:
+    """Raises if a run crashed or produced NaN."""
+    bad = [r for r in runs if not r.finite or not np.isfinite(r.max_acceleration)]
+    if bad:
+        which = [(r.object, r.condition, r.seed, r.axis, r.payload_kg) for r in bad]
+        raise TaskFailedError(f"{len(bad)} shake runs crashed or produced NaN: {which}")
