@@ -6,10 +6,14 @@ Data flow: an object mesh -> :func:`fingertip_space` (fingertip units, Eqs. 1–
 Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1); the reachability
 table (:func:`load_or_build_table`, Eqs. 10–12, on a numpy Allegro FK) and
 :class:`HFTSPlanner` (Alg. 1, Eqs. 13–16, with the palm pose, finger refinement and the
-hand-vs-object/table checks, screened cheaply inside the climb with a :class:`DepthGrid`);
-:class:`RandomContactPlanner` is the benchmark baseline.
+hand-vs-object/table checks, screened cheaply inside the climb with a :class:`DepthGrid`
+and the arm map :class:`ArmReach` of the object placement, whose batched numpy iiwa IK
+(:class:`ArmChain`) is also the arm check); :class:`RandomContactPlanner` is the benchmark
+baseline.
 """
 
+from drake_grasp.synthesis.arm_ik import ArmChain
+from drake_grasp.synthesis.arm_reach import ArmReach
 from drake_grasp.synthesis.fingertip_space import (
     FINGERTIP_RADIUS,
     FingertipSpace,
@@ -38,6 +42,8 @@ from drake_grasp.synthesis.reachability import (
 )
 
 __all__ = [
+    "ArmChain",
+    "ArmReach",
     "DepthGrid",
     "FINGERS",
     "FINGERTIP_RADIUS",

@@ -36,7 +36,7 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.paths import REPO_DIR, models_dir
 
 __all__ = ["FINGER_SLICES", "RING_OPEN", "SYNTHESIS_FINGERS", "Finger", "allegro_fingers",
-           "cross", "finger_fk", "finger_jacobian", "finger_state", "hand_q_from_fingers", "TIP_RADIUS"]
+           "cross", "finger_fk", "finger_jacobian", "finger_state", "fingers_state", "hand_q_from_fingers", "TIP_RADIUS"]
 
 TIP_RADIUS = 0.012  # m, fingertip sphere radius (models/generate.py TIP_RADIUS)
 SYNTHESIS_FINGERS = ("thumb", "index", "middle")
@@ -169,6 +169,47 @@ def finger_state(name: str, q):
     jac = np.stack([cross(axes[:, k], tip - origins[k]) for k in range(4)], axis=2)
     pad = rotations[3] @ np.cross(finger.axes[3], [0.0, 0.0, 1.0])
     return (tip[0], pad[0], jac[0], axes[0]) if single else (tip, pad, jac, axes)
+
+
+@functools.lru_cache(maxsize=1)
+def _stacked():
+    """The thumb, index and middle chains stacked along a finger axis (for :func:`fingers_state`)."""
+    fs = [allegro_fingers()[f] for f in SYNTHESIS_FINGERS]
+    skew = np.zeros((4, 3, 3, 3))  # joint, finger, 3x3 cross-product matrix of the axis
+    for k in range(4):
+        for i, f in enumerate(fs):
+            a = f.axes[k]
+            skew[k, i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
+    return (np.stack([f.R_base for f in fs]), np.stack([f.p_base for f in fs]),
+            np.stack([f.offsets for f in fs], 1), np.stack([f.axes for f in fs], 1), skew, skew @ skew,
+            np.stack([np.cross(f.axes[3], [0.0, 0.0, 1.0]) for f in fs]))
+
+
+def fingers_state(q12: np.ndarray):
+    """:func:`finger_state` of thumb, index and middle at once, batched over configurations.
+
+    Args:
+        q12: (…, 12) rad, thumb/index/middle (4 each), not checked (internal, hot loop).
+
+    Returns:
+        centres (…, 3, 3), pads (…, 3, 3), Jacobians (…, 3, 3, 4) (m/rad) and joint axes in H
+        (…, 3, 4, 3), the finger axis second to last but one.
+    """
+    R_base, p_base, offsets, axes0, K, KK, pad_local = _stacked()
+    q = np.asarray(q12, float).reshape(q12.shape[:-1] + (3, 4))
+    s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+    R = np.broadcast_to(R_base, q.shape[:-1] + (3, 3))
+    p = np.broadcast_to(p_base, q.shape[:-1] + (3,))
+    origins, axes = [], []
+    for k in range(4):
+        origins.append(p)
+        R = R @ (np.eye(3) + s[..., k, :, :] * K[k] + (1 - c[..., k, :, :]) * KK[k])
+        axes.append(np.einsum("...ij,...j->...i", R, axes0[k]))
+        p = p + np.einsum("...ij,...j->...i", R, offsets[k])
+    axes = np.stack(axes, axis=-2)  # (…, 3, 4, 3)
+    jac = np.swapaxes(cross(axes, p[..., None, :] - np.stack(origins, axis=-2)), -1, -2)
+    pad = np.einsum("...ij,...j->...i", R, pad_local)
+    return p, pad, jac, axes
 
 
 def hand_q_from_fingers(q_fingers, ring=RING_OPEN) -> np.ndarray:

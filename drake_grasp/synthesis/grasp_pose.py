@@ -16,10 +16,11 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import SYNTHESIS_FINGERS, TIP_RADIUS, allegro_fingers, cross, finger_state
+from drake_grasp.synthesis.allegro_fk import SYNTHESIS_FINGERS, TIP_RADIUS, allegro_fingers, cross, fingers_state
 
 __all__ = ["FingerFit", "GraspFit", "contact_targets", "kabsch", "refine_fingers", "refine_grasp", "transform"]
 
@@ -70,35 +71,41 @@ def refine_fingers(q0: np.ndarray, targets_H: np.ndarray, inward_H: np.ndarray, 
                    damping: float = 1e-3, pad_weight: float = 0.005) -> FingerFit:
     """Per finger, joints that put the tip centre on its target (see the module doc).
 
+    The three fingers (and, with targets of shape (B, 3, 3), B target sets from the same
+    start) are solved at once, vectorised; each finger's Gauss–Newton is independent.
+
     Args:
         q0: (12,) start (the table's configuration), thumb/index/middle, rad.
-        targets_H: (3, 3) required sphere centres in H (m).
-        inward_H: (3, 3) unit vectors −n_f in H, the pad direction wanted.
+        targets_H: (3, 3) or (B, 3, 3) required sphere centres in H (m).
+        inward_H: same shape, unit vectors −n_f in H, the pad direction wanted.
         iterations: Gauss–Newton steps per finger.
         damping: Levenberg damping (m²).
         pad_weight: metres one unit of pad-direction error weighs against position.
     """
+    targets_H, inward_H = np.asarray(targets_H, float), np.asarray(inward_H, float)
+    lower, upper = _limits()
+    q = np.broadcast_to(np.array(q0, float), targets_H.shape[:-2] + (12,)).copy()
+    for _ in range(iterations):
+        c, d, jac, axes = fingers_state(q)
+        jd = np.swapaxes(cross(axes, d[..., None, :]), -1, -2)  # d(pad)/dq: every joint turns the distal link
+        res = np.concatenate([targets_H - c, pad_weight * (inward_H - d)], axis=-1)
+        jj = np.concatenate([jac, pad_weight * jd], axis=-2)  # (…, 3, 6, 4)
+        jt = np.swapaxes(jj, -1, -2)
+        step = np.linalg.solve(jt @ jj + damping * np.eye(4), (jt @ res[..., None]))[..., 0]
+        q = np.clip(q + step.reshape(q.shape), lower, upper)
+        if np.abs(step).max() < 1e-7:
+            break
+    centres, pads, _, _ = fingers_state(q)
+    err = np.linalg.norm(centres - targets_H, axis=-1)
+    angle = np.arccos(np.clip(np.einsum("...ij,...ij->...i", pads, inward_H), -1.0, 1.0))
+    return FingerFit(q=q, centres=centres, pads=pads, position_error=err, pad_angle=angle)
+
+
+@functools.lru_cache(maxsize=1)
+def _limits() -> tuple[np.ndarray, np.ndarray]:
     fingers = allegro_fingers()
-    q_out = np.array(q0, float).copy()
-    centres, pads = np.zeros((3, 3)), np.zeros((3, 3))
-    for k, name in enumerate(SYNTHESIS_FINGERS):
-        f = fingers[name]
-        q = q_out[4 * k:4 * k + 4]
-        for _ in range(iterations):
-            c, d, jac, axes = finger_state(name, q)
-            jd = cross(axes, d).T  # d(pad)/dq: every joint turns the distal link
-            res = np.concatenate([targets_H[k] - c, pad_weight * (inward_H[k] - d)])
-            jj = np.vstack([jac, pad_weight * jd])
-            step = np.linalg.solve(jj.T @ jj + damping * np.eye(4), jj.T @ res)
-            q = np.clip(q + step, f.lower, f.upper)
-            if np.linalg.norm(step) < 1e-7:
-                break
-        c, d, _, _ = finger_state(name, q)
-        q_out[4 * k:4 * k + 4] = q
-        centres[k], pads[k] = c, d
-    err = np.linalg.norm(centres - targets_H, axis=1)
-    angle = np.arccos(np.clip(np.einsum("ij,ij->i", pads, inward_H), -1.0, 1.0))
-    return FingerFit(q=q_out, centres=centres, pads=pads, position_error=err, pad_angle=angle)
+    return (np.concatenate([fingers[f].lower for f in SYNTHESIS_FINGERS]),
+            np.concatenate([fingers[f].upper for f in SYNTHESIS_FINGERS]))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,36 +132,32 @@ def refine_grasp(q0: np.ndarray, R_OH: np.ndarray, p_OH: np.ndarray, targets_O: 
         R_OH, p_OH: start palm pose in the object frame.
         targets_O: (3, 3) required sphere centres (m); inward_O: (3, 3) the −n wanted.
     """
-    fingers = allegro_fingers()
-    lower = np.concatenate([fingers[f].lower for f in SYNTHESIS_FINGERS])
-    upper = np.concatenate([fingers[f].upper for f in SYNTHESIS_FINGERS])
+    lower, upper = _limits()
     q = np.array(q0, float).copy()
     R, p = np.array(R_OH, float), np.array(p_OH, float)
+    eye3 = np.eye(3)
     for it in range(iterations + polish):
         w = pad_weight if it < iterations else 0.0
-        res = np.zeros(18)
+        c, d, jq, axes = fingers_state(q)
+        c_rel, d_O = c @ R.T, d @ R.T
         jac = np.zeros((18, 18))
-        for k, name in enumerate(SYNTHESIS_FINGERS):
-            c, d, jq, axes = finger_state(name, q[4 * k:4 * k + 4])
-            c_rel, d_O = R @ c, R @ d
+        res = np.concatenate([(targets_O - (c_rel + p)).ravel(), (w * (inward_O - d_O)).ravel()])
+        jd = np.swapaxes(cross(axes, d[:, None, :]), -1, -2)  # (3, 3, 4) d(pad)/dq in H
+        for k in range(3):
             rows_p, rows_d = slice(3 * k, 3 * k + 3), slice(9 + 3 * k, 12 + 3 * k)
-            res[rows_p] = targets_O[k] - (c_rel + p)
-            res[rows_d] = w * (inward_O[k] - d_O)
-            jac[rows_p, 0:3] = -_skew(c_rel)  # d(ω × c)/dω
-            jac[rows_p, 3:6] = np.eye(3)
-            jac[rows_p, 6 + 4 * k:10 + 4 * k] = R @ jq
-            jac[rows_d, 0:3] = -w * _skew(d_O)
-            jac[rows_d, 6 + 4 * k:10 + 4 * k] = w * (R @ cross(axes, d).T)
+            jac[rows_p, 0:3] = -_skew(c_rel[k])  # d(ω × c)/dω
+            jac[rows_p, 3:6] = eye3
+            jac[rows_p, 6 + 4 * k:10 + 4 * k] = R @ jq[k]
+            jac[rows_d, 0:3] = -w * _skew(d_O[k])
+            jac[rows_d, 6 + 4 * k:10 + 4 * k] = w * (R @ jd[k])
         step = np.linalg.solve(jac.T @ jac + damping * np.eye(18), jac.T @ res)
         R = _rotation(step[:3]) @ R
         p = p + step[3:6]
         q = np.clip(q + step[6:], lower, upper)
         if np.linalg.norm(step) < 1e-8 and it >= iterations:
             break
-    centres, pads = np.zeros((3, 3)), np.zeros((3, 3))
-    for k, name in enumerate(SYNTHESIS_FINGERS):
-        c, d, _, _ = finger_state(name, q[4 * k:4 * k + 4])
-        centres[k], pads[k] = R @ c + p, R @ d
+    c, d, _, _ = fingers_state(q)
+    centres, pads = c @ R.T + p, d @ R.T
     err = np.linalg.norm(centres - targets_O, axis=1)
     angle = np.arccos(np.clip(np.einsum("ij,ij->i", pads, inward_O), -1.0, 1.0))
     return GraspFit(R_OH=R, p_OH=p, q=q, position_error=err, pad_angle=angle)

@@ -105,6 +105,7 @@ class HandCollisionChecker:
     def __init__(self, surface_points: np.ndarray, parts=(), *, tolerance: float = 0.001,
                  table_clearance: float = 0.005):
         self.surface = np.asarray(surface_points, float)
+        self._surface_T = np.ascontiguousarray(self.surface.T)
         self.tolerance = float(tolerance)
         self.table_clearance = float(table_clearance)
         self._planes = []
@@ -112,46 +113,61 @@ class HandCollisionChecker:
             normals = np.asarray(part.face_normals, float)
             offsets = np.einsum("ij,ij->i", normals, np.asarray(part.triangles_center, float))
             self._planes.append((normals, offsets))
+        self._box_lo, self._box_hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for part in parts:
+            self._box_lo = np.minimum(self._box_lo, np.asarray(part.vertices).min(axis=0) - tolerance)
+            self._box_hi = np.maximum(self._box_hi, np.asarray(part.vertices).max(axis=0) + tolerance)
+        if self._planes:
+            self._plane_normals = np.concatenate([n for n, _ in self._planes])
+            self._plane_offsets = np.concatenate([o for _, o in self._planes])
+            self._plane_starts = np.cumsum([0] + [len(n) for n, _ in self._planes[:-1]])
 
     def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
-              contact_fingers=SYNTHESIS_FINGERS) -> dict:
+              contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
         """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
+
+        All boxes are tested against all surface samples in one vectorised pass.
+        ``boxes`` (``hand_boxes(hand_q)``) may be passed to reuse them across poses.
 
         Returns:
             dict with ``object_clear``, ``table_clear`` (bools), ``penetration`` (m, the
             deepest surface sample inside a box beyond the tolerance, 0 if none) and
             ``lowest`` (m, the lowest hand point above the table).
         """
-        boxes = hand_boxes(hand_q)
-        # Object samples in H.
-        pts_H = (self.surface - p_OH) @ R_OH
-        tips_H = {k: v for k, v in boxes.tips.items()}
-        worst = 0.0
-        for i in range(len(boxes.centres)):
-            local = (pts_H - boxes.centres[i]) @ boxes.rotations[i]
-            depth = np.min(boxes.half[i] - np.abs(local), axis=1)  # > 0 inside
-            inside = depth > self.tolerance
-            if boxes.distal[i] and boxes.finger[i] in contact_fingers:
-                near_tip = np.linalg.norm(pts_H - tips_H[boxes.finger[i]], axis=1) < 1.5 * TIP_RADIUS
-                inside &= ~near_tip
-            if np.any(inside):
-                worst = max(worst, float(depth[inside].max()))
-        for name, centre in tips_H.items():
-            if name in contact_fingers:
-                continue
-            depth = TIP_RADIUS - np.linalg.norm(pts_H - centre, axis=1)
-            if np.any(depth > self.tolerance):
-                worst = max(worst, float(depth.max()))
+        boxes = hand_boxes(hand_q) if boxes is None else boxes
+        # Coordinates first, samples last: numpy's inner loops then run over the samples
+        # (an inner axis of length 3 made this ~30x slower).
+        pts_H = R_OH.T @ (self._surface_T - p_OH[:, None])  # (3, n) object samples in H
+        tips = np.array(list(boxes.tips.values()))
+        tip_names = list(boxes.tips)
+        diff = pts_H[None] - tips[:, :, None]
+        tip_dist = np.sqrt(diff[:, 0] ** 2 + diff[:, 1] ** 2 + diff[:, 2] ** 2)  # (4, n)
+        local = np.swapaxes(boxes.rotations, 1, 2) @ (pts_H[None] - boxes.centres[:, :, None])  # (k, 3, n)
+        d = boxes.half[:, :, None] - np.abs(local)
+        depth = np.minimum(np.minimum(d[:, 0], d[:, 1]), d[:, 2])  # (k, n), > 0 inside
+        inside = depth > self.tolerance
+        for i in np.flatnonzero(boxes.distal):
+            if boxes.finger[i] in contact_fingers:
+                inside[i] &= tip_dist[tip_names.index(boxes.finger[i])] >= 1.5 * TIP_RADIUS
+        worst = float(depth[inside].max()) if np.any(inside) else 0.0
+        free = [k for k, name in enumerate(tip_names) if name not in contact_fingers]
+        if free:
+            sphere_depth = TIP_RADIUS - tip_dist[free]
+            if np.any(sphere_depth > self.tolerance):
+                worst = max(worst, float(sphere_depth.max()))
         # Box vertices and centres inside a convex part.
         verts_H = boxes.centres[:, None, :] + np.einsum("kij,kcj->kci", boxes.rotations,
                                                         _CORNERS[None] * boxes.half[:, None, :])
         probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])
         probe_O = probe_H @ R_OH.T + p_OH
-        for normals, offsets in self._planes:
-            depth = -(probe_O @ normals.T - offsets).max(axis=1)
+        near = np.all((probe_O > self._box_lo) & (probe_O < self._box_hi), axis=1)  # within the parts' bounds
+        if self._planes and np.any(near):
+            # Per part, a probe's depth is -max over its faces of the signed distance.
+            signed = probe_O[near] @ self._plane_normals.T - self._plane_offsets  # (probes, faces of all parts)
+            depth = -np.maximum.reduceat(signed, self._plane_starts, axis=1)
             if np.any(depth > self.tolerance):
                 worst = max(worst, float(depth.max()))
-        spheres_O = np.array(list(tips_H.values())) @ R_OH.T + p_OH
+        spheres_O = tips @ R_OH.T + p_OH
         lowest = float(min(probe_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
         return {"object_clear": worst == 0.0, "table_clear": lowest >= self.table_clearance,
                 "penetration": worst, "lowest": lowest}

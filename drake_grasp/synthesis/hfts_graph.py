@@ -71,6 +71,7 @@ class HFTSGraph:
         epsilon(np.zeros((3, 3)) + np.eye(3), np.eye(3), mu=self.mu, num_edges=self.num_edges,
                 torque_scale=self.torque_scale)  # validates mu, num_edges, torque_scale
         self._quality: dict[HFTSNode, float] = {}
+        self._option_cache: dict[tuple[int, int], np.ndarray] = {}
 
     # ------------------------------------------------------------------ structure
 
@@ -122,6 +123,41 @@ class HFTSGraph:
             combo = tuple(int(rng.choice(o)) for o in options)
             if combo != node.nodes:
                 return HFTSNode(node.level, combo)
+
+    def _options(self, level: int, j: int) -> np.ndarray:
+        """[j, siblings of j...] at one level, cached (the same-level moves of one component)."""
+        key = (level, j)
+        out = self._option_cache.get(key)
+        if out is None:
+            out = self._option_cache[key] = np.concatenate([[j], self.hierarchy.siblings(level, j)]).astype(int)
+        return out
+
+    def random_neighbours(self, node: HFTSNode, count: int, rng: np.random.Generator) -> list[HFTSNode]:
+        """``count`` uniformly random same-level neighbours (with repetition), drawn in one batch.
+
+        The same distribution as ``count`` calls of :meth:`random_neighbour`; empty when the
+        node has none.
+        """
+        options = [self._options(node.level, j) for j in node.nodes]
+        if all(len(o) == 1 for o in options) or count < 1:
+            return []
+        combos = np.empty((count, 3), int)
+        todo = np.arange(count)
+        while len(todo):  # rejection of the node itself, as in random_neighbour
+            draw = np.stack([o[rng.integers(len(o), size=len(todo))] for o in options], axis=1)
+            combos[todo] = draw
+            todo = todo[np.all(draw == np.array(node.nodes), axis=1)]
+        return [HFTSNode(node.level, (a, b, c)) for a, b, c in combos.tolist()]
+
+    def child_batch(self, node: HFTSNode, count: int, rng: np.random.Generator) -> list[HFTSNode]:
+        """All children when there are at most ``count``, else ``count`` random ones (with repetition)."""
+        if node.level == 0:
+            raise InvalidInputError("a level-0 node has no children")
+        lists = [self.hierarchy.children(node.level, j) for j in node.nodes]
+        if int(np.prod([len(c) for c in lists])) <= count:
+            return list(self.children(node))
+        combos = np.stack([c[rng.integers(len(c), size=count)] for c in lists], axis=1)
+        return [HFTSNode(node.level - 1, (a, b, c)) for a, b, c in combos.tolist()]
 
     # ------------------------------------------------------------------ values
 

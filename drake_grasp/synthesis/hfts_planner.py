@@ -2,41 +2,47 @@
 
 Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
 
-1. Start at a random *feasible* node of the level below the root (the root level has
-   one node, so Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the
-   20 partitions). All ~20³ triples of that level are evaluated once per object
-   (:meth:`HFTSPlanner.start_nodes`, kept across runs like the hierarchy itself) and
-   the start is drawn uniformly from those with θ > 0.
-2. On every level, ``max_iter`` iterations (``fine_iter_factor`` times as many on the
-   screened levels) of stochastic hill climbing: propose ``proposals`` random
-   same-level neighbours (Eq. 8), evaluate them in one batched call, take the best by
-   w θ and switch to it with the probability of Eq. 16,
-   Pr(g, g') = 1 / (1 + exp((w_g θ(g) − w_g' θ(g')) / ζ)),
+1. Start at a random node of the level below the root (the root level has one node, so
+   Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the 20
+   partitions). All ~20³ triples of that level are evaluated once per object
+   (:meth:`HFTSPlanner.start_nodes`, offline like the hierarchy itself) and the start is
+   drawn uniformly from those with θ > 0, or from the ``min_starts`` best by w θ when
+   fewer are feasible (thin objects, e.g. the spray can, have none at that level).
+2. On every level, ``max_iter`` iterations of stochastic hill climbing: propose
+   ``proposals`` random same-level neighbours (Eq. 8, drawn in one batch), evaluate them
+   in one batched call, take the best by w θ and switch to it with the probability of
+   Eq. 16, Pr(g, g') = 1 / (1 + exp((w_g θ(g) − w_g' θ(g')) / ζ)),
    θ = Q − α R (Eq. 15, α in 1/m, R in m), w the node penalty (Eq. 7). Adaptability
    (Eq. 14) is the second priority: the lookup returns the most adaptable of the
    near-equal matches, and it breaks ties between proposals. The batch of proposals
    is our change to the paper's one-neighbour step (a numpy call costs nearly the same
-   for 1 or 16 grasps). ``stop_theta`` / ``stop_residual`` are stopCondition; the
+   for 1 or 32 grasps). ``stop_theta`` / ``stop_residual`` are stopCondition; the
    level-0 climb also ends once ``enough_candidates`` feasible nodes have been seen.
-3. Descend (line 5): ``child_samples`` random children are evaluated in one batch and
-   the best is taken (the paper takes one random child). A descent whose climb on a
-   screened level ends on an infeasible node is abandoned (``abandon``): the run
-   restarts from another start node instead of refining a dead end.
+3. Descend (line 5): the children (all of them when there are at most
+   ``child_samples``, else that many random ones) are evaluated in one batch and the
+   best is taken (the paper takes one random child). A descent whose climb ends on an
+   infeasible node is abandoned (``abandon``): the run restarts from another start node
+   (optionally after ``backtracks`` resumptions at the best unused feasible child; off by
+   default, it did not pay).
 4. Realise: the level-0 nodes visited are ranked by (θ, A); the best few with Q > 0 and
    R <= ``max_residual`` are tried in turn, skipping triples within ``diversity`` of
    one that already failed: Kabsch palm pose, per-finger refinement
    (:mod:`drake_grasp.synthesis.grasp_pose`), hand-vs-object and hand-vs-table checks at
    the grasp pose and along the approach with the hand open
    (:mod:`drake_grasp.synthesis.hand_collision`), then an optional ``arm_check`` (the
-   iiwa IK, supplied by the caller so that this module stays numpy-only).
+   iiwa IK, supplied by the caller: :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check`
+   or :func:`drake_grasp.tasks.synthesize.arm_checker`).
 
 **Screens before quality** (:class:`~drake_grasp.synthesis.screens.HandScreen`, batched,
-at the Kabsch palm pose of the looked-up table configuration): pair gap, table and
-approach cone on every level; on the levels <= ``screen_levels`` also R, pad angle and a
-depth-grid collision probe. A node that fails gets θ = −1 − (summed excess of its
-violations) and its Ferrari–Canny Q is never computed; only the survivors go through
-the batched epsilon. These are the failure causes of realisation moved inside the hill
-climbing, where they cost microseconds instead of milliseconds.
+at the Kabsch palm pose of the looked-up table configuration, on every level): pair
+gap, table and approach cone, arm reachability of the palm orientation (with an
+:class:`~drake_grasp.synthesis.arm_reach.ArmReach` attached by :meth:`set_arm_reach`), R,
+pad angle and a depth-grid collision probe. A node that fails gets θ = −1 − (summed
+excess of its violations) and its Ferrari–Canny Q is never computed; only the survivors
+go through the batched epsilon. These are the failure causes of realisation moved inside
+the hill climbing, where they cost microseconds instead of milliseconds. (Screening the
+coarse levels less strictly, as before, made the start nodes "feasible" whose children
+all failed the finer screens: most descents were abandoned one level down.)
 
 **θ below force closure**: for a node that passes the screens but is not force closure,
 θ uses the signed epsilon (:func:`~drake_grasp.synthesis.quality.epsilon` with
@@ -45,7 +51,9 @@ has a slope towards closure; with Q = 0 there, Eq. 15 is a plateau at −αR on 
 climb wandered (most failed descents ended on such nodes). The Q reported is the
 paper's (0 when not force closure).
 
-Node values (screens, R, Q) are cached per planner, i.e. per object, across runs.
+**Node values** (screens, R, Q) are cached per run. With ``keep_node_values`` (off by
+default) they are also kept across runs; off, a run starts from the offline start-level
+values only, so the time of a run does not depend on the runs before it.
 """
 
 
@@ -63,7 +71,7 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
 from drake_grasp.synthesis.fingertip_space import fingertip_space
 from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch, refine_fingers, refine_grasp
-from drake_grasp.synthesis.hand_collision import HandCollisionChecker
+from drake_grasp.synthesis.hand_collision import HandCollisionChecker, hand_boxes
 from drake_grasp.synthesis.hfts_graph import HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hierarchy import build_hierarchy
 from drake_grasp.synthesis.occupancy import DepthGrid
@@ -79,9 +87,9 @@ class PlannerSettings:
 
     alpha: float = 5.0  # 1/m, weight of R in θ (Eq. 15)
     zeta: float = 0.005  # randomness of Eq. 16 (units of θ)
-    max_iter: int = 4  # iterations per level (maxIter)
-    fine_iter_factor: int = 2  # the screened levels (<= screen_levels) get this many times max_iter
-    proposals: int = 16  # neighbours evaluated per iteration (one batched call)
+    max_iter: int = 2  # iterations per level (maxIter)
+    fine_iter_factor: int = 1  # the screened levels (<= screen_levels) get this many times max_iter
+    proposals: int = 32  # neighbours evaluated per iteration (one batched call)
     stop_theta: float | None = None  # stopCondition: θ >= this ends a level; None: never
     stop_residual: float | None = None  # stopCondition: Q > 0 (screens passed) and R <= this (m); the
     # paper's 6 mm (Fig. 13) ends levels early but halved our success rate (shallower optimisation)
@@ -92,14 +100,19 @@ class PlannerSettings:
     max_pad_angle: float = 0.8  # rad, pad vs −n after refinement
     realize_attempts: int = 4  # level-0 contact triples tried per descent
     diversity: float = 0.01  # m, skip triples with every contact this close to a failed triple's
-    child_samples: int = 8  # random children evaluated when descending a level; the best is taken
+    child_samples: int = 64  # children evaluated when descending a level (all when there are <= this many); the best is taken
     # Start nodes kept at least: the best by w θ when fewer are feasible (e.g. 16 for objects with 1–2
     # feasible top triples, so that restarts do not all begin at one node). 0: feasible ones only (benchmarked).
-    min_starts: int = 0
+    min_starts: int = 16
     restarts: int = 8  # further descents from new top-level nodes when a descent realises nothing
     abandon: bool = True  # end a descent whose climb on a screened level ends infeasible (then restart)
+    # Before abandoning, this many times per descent: resume at the best feasible child not yet
+    # taken on the failed level (or the nearest coarser level with one), reusing the values computed.
+    backtracks: int = 0  # measured: 0 was as reliable and faster (milk, bottle2, spray)
     enough_candidates: int | None = 16  # level-0 climb ends once this many screened, Q > 0 nodes are seen
-    screen_levels: int = 3  # pad, collision and residual screens on levels <= this (finer nodes)
+    # Pad, collision and residual screens on levels <= this. On every level by default: with
+    # the coarse levels screened less strictly, the start nodes' children were all infeasible.
+    screen_levels: int = 99
     screen_pad_angle: float = 0.8  # rad, worst pad vs −n at the Kabsch pose
     screen_depth: float = 0.002  # m, deepest palm probe point inside the object at the Kabsch pose
     link_clearance: float = 0.008  # m, finger-link centre lines keep this off the object (half a link section)
@@ -114,6 +127,9 @@ class PlannerSettings:
     # largest angle (rad) between it and the palm normal; None: any direction.
     approach_direction: tuple | None = None
     max_approach_angle: float = 1.4
+    # Keep node values (screens, R, Q) across runs. False: every run starts from the per-object
+    # offline values only (the start level), so a run's time does not depend on earlier runs.
+    keep_node_values: bool = False
 
     def validate(self) -> PlannerSettings:
         for name in ("alpha", "zeta", "max_residual", "max_position_error", "approach_distance"):
@@ -221,6 +237,9 @@ class HFTSPlanner:
         self.setup_seconds = time.perf_counter() - start
         self._cache: dict[HFTSNode, tuple[float, float, float, int, float, float]] = {}
         self._starts: list[HFTSNode] | None = None
+        self._offline_values: dict = {}
+        self._offline_quality: dict = {}
+        self.arm_reach = None
 
     # ------------------------------------------------------------------ objective
 
@@ -262,6 +281,16 @@ class HFTSPlanner:
         """(ok, violation) of :class:`~drake_grasp.synthesis.screens.HandScreen` for B contact triples."""
         return self._screen(pts, nrm, idx, res, fine=fine)
 
+    def set_arm_reach(self, reach) -> None:
+        """Screen palm orientations with an :class:`~drake_grasp.synthesis.arm_reach.ArmReach` (None: off).
+
+        Node values depend on it, so the node cache and the start nodes are recomputed.
+        """
+        self._screen.arm = reach
+        self.arm_reach = reach
+        self._cache.clear()
+        self._starts = None
+
     @property
     def screened(self) -> dict[str, int]:
         """Rejections per screen so far (counts of nodes, first failing screen)."""
@@ -283,6 +312,10 @@ class HFTSPlanner:
                 when the arm cannot reach it (e.g. iiwa IK with the object on the table).
         """
         rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        if self.graph is not None and not self.settings.keep_node_values:
+            self.start_nodes()  # offline (per object), not part of the run's time
+            self._cache = dict(self._offline_values)
+            self.graph._quality = dict(self._offline_quality)
         start = time.perf_counter()
         if self.failure is not None:
             return SynthesisResult(False, self.failure, None, time.perf_counter() - start, 0, 0, float("nan"), False)
@@ -350,6 +383,8 @@ class HFTSPlanner:
             # that restarts do not all begin at the same node.
             self._starts = feasible if len(feasible) >= self.settings.min_starts else [
                 nodes[k] for k in best[:self.settings.min_starts]]
+            self._offline_values = {nd: self._cache[nd] for nd in nodes}
+            self._offline_quality = {nd: q for nd, q in self.graph._quality.items() if nd.level == first}
         return self._starts
 
     def _search(self, rng: np.random.Generator) -> tuple[dict, int, int]:
@@ -361,20 +396,24 @@ class HFTSPlanner:
         g = starts[int(rng.integers(len(starts)))] if starts else graph.random_node(first, rng)
         iterations = evaluations = 0
         bottom: dict[HFTSNode, np.ndarray] = {}
-        for level in range(first, -1, -1):
-            if level != first:
-                kids = [graph.random_child(g, rng) for _ in range(s.child_samples)]
+        alternatives: dict[int, list[HFTSNode]] = {}  # per level: the feasible children not taken yet
+        backtracks = 0
+        level, descend = first, False
+        while True:
+            if descend:
+                kids = graph.child_batch(g, s.child_samples, rng)
                 vals = self.evaluate(kids)
                 evaluations += len(kids)
-                g = kids[int(np.lexsort((vals[:, 2], vals[:, 1]))[-1])]
+                order = np.lexsort((vals[:, 2], vals[:, 1]))[::-1]
+                g = kids[int(order[0])]
+                alternatives[level] = [kids[k] for k in order[1:] if vals[k, 0] > -1.0 and kids[k] != g]
             vg = self.evaluate([g])[0]
             evaluations += 1
             if level == 0:
                 bottom[g] = vg
             for _ in range(s.max_iter * (s.fine_iter_factor if level <= s.screen_levels else 1)):
                 iterations += 1
-                props = [graph.random_neighbour(g, rng) for _ in range(s.proposals)]
-                props = [p for p in props if p is not None]
+                props = graph.random_neighbours(g, s.proposals, rng)
                 if not props:
                     break
                 vals = self.evaluate(props)
@@ -391,8 +430,21 @@ class HFTSPlanner:
                     break  # the paper's stopCondition (Fig. 13): stable and R < 6 mm
                 if level == 0 and s.enough_candidates and sum(v[4] > 0 for v in bottom.values()) >= s.enough_candidates:
                     break
-            if s.abandon and 0 < level <= s.screen_levels and vg[0] <= -1.0:
-                break  # hill climbing ended on a screened-out node: restart instead of descending
+            if level == 0:
+                failed = not any(v[4] > 0 and v[5] <= s.max_residual for v in bottom.values())
+            else:
+                failed = s.abandon and level <= s.screen_levels and vg[0] <= -1.0
+            if failed and backtracks < s.backtracks:
+                # Back to the nearest level (this one or coarser) with a feasible child left.
+                up = next((lv for lv in range(level, first) if alternatives.get(lv)), None)
+                if up is not None:
+                    backtracks += 1
+                    level, descend = up, False
+                    g = alternatives[up].pop(0)
+                    continue
+            if level == 0 or failed:
+                break  # failed: hill climbing ended on a screened-out node; the caller restarts
+            level, descend = level - 1, True
         return bottom, iterations, evaluations
 
     # ------------------------------------------------------------------ realisation
@@ -430,18 +482,21 @@ class HFTSPlanner:
             return None, f"hand collides with the object ({1000 * col['penetration']:.1f} mm)"
         if not col["table_clear"]:
             return None, f"hand below the table (lowest point {1000 * col['lowest']:.0f} mm)"
-        opened = refine_fingers(fit.q, to_H(targets_O + s.open_distance * nrm), inward_H)
-        closed = refine_fingers(fit.q, to_H(targets_O - s.squeeze_distance * nrm), inward_H)
-        q_open = hand_q_from_fingers(opened.q)
-        if not (np.all(np.isfinite(q_open)) and np.all(np.isfinite(closed.q))):
+        both = refine_fingers(fit.q, np.stack([to_H(targets_O + s.open_distance * nrm),
+                                               to_H(targets_O - s.squeeze_distance * nrm)]),
+                              np.stack([inward_H, inward_H]))  # opened, closed in one batch
+        q_open, q_closed = hand_q_from_fingers(both.q[0]), both.q[1]
+        if not (np.all(np.isfinite(q_open)) and np.all(np.isfinite(q_closed))):
             return None, "the open/close finger refinement diverged (non-finite joints)"
         approach = R_OH[:, 0]  # palm normal x_H in O
+        open_boxes = hand_boxes(q_open)
         for frac in (1.0, 0.5, 0.0):
-            c = self.checker.check(R_OH, p_OH - frac * s.approach_distance * approach, q_open, contact_fingers=())
+            c = self.checker.check(R_OH, p_OH - frac * s.approach_distance * approach, q_open, contact_fingers=(),
+                                   boxes=open_boxes)
             if not (c["object_clear"] and c["table_clear"]):
                 return None, "the approach with the open hand collides"
         return GraspCandidate(
-            contacts=pts, normals=nrm, hand_q=hand_q, hand_q_open=q_open, hand_q_close=hand_q_from_fingers(closed.q),
+            contacts=pts, normals=nrm, hand_q=hand_q, hand_q_open=q_open, hand_q_close=hand_q_from_fingers(q_closed),
             R_OH=R_OH, p_OH=p_OH, quality=quality, residual=residual, theta=quality - s.alpha * residual,
             adaptability=float(self.table.adaptability[idx]), position_error=float(fit.position_error.max()),
             pad_angle=float(fit.pad_angle.max())), "ok"

@@ -16,7 +16,10 @@ that at the Kabsch palm pose of the looked-up table entry, for a batch:
   ``screen_depth`` in the object, and no finger-link probe (joint origins and link
   midpoints of thumb, index, middle at the entry's angles, and of the straight ring
   finger) within ``link_clearance`` of the object (a
-  :class:`~drake_grasp.synthesis.occupancy.DepthGrid`) or of the table.
+  :class:`~drake_grasp.synthesis.occupancy.DepthGrid`) or of the table;
+* ``arm`` (on every level, only when an :class:`~drake_grasp.synthesis.arm_reach.ArmReach`
+  is attached as ``arm``): the palm orientation within the map's tolerance of one the
+  iiwa reaches at this object placement (excess in rad).
 
 Each constraint's excess (0 when met; metres / 1 cm, cosines) is summed into a
 violation, so that a rejected node can be scored θ = −1 − violation and the climb still
@@ -35,7 +38,7 @@ from drake_grasp.synthesis.reachability import ReachabilityTable, _finger_points
 
 __all__ = ["SCREENS", "HandScreen"]
 
-SCREENS = ("pair_gap", "table_or_approach", "residual", "pad_angle", "collision")
+SCREENS = ("pair_gap", "table_or_approach", "arm", "residual", "pad_angle", "collision")
 
 
 class HandScreen:
@@ -58,6 +61,8 @@ class HandScreen:
         self.base_probes = np.concatenate([self.base_corners, _palm_face_grid(boxes)])
         self.link_probes = ring  # the contact fingers' link points are added per entry
         self.counts = dict.fromkeys(SCREENS, 0)
+        self.arm = None  # an ArmReach, or None: no arm screen
+        self._links = None
 
     def reset_counts(self) -> None:
         self.counts = dict.fromkeys(SCREENS, 0)
@@ -75,11 +80,13 @@ class HandScreen:
         terms = {"pair_gap": (2 * TIP_RADIUS + 0.002 - gap) / 0.01}
         R, p = kabsch(self.table.centres[idx], contact_targets(pts, nrm))
         terms["table_or_approach"] = self._table_excess(R, p)
+        if self.arm is not None:
+            terms["arm"] = self.arm.screen(R, p)
         if fine:
             terms["residual"] = (res - s.max_residual) / 0.01
             pads_O = np.einsum("bij,bfj->bfi", R, self.table.pads[idx])
             terms["pad_angle"] = np.cos(s.screen_pad_angle) - np.einsum("bfi,bfi->bf", pads_O, -nrm).min(axis=1)
-            terms["collision"] = self._collision_excess(R, p, self.table.q[idx].astype(float))
+            terms["collision"] = self._collision_excess(R, p, idx)
         ok = np.ones(len(pts), bool)
         violation = np.zeros(len(pts))
         for name, excess in terms.items():
@@ -100,20 +107,41 @@ class HandScreen:
             out += np.clip(np.cos(s.max_approach_angle) - R[:, :, 0] @ (a / np.linalg.norm(a)), 0.0, None)
         return out
 
-    def _collision_excess(self, R: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """(B,) worst probe excess (in cm) into the object or the table at the palm poses (R, p), angles q (B, 12)."""
+    def entry_links(self, idx: np.ndarray) -> np.ndarray:
+        """(B, 15, 3) link probe points in H of table entries ``idx``.
+
+        Joint origins and link midpoints of thumb, index, middle; the distal midpoint is
+        left out (it lies next to the contact by design). Computed for the whole table on
+        first use (offline work of the table, ~1 s for 10^6 samples) and shared by copies.
+        """
+        if self._links is None:
+            self._links = _table_links(self.table)
+        return self._links[idx].astype(float)
+
+    def _collision_excess(self, R: np.ndarray, p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """(B,) worst probe excess (in cm) into the object or the table at the palm poses (R, p), entries idx (B,)."""
         s = self.settings
-        fingers = allegro_fingers()
-        # The distal midpoint is left out: it lies next to the contact by design.
-        links = [_finger_points(fingers[f], q[:, 4 * k:4 * k + 4])[:, :5] for k, f in enumerate(SYNTHESIS_FINGERS)]
-        B = len(q)
+        B = len(idx)
         probes_H = np.concatenate([np.broadcast_to(self.base_probes, (B,) + self.base_probes.shape),
-                                   np.broadcast_to(self.link_probes, (B,) + self.link_probes.shape)] + links, axis=1)
-        probes_O = np.einsum("bij,bpj->bpi", R, probes_H) + p[:, None, :]
+                                   np.broadcast_to(self.link_probes, (B,) + self.link_probes.shape),
+                                   self.entry_links(idx)], axis=1)
+        probes_O = R @ np.swapaxes(probes_H, 1, 2)
+        probes_O = np.swapaxes(probes_O, 1, 2) + p[:, None, :]
         need = np.where(np.arange(probes_O.shape[1]) >= len(self.base_probes), s.link_clearance, 0.0)
         into_object = (self.depth(probes_O) + need - s.screen_depth).max(axis=1)
         into_table = (self.table_clearance + need - probes_O[..., 2]).max(axis=1)
         return np.maximum(into_object, into_table) / 0.01
+
+
+def _table_links(table: ReachabilityTable, chunk: int = 50_000) -> np.ndarray:
+    """(N, 15, 3) float32 link probe points of every table entry (:meth:`HandScreen.entry_links`)."""
+    fingers = allegro_fingers()
+    out = np.empty((len(table), 15, 3), np.float32)
+    for begin in range(0, len(table), chunk):
+        q = table.q[begin:begin + chunk].astype(float)
+        out[begin:begin + chunk] = np.concatenate(
+            [_finger_points(fingers[f], q[:, 4 * k:4 * k + 4])[:, :5] for k, f in enumerate(SYNTHESIS_FINGERS)], axis=1)
+    return out
 
 
 def _palm_face_grid(boxes, count: int = 5) -> np.ndarray:
