@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from drake_grasp.commands.common import add_object_args, scenario_from
+from drake_grasp.commands.common import add_object_args, finite_float, scenario_from
 from drake_grasp.errors import InvalidInputError
 
 NAME = "synthesize"
@@ -22,7 +22,15 @@ def add_arguments(p) -> None:
     p.add_argument("--max-runs", type=int, default=20, help="runs of Alg. 1 per trial before giving up")
     p.add_argument("--simulate", action="store_true",
                    help="execute each grasp in the station: approach, close, lift, six-direction test")
-    p.add_argument("--replay", action="store_true", help="with --simulate: write out/synthesize_<trial>.html")
+    p.add_argument("--mu", type=finite_float, nargs="+", metavar="MU",
+                   help="with --simulate: friction coefficient(s) to simulate each grasp at (default: the "
+                        "scenario's, 1.0); e.g. --mu 0.6 1.0")
+    p.add_argument("--squeeze", type=finite_float, default=2.0,
+                   help="with --simulate: scale of the close targets past the contacts (1: the planner's "
+                        "1.5 cm; default 2: twice as deep)")
+    p.add_argument("--replay", action="store_true",
+                   help="simulate and write a Meshcat replay out/synthesize_<trial>[_mu<MU>].html "
+                        "(approach, close, lift, the six pushes drawn as a red arrow)")
     p.add_argument("--out", type=Path, default=Path("out"), help="output folder for replays (default out/)")
     p.add_argument("--json", action="store_true", help="print only the JSON records")
 
@@ -31,12 +39,19 @@ def run(args) -> int:
     import numpy as np
 
     from drake_grasp.station.kinematics import RobotKinematics
+    from drake_grasp.station.scenario import apply_overrides
     from drake_grasp.station.station import object_for
-    from drake_grasp.tasks.synthesize import arm_checker, execute_grasp, make_planner, result_record, synthesize
+    from drake_grasp.tasks.synthesize import arm_checker, make_planner, result_record, synthesize
 
     if args.trials < 1 or args.max_runs < 1:
         raise InvalidInputError(f"--trials and --max-runs must be >= 1; got {args.trials}, {args.max_runs}")
+    if args.mu and min(args.mu) < 0:
+        raise InvalidInputError(f"--mu must be >= 0; got {args.mu}")
+    if not args.squeeze > 0:
+        raise InvalidInputError(f"--squeeze must be > 0; got {args.squeeze}")
+    simulate = args.simulate or args.replay
     scenario = scenario_from(args)
+    mus = list(args.mu) if args.mu else [scenario.plant.friction]
     grasp_object = object_for(scenario)
     planner = make_planner(grasp_object, scenario=scenario, progress=not args.json)
     if args.planner == "random":
@@ -47,23 +62,23 @@ def run(args) -> int:
     rng = np.random.default_rng(args.seed)
     succeeded = 0
     times = []
+    sim_counts = {mu: [0, 0, 0] for mu in mus}  # simulated, stable at 2 cm, at 10 cm
     for trial in range(args.trials):
         result, runs, elapsed = synthesize(planner, rng, arm_check=arm_checker(scenario, kin), max_runs=args.max_runs)
-        sim = None
-        if args.simulate and result.success:
-            meshcat = None
-            if args.replay:
-                from drake_grasp.station.replay import start_meshcat
-
-                meshcat = start_meshcat()
-            stations = []
-            sim = execute_grasp(scenario, result.grasp, kin=kin, meshcat=meshcat, on_station=stations.append)
-            if meshcat is not None:
-                from drake_grasp.station.replay import save_replay
-
-                sim["replay"] = str(save_replay(meshcat, stations[0].visualizer, args.out / f"synthesize_{trial}.html"))
+        sims = None
+        if simulate and result.success:
+            sims = []
+            for mu in mus:
+                name = f"synthesize_{trial}.html" if len(mus) == 1 else f"synthesize_{trial}_mu{mu:g}.html"
+                sim = simulate_trial(apply_overrides(scenario, {"plant.friction": mu}), result.grasp, kin,
+                                     replay=args.out / name if args.replay else None, squeeze=args.squeeze)
+                sims.append({"mu": mu} | sim)
+                counts = sim_counts[mu]
+                counts[0] += 1
+                counts[1] += sim["stable_2cm"]
+                counts[2] += sim["stable_10cm"]
         record = {"trial": trial, "object": grasp_object.name, "planner": args.planner}
-        record |= result_record(result, runs, elapsed, sim)
+        record |= result_record(result, runs, elapsed, sims)
         print(json.dumps(record))
         succeeded += bool(record["stable"] and record["collision_free"])
         times.append(elapsed)
@@ -71,7 +86,30 @@ def run(args) -> int:
             break
     summary = (f"{grasp_object.name}: {succeeded}/{args.trials} trials gave a stable, collision-free grasp "
                f"({args.planner}); median {1000 * float(np.median(times)):.0f} ms per trial")
+    if simulate:
+        summary += "; simulated six-direction success (2 cm / 10 cm): " + ", ".join(
+            f"mu {mu:g} {c[1]}/{c[0]} / {c[2]}/{c[0]}" for mu, c in sim_counts.items())
     if planner.failure is not None:
         summary += f"; {planner.failure}"
     print(summary, file=sys.stderr if args.json else sys.stdout)
     return 0 if succeeded else 1
+
+
+def simulate_trial(scenario, grasp, kin, *, replay=None, squeeze: float = 2.0) -> dict:
+    """:func:`~drake_grasp.tasks.synthesize.execute_grasp`, and with ``replay`` (a path) a
+    standalone Meshcat replay there, the camera on the object; its path goes into the result."""
+    import numpy as np
+
+    from drake_grasp.tasks.synthesize import execute_grasp
+
+    if replay is None:
+        return execute_grasp(scenario, grasp, kin=kin, squeeze=squeeze)
+    from drake_grasp.station.replay import save_replay, start_meshcat
+
+    meshcat = start_meshcat()
+    p = np.asarray(scenario.object.position, float)
+    meshcat.SetCameraPose(p + [0.25, -0.45, 0.35], p + [-0.05, 0, 0.12])
+    stations = []
+    sim = execute_grasp(scenario, grasp, kin=kin, squeeze=squeeze, meshcat=meshcat, on_station=stations.append)
+    sim["replay"] = str(save_replay(meshcat, stations[0].visualizer, replay))
+    return sim
