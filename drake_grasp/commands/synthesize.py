@@ -20,6 +20,10 @@ def add_arguments(p) -> None:
     p.add_argument("--trials", type=int, default=5, help="grasps to synthesise (default 5)")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same grasps)")
     p.add_argument("--max-runs", type=int, default=20, help="runs of Alg. 1 per trial before giving up")
+    p.add_argument("--arm-ik", choices=("map", "drake"), default="map",
+                   help="arm check: `map` screens palm orientations with the arm map inside Alg. 1 and solves "
+                        "the iiwa IK in numpy from its seeds (default); `drake` uses Drake's InverseKinematics "
+                        "after the search, without the screen")
     p.add_argument("--simulate", action="store_true",
                    help="execute each grasp in the station: approach, close, lift, six-direction test")
     p.add_argument("--mu", type=finite_float, nargs="+", metavar="MU",
@@ -41,7 +45,7 @@ def run(args) -> int:
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
     from drake_grasp.station.station import object_for
-    from drake_grasp.tasks.synthesize import arm_checker, make_planner, result_record, synthesize
+    from drake_grasp.tasks.synthesize import arm_checker, attach_arm_map, make_planner, result_record, synthesize
 
     if args.trials < 1 or args.max_runs < 1:
         raise InvalidInputError(f"--trials and --max-runs must be >= 1; got {args.trials}, {args.max_runs}")
@@ -54,17 +58,21 @@ def run(args) -> int:
     mus = list(args.mu) if args.mu else [scenario.plant.friction]
     grasp_object = object_for(scenario)
     planner = make_planner(grasp_object, scenario=scenario, progress=not args.json)
+    kin = RobotKinematics(scenario.models)
+    if args.arm_ik == "map":
+        arm_check = attach_arm_map(planner, scenario, kin, seed=args.seed)
+    else:
+        arm_check = arm_checker(scenario, kin)
     if args.planner == "random":
         from drake_grasp.synthesis.random_planner import RandomContactPlanner
 
         planner = RandomContactPlanner.like(planner)
-    kin = RobotKinematics(scenario.models)
     rng = np.random.default_rng(args.seed)
     succeeded = 0
     times = []
     sim_counts = {mu: [0, 0, 0] for mu in mus}  # simulated, stable at 2 cm, at 10 cm
     for trial in range(args.trials):
-        result, runs, elapsed = synthesize(planner, rng, arm_check=arm_checker(scenario, kin), max_runs=args.max_runs)
+        result, runs, elapsed = synthesize(planner, rng, arm_check=arm_check, max_runs=args.max_runs)
         sims = None
         if simulate and result.success:
             sims = []

@@ -96,6 +96,23 @@ def arm_checker(scenario, kin):
     return with_finger_check(check, scenario.models)
 
 
+def attach_arm_map(planner: HFTSPlanner, scenario, kin, *, seed: int = 0):
+    """Builds the arm map of the scenario's object placement
+    (:class:`~drake_grasp.synthesis.arm_reach.ArmReach`: palm orientations the iiwa reaches,
+    solved offline with a batched numpy IK), attaches it to ``planner`` so that Alg. 1
+    screens palm orientations inside the climb, precomputes the planner's start level,
+    and returns the matching ``arm_check``: the numpy IK seeded from the map at the grasp,
+    pre-grasp and lift poses (verified with Drake's FK), preceded by the finger check of
+    :func:`with_finger_check`. About 3 s per object on an idle machine."""
+    from drake_grasp.synthesis.arm_reach import ArmReach
+
+    palm_offset_H = np.median(planner.table.centres.mean(axis=1), axis=0)
+    reach = ArmReach.for_scenario(scenario, kin, np.asarray(planner.object.com, float), palm_offset_H, seed=seed)
+    planner.set_arm_reach(reach)
+    planner.start_nodes()
+    return with_finger_check(reach.check, scenario.models)
+
+
 def with_finger_check(arm_check, model_set: str = "local"):
     """``arm_check`` (a :meth:`HFTSPlanner.plan` callback) preceded by a finger-versus-finger
     check: a candidate whose fingers interpenetrate deeper than ``FINGER_OVERLAP`` at

@@ -153,3 +153,24 @@ def test_execute_grasp_refuses_bad_settings(cylinder_grasp, kinematics, bad):
     scenario, result = cylinder_grasp
     with pytest.raises(InvalidInputError, match=next(iter(bad))):
         execute_grasp(scenario, result.grasp, kin=kinematics, **bad)
+
+
+def test_arm_map_check_gives_grasps_the_drake_ik_reaches(kinematics):
+    """The CLI's default arm check: the arm map screens inside Alg. 1, the numpy IK solves the
+    arm, and Drake's IK (an independent solver) reaches the same palm pose."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from drake_grasp.tasks.synthesize import NOMINAL_ARM, attach_arm_map, object_pose
+
+    scenario = apply_overrides(Scenario(), {"object.name": "bottle1"})
+    planner = make_planner(get_object("bottle1"), scenario=scenario, progress=False)
+    check = attach_arm_map(planner, scenario, kinematics, seed=0)
+    assert planner.arm_reach is not None
+    R_WO, p_WO = object_pose(scenario)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        result, _, _ = synthesize(planner, rng, arm_check=check, max_runs=10)
+        assert result.success, result.reason
+        cand = result.grasp
+        X_WH = RigidTransform(RotationMatrix(R_WO @ cand.R_OH), R_WO @ cand.p_OH + p_WO)
+        kinematics.palm_ik(X_WH, NOMINAL_ARM, cand.hand_q_open, restarts=4)  # raises if unreachable
