@@ -106,6 +106,8 @@ def attach_arm_map(planner: HFTSPlanner, scenario, kin, *, seed: int = 0):
     :func:`with_finger_check`. About 3 s per object on an idle machine."""
     from drake_grasp.synthesis.arm_reach import ArmReach
 
+    if planner.failure is not None:  # no fingertip space to search: plan() reports why
+        return arm_checker(scenario, kin)
     palm_offset_H = np.median(planner.table.centres.mean(axis=1), axis=0)
     reach = ArmReach.for_scenario(scenario, kin, np.asarray(planner.object.com, float), palm_offset_H, seed=seed)
     planner.set_arm_reach(reach)
