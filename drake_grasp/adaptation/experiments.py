@@ -208,12 +208,7 @@ def plot_weights(runs: list[WeightRun], path) -> Path:
     ax.set_ylabel("weight held (g)")
     ax.set_title("Weight test (cf. HFTS Fig. 15)")
     ax.legend(frameon=False, fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_time_series(record, path, title: str = "", threshold: float | None = None) -> Path:
@@ -251,13 +246,20 @@ def plot_time_series(record, path, title: str = "", threshold: float | None = No
     b.set_ylabel("log p(g | Θ)")
     b.set_xlabel("t (s)")
     a.set_title(title or "grasp stiffness, gaiting (red) and stability likelihood")
+    return save_figure(fig, path)
+
+
+
+def save_figure(fig, path) -> Path:
+    """Lays out ``fig``, writes it to ``path`` (PNG, 120 dpi, folders created), closes it."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
-
 
 def check_runs(runs: list[WeightRun]) -> None:
     """Raises if a run crashed or produced NaN."""

@@ -69,6 +69,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_grasp.adaptation.experiments import save_figure
 from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.errors import InvalidInputError, TaskFailedError, UnknownNameError
@@ -682,12 +683,7 @@ def plot_max_accelerations(runs: list[ShakeRun], path) -> Path:
     payload = "" if multi else f", +{1000 * groups[0][1]:.0f} g" if groups else ""
     axes_.set_title(f"Shaking (cf. HFTS Fig. 20){payload}", fontsize=10)
     axes_.legend(frameon=False, fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.12))
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def check_runs(runs: list[ShakeRun]) -> None:
