@@ -6,15 +6,14 @@ import numpy as np
 import pytest
 
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
-from drake_grasp.adaptation.shake import (
+from drake_grasp.adaptation.shake import gait_statistics, shake_run
+from drake_grasp.adaptation.shake_motion import (
     ACCELERATIONS,
     AMPLITUDE,
     ShakeProfile,
     _feedforward_offset,
-    gait_statistics,
     shake_direction,
     shake_path,
-    shake_run,
 )
 from drake_grasp.cli import main
 from drake_grasp.errors import InvalidInputError, UnknownNameError
