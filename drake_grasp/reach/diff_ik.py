@@ -163,12 +163,16 @@ class PalmDiffIK(LeafSystem):
         output ``clearance`` (n obstacles, m): per obstacle of ``clearance``, the
             smallest robot distance at the commanded ``q`` (capped at the influence
             distance); empty without ``clearance``.
+        input ``clearance_active`` (n obstacles; only with ``clearance_gate``): > 0.5
+            keeps an obstacle's dampers, otherwise they are dropped (e.g. the target once
+            the hand may touch it). Declared last, so the other ports keep their indices.
 
     Args:
         kinematics: a RobotKinematics (its plant: arm 7 + hand 16 positions).
         hand_q: the hand configuration held during the motion (16, rad).
         q_nominal: joint-centering target for the null space (7, rad).
         clearance: an ArmClearance built with the same ``hand_q`` and ``period``, or None.
+        clearance_gate: declare the ``clearance_active`` input (needs ``clearance``).
     """
 
     def __init__(
@@ -184,8 +188,11 @@ class PalmDiffIK(LeafSystem):
         centering_gain: float = 0.5,
         limit_margin: float = 0.05,
         clearance=None,
+        clearance_gate: bool = False,
     ):
         super().__init__()
+        if clearance_gate and clearance is None:
+            raise InvalidInputError("clearance_gate needs a clearance")
         if not (np.isfinite(period) and period > 0 and np.isfinite(time_constant) and time_constant >= period):
             raise InvalidInputError(f"need period > 0 and time_constant >= period, got {period}, {time_constant}")
         if clearance is not None and abs(clearance.period - period) > 1e-12:
@@ -222,6 +229,7 @@ class PalmDiffIK(LeafSystem):
         self.DeclareVectorOutputPort(
             "clearance", n_obs, lambda c, o: o.SetFromVector(c.get_discrete_state(self._x).value()[15:]), only_state
         )
+        self._active_in = self.DeclareVectorInputPort("clearance_active", n_obs) if clearance_gate else None
 
     def _initialize(self, context, discrete_state) -> None:
         x = self._x_in.Eval(context)
@@ -251,6 +259,9 @@ class PalmDiffIK(LeafSystem):
         if self._clearance is not None:
             rows = self._clearance.rows(q)
             A, b, clear = rows.A, rows.b, rows.min_distance
+            if self._active_in is not None:
+                keep = np.asarray(self._active_in.Eval(context), float)[rows.obstacle] > 0.5
+                A, b = A[keep], b[keep]
         sol = solve_arm_velocity(
             J, V, q, v, dt=self._period, q_limits=self._limits, v_max=self._v_max, a_max=self._a_max,
             q_nominal=self._q_nominal, centering_gain=self._centering, A=A, b=b,

@@ -1,0 +1,226 @@
+"""``build_pipeline_diagram``: every phase's systems around one station, in one diagram.
+
+::
+
+    station ─body_poses→ palm_pose ─→ perception ─reach_targets→ reach_field ─┐
+       │                     └──────→ sequencer ←─ supervisor.phase, object_state
+       │                                  │ phase
+       │           reach_field ─pose, V→ palm_command ─pose, V, clearance_active→ diff_ik ─→ station.iiwa
+       │                                  │
+       ├─hand_state→ enclose_planner ─────┤ (enabled from the enclose phase)
+       │                                  ▼
+       │           preshape / enclose / supervisor ─→ hand_selector ─→ station.hand_state_desired
+       ├─contact_results, body_poses→ tactile ─→ supervisor ←→ stability (GMM), gaiting
+       └─hand_state→ impedance ─hand_torque_ff→ station
+
+Planning that happens before the simulation (in Python, here): the grasp
+(:func:`~drake_grasp.pipeline.grasps.choose_grasp`: the scripted fingertip grasp or an
+HFTS grasp), its pre-grasp and lift poses (checked with the arm IK: an unreachable pose
+fails here with UnreachableTargetError), and the fingertip contacts. Everything else happens on
+line, in the one simulation.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+
+from drake_grasp.pipeline.scenario import PipelineScenario
+from drake_grasp.pipeline.sequencer import ENCLOSE, PhaseSequencer, SequencerConfig
+
+CONTROL_PERIOD = 0.01  # s, reach field, diff IK, sequencer, supervisor
+MONITOR_PERIOD = 0.05  # s, clearance log
+
+
+@dc.dataclass
+class PipelineDiagram:
+    """The built diagram and handles into it (see :func:`build_pipeline_diagram`)."""
+
+    diagram: object
+    station: object
+    sequencer: object
+    supervisor: object
+    enclose: object
+    perception: object
+    reach_field: object
+    diff_ik: object
+    tactile: object
+    impedance: object
+    estimator: object | None
+    planner: object | None
+    clearance_log: object
+    X_pre: object
+    X_grasp: object
+    X_lift: object
+    hand_q: np.ndarray
+    grasp: object  # GraspChoice
+    iiwa_q0: np.ndarray
+
+
+def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat=None,
+                           asset_dir=None) -> PipelineDiagram:
+    """The station and every phase's systems, wired (module docstring).
+
+    Args:
+        scenario: a :class:`PipelineScenario` (validated here).
+        seed: seed of the simulated views and of the IK restarts.
+        meshcat: a Meshcat to draw into, or None.
+        asset_dir: where the station writes its object files (default: a temp dir).
+    """
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
+
+    from drake_grasp.adaptation.impedance import ImpedanceParams, VirtualFrameImpedanceController
+    from drake_grasp.adaptation.supervisor import SupervisorConfig
+    from drake_grasp.adaptation.tactile import TactileSensor
+    from drake_grasp.objects import get_object
+    from drake_grasp.pipeline.commands import HandCommandSelector, PalmCommand, PhaseAtLeast
+    from drake_grasp.pipeline.enclose import PRESHAPE_KIND, PipelineEnclosePlanner
+    from drake_grasp.pipeline.grasps import choose_grasp
+    from drake_grasp.pipeline.grip import PipelineSupervisor
+    from drake_grasp.reach.classifier import default_classifier
+    from drake_grasp.reach.diff_ik import PalmDiffIK
+    from drake_grasp.reach.monitor import BodyPoseSelector, ClearanceMonitor
+    from drake_grasp.reach.perception import ReachPerception, SceneItem
+    from drake_grasp.reach.prototypes import OBJECT_CLASSES
+    from drake_grasp.reach.scene import make_reach_station, object_pose
+    from drake_grasp.reach.system import P_HC_DEFAULT, ReachFieldController
+    from drake_grasp.station.kinematics import RobotKinematics
+    from drake_grasp.tasks.reach import arm_clearance
+
+    scenario.validate()
+    scene, timing = scenario.scene, scenario.timing
+    station = make_reach_station(scene=scene, meshcat=meshcat, asset_dir=asset_dir)
+    plant = station.plant
+    kin = RobotKinematics(station.scenario.models)
+    p_HC = np.asarray(P_HC_DEFAULT, float)
+    grasp = choose_grasp(scenario, station, kin, seed=seed)
+    hand_q, X_pre, X_grasp, X_lift = grasp.q_open, grasp.X_pre, grasp.X_grasp, grasp.X_lift
+
+    b = DiagramBuilder()
+    st = b.AddNamedSystem("station", station.diagram)
+    hand_body = plant.GetBodyByName("hand_root", station.robot.allegro)
+    palm = b.AddNamedSystem("palm_pose", BodyPoseSelector(hand_body))
+    b.Connect(st.GetOutputPort("body_poses"), palm.get_input_port())
+
+    # -- sequencer ---------------------------------------------------------------
+    seq = b.AddNamedSystem("sequencer", PhaseSequencer(X_pre, p_HC, SequencerConfig(
+        timing=timing, lift_height=scenario.lift_height, drop_height=scenario.drop_height), period=CONTROL_PERIOD,
+        X_grasp=X_grasp))
+    b.Connect(palm.get_output_port(), seq.GetInputPort("palm_pose_measured"))
+    b.Connect(st.GetOutputPort("object_state"), seq.GetInputPort("object_state"))
+    phase = seq.GetOutputPort("phase")
+
+    # -- reach: perception, field, palm command, diff IK -------------------------------
+    items = [SceneItem(o.name, get_object(o.name).mesh, object_pose(o).GetAsMatrix4(), OBJECT_CLASSES.get(o.name, "?"))
+             for o in [scene.target, *scene.obstacles]]
+    classifier = default_classifier() if scene.view_period > 0 else None
+    perception = b.AddNamedSystem("perception", ReachPerception(
+        classifier, items, X_pre.multiply(p_HC), X_pre.rotation().matrix(), p_HC=p_HC,
+        view_period=scene.view_period or 1.0, seed=seed))
+    field = b.AddNamedSystem("reach_field", ReachFieldController(
+        period=CONTROL_PERIOD, max_palm_speed=scene.max_palm_speed, p_HC=p_HC))
+    b.Connect(palm.get_output_port(), perception.GetInputPort("palm_pose_measured"))
+    b.Connect(palm.get_output_port(), field.GetInputPort("palm_pose_measured"))
+    b.Connect(perception.GetOutputPort("reach_targets"), field.GetInputPort("reach_targets"))
+    clearance = arm_clearance(scene, station, hand_q)  # obstacles, then the target (last)
+    n_clear = len(clearance.names) if clearance is not None else 0
+    command = b.AddNamedSystem("palm_command", PalmCommand(
+        X_pre, X_grasp, X_lift, approach=timing.approach, lift=timing.lift, n_clearance=n_clear,
+        target_index=n_clear - 1 if clearance is not None else None))
+    b.Connect(phase, command.GetInputPort("phase"))
+    b.Connect(field.GetOutputPort("palm_pose_desired"), command.GetInputPort("reach_pose_desired"))
+    b.Connect(field.GetOutputPort("palm_velocity_desired"), command.GetInputPort("reach_velocity_desired"))
+    diff_ik = b.AddNamedSystem("diff_ik", PalmDiffIK(kin, hand_q, grasp.q_nominal, period=CONTROL_PERIOD,
+                                                    clearance=clearance, clearance_gate=clearance is not None))
+    b.Connect(command.GetOutputPort("palm_pose_desired"), diff_ik.GetInputPort("palm_pose_desired"))
+    b.Connect(command.GetOutputPort("palm_velocity_desired"), diff_ik.GetInputPort("palm_velocity_desired"))
+    if clearance is not None:
+        b.Connect(command.GetOutputPort("clearance_active"), diff_ik.GetInputPort("clearance_active"))
+    b.Connect(st.GetOutputPort("iiwa_state_measured"), diff_ik.GetInputPort("iiwa_state_measured"))
+    b.Connect(diff_ik.GetOutputPort("iiwa_state_desired"), st.GetInputPort("iiwa_state_desired"))
+
+    # -- enclose ------------------------------------------------------------------------
+    enclose = b.AddNamedSystem("enclose_planner", PipelineEnclosePlanner(
+        grasp.timed, hand_q, duration=timing.enclose, period=CONTROL_PERIOD))
+    kind = b.AddNamedSystem("enclose_preshape", ConstantValueSource(AbstractValue.Make(PRESHAPE_KIND)))
+    master = b.AddNamedSystem("master_contact", ConstantVectorSource(grasp.master_contact))
+    enabled = b.AddNamedSystem("enclose_enabled", PhaseAtLeast(ENCLOSE))
+    b.Connect(kind.get_output_port(), enclose.GetInputPort("preshape"))
+    b.Connect(master.get_output_port(), enclose.GetInputPort("master_contact"))
+    b.Connect(st.GetOutputPort("hand_state_measured"), enclose.GetInputPort("hand_state"))
+    b.Connect(phase, enabled.get_input_port())
+    b.Connect(enabled.get_output_port(), enclose.GetInputPort("enabled"))
+
+    # -- grip, monitor, adapt (the adaptation diagram's wiring) -----------------------------
+    impedance = ImpedanceParams()
+    cfg = SupervisorConfig(close_duration=timing.close, adaptation=scenario.adaptation)
+    cfg.centre_stiffness = impedance.centre_stiffness
+    tactile = b.AddNamedSystem("tactile", TactileSensor(plant, station.robot.allegro))
+    b.Connect(st.GetOutputPort("contact_results"), tactile.GetInputPort("contact_results"))
+    b.Connect(st.GetOutputPort("body_poses"), tactile.GetInputPort("body_poses"))
+    imp = b.AddNamedSystem("impedance", VirtualFrameImpedanceController(model_set=station.scenario.models,
+                                                                        params=impedance))
+    sup = b.AddNamedSystem("supervisor", PipelineSupervisor(cfg, period=CONTROL_PERIOD, q_closed=grasp.q_closed))
+    b.Connect(phase, sup.GetInputPort("pipeline_phase"))
+    b.Connect(sup.GetOutputPort("phase"), seq.GetInputPort("supervisor_phase"))
+    b.Connect(st.GetOutputPort("hand_state_measured"), imp.GetInputPort("hand_state"))
+    b.Connect(imp.GetOutputPort("hand_torque_ff"), st.GetInputPort("hand_torque_ff"))
+    for name in ("stiffness", "rest_length", "gait_target", "grasp_centre"):
+        b.Connect(sup.GetOutputPort(name), imp.GetInputPort(name))
+    b.Connect(sup.GetOutputPort("impedance_enabled"), imp.GetInputPort("enabled"))
+    b.Connect(st.GetOutputPort("hand_state_measured"), sup.GetInputPort("hand_state"))
+    b.Connect(tactile.GetOutputPort("tactile"), sup.GetInputPort("tactile"))
+    b.Connect(tactile.GetOutputPort("tactile_valid"), sup.GetInputPort("tactile_valid"))
+    b.Connect(imp.GetOutputPort("rest_length_measured"), sup.GetInputPort("rest_length_measured"))
+    b.Connect(imp.GetOutputPort("fingertip_positions"), sup.GetInputPort("fingertip_positions"))
+    estimator = None
+    if scenario.stability_model:
+        from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityModel
+
+        estimator = b.AddNamedSystem("stability", GmmStabilityEstimator(StabilityModel.load()))
+        b.Connect(sup.GetOutputPort("stiffness"), estimator.GetInputPort("stiffness"))
+        b.Connect(imp.GetOutputPort("rest_length_measured"), estimator.GetInputPort("rest_length"))
+        b.Connect(tactile.GetOutputPort("tactile"), estimator.GetInputPort("tactile"))
+        b.Connect(tactile.GetOutputPort("tactile_valid"), estimator.GetInputPort("tactile_valid"))
+        for name in ("stability", "stiffness_adapted", "rest_length_target"):
+            b.Connect(estimator.GetOutputPort(name), sup.GetInputPort(name))
+    else:
+        stable = b.AddNamedSystem("always_stable", ConstantVectorSource(np.zeros(4)))
+        zeros = b.AddNamedSystem("no_estimate", ConstantVectorSource(np.zeros(3)))
+        b.Connect(stable.get_output_port(), sup.GetInputPort("stability"))
+        b.Connect(zeros.get_output_port(), sup.GetInputPort("stiffness_adapted"))
+        b.Connect(zeros.get_output_port(), sup.GetInputPort("rest_length_target"))
+    planner = None
+    if scenario.adaptation == "gait":
+        from drake_grasp.adaptation.gaiting import gaiting_planner_for
+
+        planner = b.AddNamedSystem("gaiting", gaiting_planner_for(station))
+        b.Connect(sup.GetOutputPort("gait_request"), planner.GetInputPort("gait_request"))
+        b.Connect(imp.GetOutputPort("fingertip_positions"), planner.GetInputPort("fingertip_positions"))
+        b.Connect(st.GetOutputPort("body_poses"), planner.GetInputPort("body_poses"))
+        b.Connect(planner.GetOutputPort("gait_plan"), sup.GetInputPort("gait_plan"))
+    else:
+        none = b.AddNamedSystem("no_plan", ConstantVectorSource(np.r_[0.0, -1.0, np.zeros(6)]))
+        b.Connect(none.get_output_port(), sup.GetInputPort("gait_plan"))
+
+    # -- the hand's command, and the clearance monitor ------------------------------------
+    hand = b.AddNamedSystem("hand_selector", HandCommandSelector(hand_q))
+    b.Connect(phase, hand.GetInputPort("phase"))
+    b.Connect(enclose.GetOutputPort("hand_state_desired"), hand.GetInputPort("enclose_state_desired"))
+    b.Connect(sup.GetOutputPort("hand_state_desired"), hand.GetInputPort("supervisor_state_desired"))
+    b.Connect(hand.get_output_port(), st.GetInputPort("hand_state_desired"))
+    watched = [station.object_body, *station.extra_bodies]
+    monitor = b.AddNamedSystem("clearance", ClearanceMonitor(plant, [station.robot.iiwa, station.robot.allegro],
+                                                             watched))
+    b.Connect(st.GetOutputPort("query_object"), monitor.get_input_port())
+    clearance_log = LogVectorOutput(monitor.get_output_port(), b, MONITOR_PERIOD)
+    diagram = b.Build()
+    diagram.set_name("pipeline")
+    return PipelineDiagram(diagram=diagram, station=station, sequencer=seq, supervisor=sup, enclose=enclose,
+                           perception=perception, reach_field=field, diff_ik=diff_ik, tactile=tactile, impedance=imp,
+                           estimator=estimator, planner=planner, clearance_log=clearance_log, X_pre=X_pre,
+                           X_grasp=X_grasp, X_lift=X_lift, hand_q=hand_q, grasp=grasp,
+                           iiwa_q0=np.asarray(scene.iiwa_q0, float))

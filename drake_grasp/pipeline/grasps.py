@@ -1,0 +1,182 @@
+"""The grasp the pipeline executes, planned before the simulation.
+
+* ``fingertip`` (default): the adaptation module's scripted three-fingertip grasp
+  (:mod:`drake_grasp.adaptation.grasp`), the grasp the supervisor and the GMM stability
+  model were built and trained on.
+* ``hfts``: Alg. 1 of the HFTS paper for the target (``drake_grasp.tasks.synthesize``:
+  reachability table, arm map, finger check): of the first ``candidates`` stable,
+  collision-free, arm-reachable grasps (runs of Alg. 1), the one whose palm orientation
+  is nearest the arm's start orientation (the reach turns the palm on the way, and the
+  diff IK got stuck at a wrist limit turning 158 deg to bottle1's first grasp). Its palm pose, open configuration (the
+  preshape) and closing targets replace the scripted grasp's; its index contact is the
+  enclose planner's master contact. The GMM model was not trained on such grasps
+  (docs/pipeline.md).
+
+Both give a :class:`GraspChoice`; every pose is checked with the arm IK from the scene's
+start configuration (UnreachableTargetError otherwise).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+
+import numpy as np
+
+from drake_grasp.enclose.allegro_kinematics import allegro_finger
+from drake_grasp.enclose.hand_plan import FINGER_SLICES
+from drake_grasp.errors import PlanningError, UnknownNameError
+
+GRASPS = ("fingertip", "hfts")
+
+
+@dc.dataclass
+class GraspChoice:
+    """A grasp to execute (hand frame H = ``hand_root``; SI units).
+
+    Attributes:
+        kind: ``fingertip`` or ``hfts``.
+        X_pre, X_grasp, X_lift: palm poses X_WH (pre-grasp stand-off, grasp, lifted).
+        q_open: the preshape held through reach and approach (16, rad).
+        q_closed: the supervisor's closing targets (16, rad).
+        master_contact: the index tip-sphere centre at contact, squeezed (3, m, H).
+        timed: fingers moved joint-linearly to their contact configuration during the
+            enclose, ``{name: (4,) rad}``.
+        q_nominal: the arm configuration (7, rad) the diff IK's null space is pulled to:
+            the scene's start for the scripted grasp (whose palm orientation is near the
+            start's), the pre-grasp IK solution for HFTS (its palm may face anywhere; from
+            the start's configuration the arm ran into joint 2's limit 158 deg short).
+        record: what the planner reported (JSON-able).
+    """
+
+    kind: str
+    X_pre: object
+    X_grasp: object
+    X_lift: object
+    q_open: np.ndarray
+    q_closed: np.ndarray
+    master_contact: np.ndarray
+    timed: dict
+    q_nominal: np.ndarray
+    record: dict = dc.field(default_factory=dict)
+
+
+def _poses(X_grasp, standoff: float, lift_height: float):
+    from pydrake.math import RigidTransform
+
+    R = X_grasp.rotation()
+    X_pre = RigidTransform(R, X_grasp.translation() - standoff * R.col(0))
+    X_lift = RigidTransform(R, X_grasp.translation() + [0.0, 0.0, lift_height])
+    return X_pre, X_lift
+
+
+def _check_ik(kin, poses, q0, hand_q, seed) -> list[np.ndarray]:
+    q, out = np.asarray(q0, float), []
+    for X in poses:
+        q = kin.palm_ik(X, q, hand_q, restarts=8, seed=seed)
+        out.append(q)
+    return out
+
+
+def _path_clearance(kin, clearance, poses, q0, hand_q, seed, samples: int = 4) -> float:
+    """Smallest arm-to-obstacle distance (m) at IK solutions along ``poses`` (straight lines
+    between consecutive poses, ``samples`` per segment), from ``q0``; UnreachableTargetError
+    if a pose has no IK solution."""
+    from pydrake.math import RigidTransform
+
+    q, worst = np.asarray(q0, float), np.inf
+    for X0, X1 in zip(poses[:-1], poses[1:]):
+        for u in np.linspace(0.0, 1.0, samples + 1)[(0 if X0 is poses[0] else 1):]:
+            X = RigidTransform(X0.rotation(), (1 - u) * X0.translation() + u * X1.translation())
+            q = kin.palm_ik(X, q, hand_q, restarts=8, seed=seed)
+            worst = min(worst, float(np.min(clearance.distances(q))) if clearance is not None else np.inf)
+    return worst
+
+
+def fingertip_choice(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
+    """The scripted fingertip grasp at the scene's target, approached along the horizontal
+    from the arm base to the object.
+
+    ``record["planned_obstacle_clearance_m"]`` is the smallest arm-to-obstacle distance at
+    IK solutions along the approach and the lift (seeded from the start; not the
+    configurations the diff IK will take, so only a hint): negative where an
+    obstacle-blind arm would pass through an obstacle (the cluttered scene's bottle, about -55 mm),
+    which the diff IK's dampers then stop. (Turning the approach about the object's axis by
+    up to 45 deg found no clear approach there, and 15 deg, the least bad, made the reach
+    itself fail beside the box: not done.)
+    """
+    from drake_grasp.adaptation.grasp import HAND_CLOSED, HAND_PRESHAPE, fingertip_grasp_frame
+    from drake_grasp.pipeline.enclose import fingertip_contacts
+    from drake_grasp.reach.clearance import ArmClearance, obstacles_from_station
+    from drake_grasp.reach.scene import object_pose
+
+    q_open = kin.clamp_hand(HAND_PRESHAPE)
+    c = scenario.scene.arm_clearance
+    clearance = (ArmClearance(obstacles_from_station(station), q_open, model_set=station.scenario.models,
+                              influence_distance=0.2, safety_distance=c.safety_distance)
+                 if station.extra_bodies else None)
+    X_grasp = fingertip_grasp_frame(station.scenario, station.grasp_object)
+    X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
+    d = _path_clearance(kin, clearance, [X_pre, X_grasp, X_lift], scenario.scene.iiwa_q0, q_open, seed)
+    contacts = fingertip_contacts(station.grasp_object, X_grasp.inverse() @ object_pose(scenario.scene.target),
+                                  q_open, HAND_CLOSED)
+    record = {"touch": contacts.touch, "planned_obstacle_clearance_m": round(d, 4) if np.isfinite(d) else None}
+    return GraspChoice("fingertip", X_pre, X_grasp, X_lift, q_open, HAND_CLOSED.copy(), contacts.master,
+                       {"thumb": contacts.thumb_q}, np.asarray(scenario.scene.iiwa_q0, float), record)
+
+
+def _squeezed(name, q_contact, q_close, depth: float):
+    """The finger's joints ``depth`` (m, tip travel) from contact toward its closing target."""
+    f, sl = allegro_finger(name), FINGER_SLICES[name]
+    a, b = q_contact[sl], q_close[sl]
+    travel = float(np.linalg.norm(f.point(b) - f.point(a)))
+    return a + min(1.0, depth / travel) * (b - a) if travel > 1e-9 else a.copy()
+
+
+def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, max_runs: int = 30,
+                squeeze: float = 0.001) -> GraspChoice:
+    """An HFTS grasp of the target (module docstring).
+
+    Raises:
+        PlanningError: no stable, collision-free, reachable grasp in ``max_runs`` runs.
+    """
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    from drake_grasp.reach.scene import object_pose
+    from drake_grasp.tasks.synthesize import attach_arm_map, make_planner, synthesize
+
+    planner = make_planner(station.grasp_object, scenario=station.scenario, progress=False, seed=seed)
+    arm_check = attach_arm_map(planner, station.scenario, kin, seed=seed)
+    rng = np.random.default_rng(seed)
+    X_WO = object_pose(scenario.scene.target)
+    R_start = kin.palm_pose(np.asarray(scenario.scene.iiwa_q0, float)).rotation()
+    found, runs, elapsed, reason = [], 0, 0.0, ""
+    while len(found) < candidates and runs < max_runs and planner.failure is None:
+        result, n, dt = synthesize(planner, rng, arm_check=arm_check, max_runs=max_runs - runs)
+        runs, elapsed, reason = runs + n, elapsed + dt, result.reason
+        if result.success and result.grasp is not None:
+            R = X_WO.rotation().multiply(RotationMatrix(result.grasp.R_OH))
+            found.append((R_start.InvertAndCompose(R).ToAngleAxis().angle(), len(found), result.grasp))
+    if not found:
+        raise PlanningError(f"HFTS found no executable grasp of {station.grasp_object.name} in {runs} runs: {reason}")
+    turn, _, g = min(found, key=lambda c: (c[0], c[1]))
+    X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
+    X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
+    q_open = kin.clamp_hand(g.hand_q_open)
+    q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift), g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0,
+                      q_open, seed)[0]
+    # the planner's contact configuration hand_q puts the tip spheres on the surface
+    q_contact = np.asarray(g.hand_q, float)
+    q_close = np.asarray(g.hand_q_close, float)
+    timed = {name: _squeezed(name, q_contact, q_close, squeeze) for name in ("middle", "thumb")}
+    q_master = _squeezed("index", q_contact, q_close, squeeze)
+    master = allegro_finger("index").point(q_master)
+    record = {"runs": runs, "candidates": len(found), "time_s": round(elapsed, 4), "quality": float(g.quality),
+              "turn_from_start_deg": round(float(np.degrees(turn)), 1)}
+    return GraspChoice("hfts", X_pre, X_grasp, X_lift, q_open, q_close, master, timed, q_pre, record)
+
+
+def choose_grasp(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
+    """The grasp named by ``scenario.grasp``."""
+    if scenario.grasp not in GRASPS:
+        raise UnknownNameError("grasp", scenario.grasp, GRASPS)
+    return (fingertip_choice if scenario.grasp == "fingertip" else hfts_choice)(scenario, station, kin, seed=seed)

@@ -1,0 +1,161 @@
+"""One pipeline run: build the diagram, simulate from the start to the end of the hold in
+one Simulator, and report per phase (simulated time, wall and CPU time) and the outcome."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drake_grasp.pipeline.builder import build_pipeline_diagram
+from drake_grasp.pipeline.scenario import PipelineScenario
+from drake_grasp.pipeline.sequencer import APPROACH, DONE, FAILED, PHASES
+
+
+@dc.dataclass
+class PipelineResult:
+    """What happened in one run (SI units)."""
+
+    object: str
+    obstacles: list
+    grasp: str  # fingertip or hfts
+    grasp_record: dict  # what the grasp planner reported
+    final_phase: str
+    failure: str | None
+    lifted_m: float
+    held: bool
+    obstacle_touched: bool
+    min_clearance_obstacles_m: float
+    palm_error_final_m: float  # measured palm point from its place at the lifted pose, at the end
+    target_touched_in_reach: bool
+    phase_log: list  # (t, from, to, reason)
+    phases: dict  # phase -> {"sim_s", "wall_s", "cpu_s"}
+    supervisor_log: list
+    enclose_status: str
+    enclose_message: str
+    gaits: int
+    classification: dict  # object -> last label (entropy)
+    sim_time_s: float
+    wall_time_s: float
+    cpu_time_s: float
+    build_time_s: float
+    realtime_factor: float
+    replay: str | None = None
+    diagram_dot: str | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.final_phase == "done" and self.held and not self.obstacle_touched
+
+    def to_json(self) -> dict:
+        return {**dc.asdict(self), "success": self.success}
+
+
+def plant_hand(station):
+    return station.plant.GetBodyByName("hand_root", station.robot.allegro)
+
+
+def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Path | None = None,
+                 dot: str | Path | None = None, meshcat=None) -> PipelineResult:
+    """Runs the whole chain once.
+
+    Args:
+        scenario: the :class:`PipelineScenario`.
+        seed: seed of the views and the IK restarts.
+        replay: write a standalone Meshcat replay (HTML) here.
+        dot: write the rendered diagram (Graphviz .dot, .svg where ``dot`` is installed) here.
+    """
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
+
+    from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
+
+    build = time.perf_counter()
+    if replay is not None and meshcat is None:
+        meshcat = start_meshcat()
+        p = np.asarray(scenario.scene.target.position, float)
+        meshcat.SetCameraPose(p + [0.35, -1.0, 0.65], p + [-0.15, 0, 0.1])
+    asset_dir = Path(replay).parent / "assets" if replay is not None else None
+    pd = build_pipeline_diagram(scenario=scenario, seed=seed, meshcat=meshcat, asset_dir=asset_dir)
+    station = pd.station
+    dot_path = None
+    if dot is not None:
+        dot_path = save_diagram(pd.diagram, dot).get("dot")
+    context = pd.diagram.CreateDefaultContext()
+    station.set_initial_state(context, iiwa_q=pd.iiwa_q0, hand_q=pd.hand_q)
+    build = time.perf_counter() - build
+    seq_ctx = pd.sequencer.GetMyContextFromRoot(context)
+    marks = []  # (phase index, sim t, wall, cpu) at each switch
+
+    def monitor(root):
+        s = pd.sequencer.state(seq_ctx)
+        if not marks or marks[-1][0] != s.phase:
+            marks.append((s.phase, root.get_time(), time.perf_counter(), time.process_time()))
+        if s.phase in (DONE, FAILED):
+            return EventStatus.ReachedTermination(None, PHASES[s.phase])
+        return EventStatus.Succeeded()
+
+    tm = scenario.timing
+    horizon = (tm.reach_timeout + tm.approach + tm.approach_settle + tm.enclose + tm.enclose_settle + tm.close
+               + 1.0 + tm.grip_settle + tm.lift + tm.hold + 0.5)
+    simulator = Simulator(pd.diagram, context)
+    simulator.set_target_realtime_rate(0)
+    simulator.set_monitor(monitor)
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(False)
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    crash = None
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(horizon)
+    except RuntimeError as exc:  # a diverged or failed solve: a failed run, reported as such
+        crash = f"simulation error at t = {context.get_time():.3f} s: {str(exc).splitlines()[0]}"
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    t_end = float(context.get_time())
+    marks.append((None, t_end, time.perf_counter(), time.process_time()))
+    marks[0] = (marks[0][0], 0.0, wall0, cpu0)
+    phases = {}
+    for (k, t0, w0, c0), (_, t1, w1, c1) in zip(marks[:-1], marks[1:]):
+        if k in (DONE, FAILED):
+            continue
+        phases[PHASES[k]] = {"sim_s": round(t1 - t0, 3), "wall_s": round(w1 - w0, 3), "cpu_s": round(c1 - c0, 3)}
+    s = pd.sequencer.state(seq_ctx)
+    pc = station.plant_context(context)
+    X_WH = plant_hand(station).EvalPoseInWorld(pc)
+    palm_final = float(np.linalg.norm(X_WH.translation() - pd.X_lift.translation()))
+    rise = float(station.object_body.EvalPoseInWorld(pc).translation()[2] - scenario.scene.target.position[2] - 1e-4)
+    clear_log = pd.clearance_log.FindLog(context)
+    times, data = clear_log.sample_times(), clear_log.data()
+    t_approach = next((t for t, f, to, _ in s.log if to == PHASES[APPROACH]), np.inf)
+    t_enclose = next((t for t, f, to, _ in s.log if f == PHASES[APPROACH]), np.inf)
+    obstacles_min = float(data[1:].min()) if data.shape[0] > 1 and data.size else float("inf")
+    target_in_reach = bool(np.any(data[0, times <= min(t_approach, t_enclose)] <= 0.0)) if data.size else False
+    sup_ctx = pd.supervisor.GetMyContextFromRoot(context)
+    status = pd.enclose.GetOutputPort("plan_status").Eval(pd.enclose.GetMyContextFromRoot(context))
+    history = pd.perception.GetOutputPort("classification_history").Eval(pd.perception.GetMyContextFromRoot(context))
+    labels = {}
+    if history:
+        for entry in history[-1]["objects"]:
+            if "label" in entry:
+                labels[f"{entry['role']}:{entry['object']}"] = f"{entry['label']} ({entry['entropy']:.2f})"
+    replay_path = None
+    if meshcat is not None and replay is not None:
+        replay_path = str(save_replay(meshcat, station.visualizer, replay))
+    failure = crash or next((r for t, f, to, r in s.log if to == "failed"), None)
+    final_phase = "failed" if crash else PHASES[s.phase]
+    return PipelineResult(
+        object=scenario.scene.target.name, obstacles=[o.name for o in scenario.scene.obstacles],
+        grasp=pd.grasp.kind, grasp_record=pd.grasp.record,
+        final_phase=final_phase, failure=failure, lifted_m=round(rise, 4),
+        held=bool(crash is None and s.phase == DONE and rise >= 0.8 * scenario.lift_height),
+        obstacle_touched=bool(obstacles_min <= 0.0), min_clearance_obstacles_m=round(obstacles_min, 4),
+        palm_error_final_m=round(palm_final, 4),
+        target_touched_in_reach=target_in_reach, phase_log=[list(e) for e in s.log], phases=phases,
+        supervisor_log=[list(e) for e in pd.supervisor.GetOutputPort("switch_log").Eval(sup_ctx)],
+        enclose_status=status.status, enclose_message=status.message,
+        gaits=int(pd.supervisor.GetOutputPort("phase").Eval(sup_ctx)[2]), classification=labels,
+        sim_time_s=round(t_end, 3), wall_time_s=round(wall, 3), cpu_time_s=round(cpu, 3),
+        build_time_s=round(build, 3), realtime_factor=round(t_end / wall, 3) if wall > 0 else float("inf"),
+        replay=replay_path, diagram_dot=dot_path)

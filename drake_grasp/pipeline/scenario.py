@@ -1,0 +1,137 @@
+"""The pipeline's scenario: the reach scene, the phase timing and the adaptation mode.
+
+A :class:`PipelineScenario` is also a YAML schema (``yaml_load_typed``; fields left out
+keep their defaults), e.g.::
+
+    scene: {target: {name: bottle1, position: [0.62, 0.0, 0.0]}}
+    timing: {hold: 3.0}
+    adaptation: gait
+
+The scene is a :class:`~drake_grasp.reach.scene.ReachScene` (target and two to four
+welded obstacles; the target is the station's free object and the object grasped).
+Times are in s, lengths in m.
+"""
+
+# No `from __future__ import annotations`: yaml_load_typed reads the field types.
+
+import dataclasses as dc
+import math
+from pathlib import Path
+
+from drake_grasp.errors import InvalidInputError, UnknownNameError
+from drake_grasp.reach.scene import ReachScene
+
+ADAPTATION_MODES = ("none", "force", "gait")
+GRASPS = ("fingertip", "hfts")
+
+
+@dc.dataclass
+class PipelineTiming:
+    """Durations and limits of the phases (s).
+
+    Attributes:
+        reach_timeout: the reach fails if the palm has not arrived by then.
+        arrive_dwell: time within the arrival tolerances before the reach counts as done.
+        approach: pre-grasp to grasp pose along the palm normal (minimum jerk).
+        approach_settle: still time after the approach before the fingers move.
+        enclose: duration ``T`` of the minimum-momentum enclose plan.
+        enclose_settle: time after the plan's end before the grip takes over.
+        close: the supervisor's position control to contact (for fingers still short).
+        grip_settle: time in the impedance hold, on the table, before the lift.
+        lift: grasp pose to ``lift_height`` above it (minimum jerk).
+        hold: time held in the air; the pipeline succeeds if the object is still held then.
+    """
+
+    reach_timeout: float = 6.0
+    arrive_dwell: float = 0.2
+    approach: float = 1.2
+    approach_settle: float = 0.2
+    enclose: float = 0.5
+    enclose_settle: float = 0.15
+    close: float = 0.8
+    grip_settle: float = 0.4
+    lift: float = 1.0
+    hold: float = 2.0
+
+    def validate(self):
+        for f in dc.fields(self):
+            value = getattr(self, f.name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InvalidInputError(f"timing.{f.name} must be a finite time > 0 s, got {value!r}")
+        return self
+
+
+@dc.dataclass
+class PipelineScenario:
+    """Everything one pipeline run needs (SI units).
+
+    Attributes:
+        scene: what is on the table and where the arm starts (the target is grasped).
+            Its ``duration`` (the ``reach`` command's limit) is not used here:
+            ``timing.reach_timeout`` is the pipeline's.
+        timing: phase durations.
+        grasp: ``fingertip`` (the adaptation module's scripted grasp) or ``hfts`` (HFTS
+            synthesis for the target; :mod:`drake_grasp.pipeline.grasps`).
+        adaptation: the supervisor's mode, ``none``, ``force`` or ``gait``.
+        stability_model: use the shipped GMM stability model (False: always "stable").
+        lift_height: how far the grasp pose is lifted (m).
+        drop_height: the object counts as dropped once it has risen less than this
+            fraction of ``lift_height`` during the hold.
+    """
+
+    scene: ReachScene = dc.field(default_factory=ReachScene)
+    timing: PipelineTiming = dc.field(default_factory=PipelineTiming)
+    grasp: str = "fingertip"
+    adaptation: str = "gait"
+    stability_model: bool = True
+    lift_height: float = 0.10
+    drop_height: float = 0.5
+
+    def validate(self):
+        """Raises InvalidInputError naming the bad field; returns self."""
+        self.scene.validate()
+        self.timing.validate()
+        if self.grasp not in GRASPS:
+            raise UnknownNameError("grasp", self.grasp, GRASPS)
+        if self.adaptation not in ADAPTATION_MODES:
+            raise UnknownNameError("adaptation mode", self.adaptation, ADAPTATION_MODES)
+        if not (math.isfinite(self.lift_height) and 0.02 <= self.lift_height <= 0.3):
+            raise InvalidInputError(f"lift_height must be 0.02-0.3 m, got {self.lift_height}")
+        if not (math.isfinite(self.drop_height) and 0 < self.drop_height < 1):
+            raise InvalidInputError(f"drop_height must be a fraction in (0, 1), got {self.drop_height}")
+        return self
+
+
+def load_pipeline_scenario(path=None, *, scene=None, object_name: str | None = None) -> PipelineScenario:
+    """A validated :class:`PipelineScenario`.
+
+    Args:
+        path: a pipeline YAML file (None: the defaults).
+        scene: a reach scene YAML file replacing ``scene`` (the ``drake-grasp reach`` format).
+        object_name: the target object's name (replaces ``scene.target.name``).
+
+    Raises:
+        InvalidInputError: a missing file, YAML that does not fit, an unknown object, a
+            target out of reach or inside an obstacle, bad timing.
+    """
+    from pydrake.common.yaml import yaml_load_typed
+
+    from drake_grasp.reach.scene import load_scene
+
+    scenario = PipelineScenario()
+    if path is not None:
+        path = Path(path)
+        if not path.is_file():
+            raise InvalidInputError(f"pipeline scenario file {path} does not exist")
+        try:
+            scenario = yaml_load_typed(schema=PipelineScenario, filename=str(path), defaults=PipelineScenario())
+        except Exception as exc:  # yaml_load_typed raises RuntimeError/TypeError with a message
+            raise InvalidInputError(f"file {path} does not fit the PipelineScenario schema: {exc}") from exc
+    if scene is not None:
+        scenario.scene = load_scene(scene)
+    if object_name is not None:
+        from drake_grasp.objects import get_object
+
+        get_object(object_name)  # UnknownNameError lists the valid names
+        scenario.scene.target.name = object_name
+    return scenario.validate()
