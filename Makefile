@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m drake_grasp demo --out $(OUT)
+	$(PY) -m drake_grasp pipeline --object bottle1 --replay $(OUT)/demo.html
 
 test: $(STAMP)
 	$(PY) -m ruff check drake_grasp tests benchmarks diagrams models
