@@ -83,6 +83,13 @@ class ImpedanceParams:
     centre_stiffness: float = 400.0  # N/m per fingertip, k_c (module docstring)
     centre_damping: float = 4.0  # N·s/m per fingertip, d_c
 
+    def applied_stiffness(self, stiffness) -> np.ndarray:
+        """The K (3,) the controller actually applies for a commanded ``stiffness``: every
+        component clipped to [0, ``max_stiffness``]. A recorder of the grasp state must store
+        this, not the command (training data once recorded commanded K in (600, 800] N/m
+        that had been applied as 600)."""
+        return np.clip(np.asarray(stiffness, float), 0.0, self.max_stiffness)
+
     def validate(self) -> "ImpedanceParams":
         for name in ("torque_limit", "gait_gain", "squeeze_depth", "max_stiffness", "centre_stiffness",
                      "centre_damping"):
@@ -236,7 +243,7 @@ class VirtualFrameImpedanceController(LeafSystem):
             if hand_v is not None and np.all(np.isfinite(hand_v)):
                 v = np.einsum("fij,j->fi", J, np.asarray(hand_v, float)).mean(axis=0)
         if enabled > 0.5 and inputs_ok:
-            K = np.clip(K, 0.0, self.params.max_stiffness)
+            K = self.params.applied_stiffness(K)
             finger = int(round(gait[0]))
             finger = finger if finger in (0, 1, 2) else NO_GAIT
             try:

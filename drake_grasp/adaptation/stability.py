@@ -10,6 +10,15 @@ so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z. (The ship
 models use log K, L and 4 components of the ``centroid`` moments; the choice and the
 alternatives measured are in ``docs/stability.md``.)
 
+**History features** (v5 on; :func:`parse_history`). g may end with features of the
+measured rest lengths' recent past: log(10 µm + |L - L(t - 0.1 s)|) (a fingertip that
+moves over 0.1 s is slipping or being dragged) and L - L(t - 1 s) (the grasp's drift:
+an object sliding in the hand changes L before it is lost). They are part of the
+density Θ like the rest, so Eq. 18, the Mahalanobis gating and GMR (K given everything
+else) are unchanged; :class:`GmmStabilityEstimator` keeps the past L it needs. Tactile
+rates (centroid velocity, reading change over 0.05–1 s) were measured and not kept
+(``docs/stability.md``).
+
 **Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
 units, so its values and threshold are ours, not the paper's -100: the threshold is
 calibrated on labelled simulated grasps (:func:`drake_grasp.adaptation.training.train`).
@@ -41,6 +50,54 @@ TWO_SIGMA_MASS = 0.9545
 
 
 TACTILE_FEATURES = ("pca", "moments", "centroid")
+HISTORY_KINDS = ("absdL", "ndL", "dL")
+
+
+def parse_history(spec) -> tuple[tuple[str, float], ...]:
+    """History features as (kind, lag s) pairs from ``"absdL:0.1,dL:1.0"`` or a sequence
+    of such items. ``absdL``: log(10 µm + |L - L(t - lag)|) (3), the rest lengths' recent
+    change, a slip signal; ``ndL``: log(10 µm + ||L - L(t - lag)||) (1); ``dL``:
+    L - L(t - lag) (3, m), the signed drift of the rest lengths."""
+    if spec is None or spec == "" or spec == ():
+        return ()
+    items = spec.split(",") if isinstance(spec, str) else list(spec)
+    out = []
+    for item in items:
+        if isinstance(item, (tuple, list)):
+            kind, lag = item
+        else:
+            kind, _, lag = str(item).strip().partition(":")
+        try:
+            lag = float(lag)
+        except ValueError:
+            raise InvalidInputError(f"history feature {item!r}: expected kind:lag_seconds") from None
+        if kind not in HISTORY_KINDS or not (np.isfinite(lag) and lag > 0):
+            raise InvalidInputError(f"history feature {item!r}: kind must be one of {HISTORY_KINDS} "
+                                    "and the lag > 0 s")
+        out.append((str(kind), lag))
+    return tuple(out)
+
+
+def history_features(L, history: dict, spec) -> np.ndarray:
+    """The history block of g (N, ·) from the current L (N, 3) and ``history``: lag (s) →
+    L at t - lag (N, 3). See :func:`parse_history`."""
+    L = np.atleast_2d(np.asarray(L, float))
+    cols = []
+    for kind, lag in parse_history(spec):
+        if lag not in history:
+            raise InvalidInputError(f"history feature {kind}:{lag:g} needs L {lag:g} s earlier")
+        dL = L - np.atleast_2d(np.asarray(history[lag], float))
+        if kind == "absdL":
+            cols.append(np.log(1e-5 + np.abs(dL)))
+        elif kind == "ndL":
+            cols.append(np.log(1e-5 + np.linalg.norm(dL, axis=1, keepdims=True)))
+        else:
+            cols.append(dL)
+    return np.hstack(cols) if cols else np.zeros((len(L), 0))
+
+
+def history_width(spec) -> int:
+    return sum(1 if kind == "ndL" else 3 for kind, _ in parse_history(spec))
 
 
 def tactile_features(S, kind: str) -> np.ndarray:
@@ -129,6 +186,8 @@ class StabilityModel:
         adapt_radius: m_d bound for force adaptation (default: the 2σ region of d dims).
         tactile_kind: ``pca`` or ``moments`` (:func:`tactile_features`), reduced by the PCA.
         log_stiffness: the K coordinates are log K (K is drawn log-uniformly in training).
+        history: features of L's recent past after the tactile block (:func:`parse_history`;
+            empty for the models before v5): ``assess`` then needs L at those lags.
         info: training metadata (counts, AUC, seed...).
     """
 
@@ -144,6 +203,7 @@ class StabilityModel:
     tactile_kind: str = "pca"
     log_stiffness: bool = False
     info: dict = dataclasses.field(default_factory=dict)
+    history: tuple = ()
 
     def __post_init__(self):
         self.weights = np.asarray(self.weights, float)
@@ -153,8 +213,10 @@ class StabilityModel:
         if self.weights.shape != (n,) or self.covariances.shape != (n, d, d):
             raise InvalidInputError(f"mixture shapes disagree: weights {self.weights.shape}, means "
                                     f"{self.means.shape}, covariances {self.covariances.shape}")
-        if d != 6 + len(self.pca_components):
-            raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components")
+        self.history = parse_history(self.history)
+        if d != 6 + len(self.pca_components) + history_width(self.history):
+            raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components "
+                                    f"+ {history_width(self.history)} history features")
         if self.adapt_radius is None:
             from scipy.stats import chi2
 
@@ -166,14 +228,25 @@ class StabilityModel:
 
     # ------------------------------------------------------------------ features
 
-    def encode(self, K, L, S) -> np.ndarray:
-        """z (N, d) or (d,) from K (.., 3) N/m, L (.., 3) m, S (.., 57) N."""
+    @property
+    def history_lags(self) -> tuple[float, ...]:
+        """The lags (s) at which :meth:`encode` needs past rest lengths."""
+        return tuple(sorted({lag for _, lag in self.history}))
+
+    def encode(self, K, L, S, history: dict | None = None) -> np.ndarray:
+        """z (N, d) or (d,) from K (.., 3) N/m, L (.., 3) m, S (.., 57) N, and, if the model
+        has history features, ``history``: lag (s) → L (.., 3) that long ago."""
         K, L, S = (np.asarray(a, float) for a in (K, L, S))
         single = K.ndim == 1
         K, L, S = np.atleast_2d(K), np.atleast_2d(L), np.atleast_2d(S)
         T = tactile_features(S, self.tactile_kind)
         Kf = np.log(np.maximum(K, 1e-6)) if self.log_stiffness else K
-        g = np.hstack([Kf, L, (T - self.pca_mean) @ self.pca_components.T])
+        parts = [Kf, L, (T - self.pca_mean) @ self.pca_components.T]
+        if self.history:
+            if history is None:
+                raise InvalidInputError(f"this model needs the rest lengths {self.history_lags} s earlier")
+            parts.append(history_features(L, history, self.history))
+        g = np.hstack(parts)
         z = (g - self.feature_mean) / self.feature_scale
         return z[0] if single else z
 
@@ -202,9 +275,13 @@ class StabilityModel:
         """L* (3,) m: the rest lengths of a component's mean."""
         return self.means[component, 3:6] * self.feature_scale[3:6] + self.feature_mean[3:6]
 
-    def assess(self, K, L, S) -> dict:
-        """The decision for one grasp: log_likelihood, m_d, nearest, decision, K_adapted, L_target."""
-        z = self.encode(K, L, S)
+    def assess(self, K, L, S, history: dict | None = None) -> dict:
+        """The decision for one grasp: log_likelihood, m_d, nearest, decision, K_adapted, L_target.
+        ``history`` (lag s → L then) for a model with history features; None treats L as
+        unchanged over every lag (a grasp at rest)."""
+        if self.history and history is None:
+            history = {lag: L for lag in self.history_lags}
+        z = self.encode(K, L, S, history)
         ll = self.log_likelihood(z)
         m, nearest = self.mahalanobis(z)
         j = int(nearest[0])
@@ -228,6 +305,7 @@ class StabilityModel:
                             pca_mean=self.pca_mean, pca_components=self.pca_components,
                             threshold=self.threshold, adapt_radius=self.adapt_radius,
                             tactile_kind=self.tactile_kind, log_stiffness=self.log_stiffness,
+                            history=",".join(f"{k}:{lag:g}" for k, lag in self.history),
                             info=json.dumps(self.info))
         return path
 
@@ -244,17 +322,21 @@ class StabilityModel:
                        pca_mean=f["pca_mean"], pca_components=f["pca_components"],
                        threshold=float(f["threshold"]), adapt_radius=float(f["adapt_radius"]),
                        tactile_kind=str(f["tactile_kind"]), log_stiffness=bool(f["log_stiffness"]),
-                       info=json.loads(str(f["info"])))
+                       info=json.loads(str(f["info"])),
+                       history=str(f["history"]) if "history" in f.files else ())
 
     @classmethod
     def fit(cls, K, L, S, *, n_components: int = 4, n_tactile: int = 4, seed: int = 0,
             threshold: float = 0.0, tactile_kind: str = "pca", log_stiffness: bool = False,
-            standardise_tactile: bool = False) -> "StabilityModel":
+            standardise_tactile: bool = False, history_spec=(), history: dict | None = None
+            ) -> "StabilityModel":
         """Fits PCA, the standardisation and Θ (scikit-learn, full covariances) on stable grasps.
 
         ``standardise_tactile``: the PCA acts on the tactile features divided by their
         standard deviation (so a feature with large units does not take every principal
         component); the scale is folded into ``pca_components``, the file format is the same.
+        ``history_spec`` (:func:`parse_history`) adds features of the rest lengths' past,
+        ``history`` (lag s → L that long before each sample) supplies them.
         """
         from sklearn.decomposition import PCA
         from sklearn.mixture import GaussianMixture
@@ -272,7 +354,11 @@ class StabilityModel:
         pca = PCA(n_components=min(n_tactile, T.shape[1]), random_state=seed).fit(T / t_scale)
         components = pca.components_ / t_scale[None, :]  # (T - μ) @ (C / σ).T = ((T - μ) / σ) @ C.T
         pca_mean = pca.mean_ * t_scale
-        g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, (T - pca_mean) @ components.T])
+        spec = parse_history(history_spec)
+        if spec and history is None:
+            raise InvalidInputError("history features need the past rest lengths (history=)")
+        g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, (T - pca_mean) @ components.T,
+                       history_features(L, history or {}, spec)])
         mean, scale = g.mean(axis=0), g.std(axis=0)
         scale = np.where(scale > 1e-9, scale, 1.0)
         z = (g - mean) / scale
@@ -281,11 +367,16 @@ class StabilityModel:
         return cls(weights=gm.weights_, means=gm.means_, covariances=gm.covariances_, feature_mean=mean,
                    feature_scale=scale, pca_mean=pca_mean, pca_components=components,
                    threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
-                   info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
+                   history=spec, info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
 
 
 class GmmStabilityEstimator(LeafSystem):
     """Monitors g = (K, L, S) with a :class:`StabilityModel`, sampled at ``period`` (s).
+
+    A model with history features (v5 on) needs L at fixed lags: the system keeps the
+    last max(lag)/period samples of L in its state (a ring buffer, filled from the first
+    update; until it is full the oldest sample stands in). Every lag must be a whole
+    number of periods.
 
     Ports:
         input ``stiffness`` (3, N/m): the current K.
@@ -300,12 +391,24 @@ class GmmStabilityEstimator(LeafSystem):
 
     def __init__(self, model: StabilityModel, *, period: float = 0.02):
         super().__init__()
+        if not (np.isfinite(period) and period > 0):
+            raise InvalidInputError(f"estimator period must be > 0 s, got {period}")
         self.model = model
+        self._steps = {}
+        for lag in model.history_lags:
+            n = lag / period
+            if abs(n - round(n)) > 1e-6 or round(n) < 1:
+                raise InvalidInputError(f"history lag {lag:g} s is not a whole number of estimator periods "
+                                        f"({period:g} s)")
+            self._steps[lag] = int(round(n))
+        self._depth = max(self._steps.values(), default=0) + 1 if self._steps else 0
         self._K = self.DeclareVectorInputPort("stiffness", 3)
         self._L = self.DeclareVectorInputPort("rest_length", 3)
         self._S = self.DeclareVectorInputPort("tactile", 57)
         self._valid = self.DeclareVectorInputPort("tactile_valid", 3)
-        self._state = self.DeclareDiscreteState(np.r_[0.0, 0.0, 0.0, NO_DATA, np.zeros(6)])
+        # [outputs (10), samples stored (1), L ring buffer (depth x 3), newest first]
+        self._state = self.DeclareDiscreteState(np.r_[0.0, 0.0, 0.0, NO_DATA, np.zeros(6), 0.0,
+                                                      np.zeros(3 * self._depth)])
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -320,12 +423,20 @@ class GmmStabilityEstimator(LeafSystem):
     def _update(self, context, discrete_state):
         K, L, S = self._K.Eval(context), self._L.Eval(context), self._S.Eval(context)
         valid = self._valid.Eval(context)
+        old = context.get_discrete_state(self._state).value()
+        count, ring = int(old[10]), old[11:].reshape(self._depth, 3)
+        history = None
+        if self._depth:
+            if np.all(np.isfinite(L)):
+                ring = np.vstack([np.asarray(L, float)[None, :], ring[:-1]])
+                count = min(count + 1, self._depth)
+            history = {lag: ring[min(n, max(count - 1, 0))] for lag, n in self._steps.items()}
         finite = np.all(np.isfinite(K)) and np.all(np.isfinite(L)) and np.all(np.isfinite(S))
-        if not finite or np.any(valid < 0.5):
+        if not finite or np.any(valid < 0.5) or (self._depth and count == 0):
             # Finite sentinels (no NaN leaves this system): very unlikely, far, no component.
             x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
         else:
-            a = self.model.assess(K, L, S)
+            a = self.model.assess(K, L, S, history)
             x = np.r_[a["log_likelihood"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
                       a["rest_length_target"]]
-        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[x, count, ring.ravel()])

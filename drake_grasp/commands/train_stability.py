@@ -11,6 +11,7 @@ from drake_grasp.errors import InvalidInputError
 
 NAME = "train-stability"
 DEFAULT_TACTILE = "centroid"
+DEFAULT_HISTORY = "absdL:0.1,dL:1"
 HELP = "simulate randomised grasps, label drops within 2 s, train the GMM stability model, report ROC AUC"
 
 
@@ -38,6 +39,16 @@ def add_arguments(p) -> None:
                    help="principal components kept of the tactile features (default 4)")
     p.add_argument("--tactile-features", choices=["pca", "moments", "centroid"], default=DEFAULT_TACTILE,
                    help=f"what the PCA reduces: the raw readings or 12 per-fingertip moments (default {DEFAULT_TACTILE})")
+    p.add_argument("--history", default=DEFAULT_HISTORY,
+                   help="history features of the rest lengths, kind:lag_s separated by commas (kinds absdL, "
+                        "ndL, dL; see stability.parse_history); candidate sets separated by ';' are chosen "
+                        "by cross-validation like --components; 'none' for none "
+                        f"(default {DEFAULT_HISTORY!r})")
+    p.add_argument("--include", type=Path, action="append", default=[],
+                   help="another training folder whose cached episodes are used too (only read; e.g. the "
+                        "design-2 cache out/stability_v4); repeatable")
+    p.add_argument("--design", type=int, default=None,
+                   help="random design of new grasps (2 or 3; default the latest, 3)")
     p.add_argument("--folds", type=int, default=4, help="cross-validation folds over grasps (default 4: 25%% held out)")
     p.add_argument("--repeats", type=int, default=3, help="repetitions of the folds with new shuffles (default 3)")
     p.add_argument("--false-alarm", type=float, default=0.1,
@@ -50,8 +61,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.adaptation.stability import StabilityModel
-    from drake_grasp.adaptation.training import ModelConfig, collect, cross_validate, labelled_samples, train_selected
+    from drake_grasp.adaptation.stability import StabilityModel, parse_history
+    from drake_grasp.adaptation.training import (DESIGN, ModelConfig, collect, cross_validate, labelled_samples,
+                                                 train_selected)
 
     for name in ("grasps", "workers", "tactile_components", "repeats"):
         if getattr(args, name) < 1:
@@ -62,12 +74,18 @@ def run(args) -> int:
     if not 0.0 <= args.false_alarm < 1.0:
         raise InvalidInputError(f"--false-alarm must be in [0, 1), got {args.false_alarm}")
     false_alarm = args.false_alarm or None
+    histories = ["" if h.strip().lower() in ("", "none") else h.strip() for h in str(args.history).split(";")]
+    for h in histories:
+        parse_history(h)  # bad input -> InvalidInputError (exit 2)
+    for extra in args.include:
+        if not (extra / "episodes").is_dir():
+            raise InvalidInputError(f"--include {extra}: no episodes/ folder there")
     baseline = StabilityModel.load(args.baseline)  # None: the shipped model
     folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
-                     progress=not args.no_progress)
-    data = labelled_samples(folder, args.grasps)
-    candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features)
-                  for c in components]
+                     progress=not args.no_progress, design=args.design or DESIGN)
+    data = labelled_samples([folder] + [extra / "episodes" for extra in args.include], args.grasps)
+    candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
+                              history=h) for h in histories for c in components]
     cv = cross_validate(data, candidates, folds=args.folds, repeats=args.repeats, seed=args.seed,
                         baseline=baseline, false_alarm=false_alarm, progress=not args.no_progress)
     model, selection = train_selected(data, candidates, seed=args.seed, false_alarm=false_alarm)
@@ -81,7 +99,8 @@ def run(args) -> int:
               "threshold_rule": model.info["threshold_rule"],
               "config": model.info["config"], "selection": [{"config": r["config"].label(), "inner_auc": r["inner_auc"]}
                                                               for r in selection],
-              "splits": cv.to_json()["splits"], "seed": args.seed}
+              "splits": cv.to_json()["splits"], "seed": args.seed,
+              "include": [str(e) for e in args.include]}
     model.info.update({k: report[k] for k in ("episodes", "samples", "auc_heldout", "auc_sd", "auc_ci95",
                                               "baseline_auc", "heldout_tpr", "heldout_fpr")})
     path = model.save(Path(args.out) / "stability_model.npz")

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from drake_grasp.adaptation import training
 from drake_grasp.adaptation.training import HOLD_TIME
 from drake_grasp.cli import main
 
@@ -15,7 +16,7 @@ def test_train_stability_on_a_cached_dataset(tmp_path, capsys, fake_episode):
     rng = np.random.default_rng(0)
     for i in range(16):
         fake_episode(folder, i, rng, drop=i % 2 == 0)
-    (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME}))
+    (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": training.DESIGN}))
     code = main(["train-stability", "--grasps", "16", "--out", str(tmp_path), "--components", "2",
                  "--no-progress", "--json"])
     assert code == 0

@@ -126,3 +126,18 @@ def test_controller_holds_the_centre_only_when_asked(controller):
     controller.ExecuteForcedEvents(ctx)
     F = controller.GetOutputPort("fingertip_forces_desired").Eval(ctx).reshape(3, 3)
     np.testing.assert_allclose(F - F0, np.tile([0.0, 4.0, 0.0], (3, 1)), atol=1e-9)
+
+
+def test_applied_stiffness_is_the_command_clipped_by_the_bound(controller):
+    from drake_grasp.adaptation.impedance import ImpedanceParams
+
+    params = ImpedanceParams(max_stiffness=600.0)
+    np.testing.assert_allclose(params.applied_stiffness([800.0, 100.0, -5.0]), [600.0, 100.0, 0.0])
+    np.testing.assert_allclose(ImpedanceParams(max_stiffness=1200.0).applied_stiffness([800.0, 100.0, 90.0]),
+                               [800.0, 100.0, 90.0])
+    # The controller applies exactly that: a command beyond its bound acts as the bound.
+    ell, gait = np.full(3, 0.03), np.array([-1.0, 0, 0, 0])
+    bound = controller.params.max_stiffness
+    over = controller.compute(HAND_Q, np.array([bound + 300.0, 40.0, 40.0]), ell, gait, 1.0)
+    at = controller.compute(HAND_Q, np.array([bound, 40.0, 40.0]), ell, gait, 1.0)
+    np.testing.assert_allclose(over, at)

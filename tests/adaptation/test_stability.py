@@ -130,3 +130,63 @@ def test_standardised_tactile_pca_is_folded_into_the_saved_projection(tmp_path):
     assert not np.allclose(np.abs(plain.pca_components), np.abs(std.pca_components))
     loaded = StabilityModel.load(std.save(tmp_path / "s.npz"))
     np.testing.assert_allclose(loaded.encode(K, L, S), std.encode(K, L, S))
+
+
+def _history_model(spec="absdL:0.04,dL:0.1"):
+    rng = np.random.default_rng(3)
+    n = 300
+    K = np.exp(rng.uniform(5, 6.5, (n, 3)))
+    L = 0.05 + 0.002 * rng.normal(size=(n, 3))
+    S = rng.gamma(2.0, 0.3, (n, 57))
+    hist = {0.04: L + 1e-4 * rng.normal(size=(n, 3)), 0.1: L + 2e-4 * rng.normal(size=(n, 3))}
+    return StabilityModel.fit(K, L, S, n_components=2, n_tactile=2, tactile_kind="centroid", log_stiffness=True,
+                              history_spec=spec, history=hist), K, L, S, hist
+
+
+def test_history_features_need_past_rest_lengths_and_survive_a_file(tmp_path):
+    from drake_grasp.adaptation.stability import history_features, parse_history
+    from drake_grasp.errors import InvalidInputError
+
+    assert parse_history("absdL:0.1,ndL:0.1,dL:1") == (("absdL", 0.1), ("ndL", 0.1), ("dL", 1.0))
+    for bad in ("dK:0.1", "dL:-1", "dL:x"):
+        with pytest.raises(InvalidInputError, match="history feature"):
+            parse_history(bad)
+    L = np.array([[0.05, 0.05, 0.05]])
+    f = history_features(L, {0.1: L - [[0.001, 0.0, -0.002]]}, "absdL:0.1,ndL:0.1,dL:0.1")
+    np.testing.assert_allclose(f[0, :3], np.log(1e-5 + np.array([0.001, 0.0, 0.002])))
+    assert f[0, 3] == pytest.approx(np.log(1e-5 + np.sqrt(0.001**2 + 0.002**2)))
+    np.testing.assert_allclose(f[0, 4:], [0.001, 0.0, -0.002])
+    m, K, L, S, hist = _history_model()
+    assert m.dim == 6 + 2 + 6 and m.history_lags == (0.04, 0.1)
+    with pytest.raises(InvalidInputError, match="earlier"):
+        m.encode(K, L, S)
+    loaded = StabilityModel.load(m.save(tmp_path / "h.npz"))
+    assert loaded.history == m.history
+    np.testing.assert_allclose(loaded.encode(K, L, S, hist), m.encode(K, L, S, hist))
+    # A grasp whose rest lengths jump (slip) is less likely than the same grasp at rest.
+    still = m.assess(K[0], L[0], S[0], {0.04: L[0], 0.1: L[0]})
+    jump = m.assess(K[0], L[0], S[0], {0.04: L[0] - 0.004, 0.1: L[0] - 0.008})
+    assert jump["log_likelihood"] < still["log_likelihood"] - 5
+
+
+def test_estimator_keeps_the_rest_lengths_history_it_needs():
+    from drake_grasp.errors import InvalidInputError
+
+    m, K, L, S, _ = _history_model()
+    with pytest.raises(InvalidInputError, match="whole number"):
+        GmmStabilityEstimator(m, period=0.03)
+    est = GmmStabilityEstimator(m, period=0.02)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("stiffness").FixValue(ctx, K[0])
+    est.GetInputPort("tactile").FixValue(ctx, S[0])
+    est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+    for _ in range(6):  # at rest for 0.12 s: the buffer holds L at 0.04 s and 0.1 s ago
+        est.GetInputPort("rest_length").FixValue(ctx, L[0])
+        est.ExecuteForcedEvents(ctx)
+    rest = est.GetOutputPort("stability").Eval(ctx)[0]
+    assert rest == pytest.approx(m.assess(K[0], L[0], S[0])["log_likelihood"])
+    est.GetInputPort("rest_length").FixValue(ctx, L[0] + 0.004)  # the fingertips move: slip
+    est.ExecuteForcedEvents(ctx)
+    moved = est.GetOutputPort("stability").Eval(ctx)[0]
+    expected = m.assess(K[0], L[0] + 0.004, S[0], {0.04: L[0], 0.1: L[0]})["log_likelihood"]
+    assert moved == pytest.approx(expected) and moved < rest - 5

@@ -8,7 +8,11 @@ import pytest
 
 from drake_grasp.adaptation.stability import StabilityModel
 from drake_grasp.adaptation.training import (
+    DESIGN2_MAX_STIFFNESS,
     HORIZON,
+    LAGS,
+    SAMPLE_PERIOD,
+    TRAINING_MAX_STIFFNESS,
     SETTLE,
     ModelConfig,
     collect,
@@ -148,3 +152,63 @@ def test_a_false_alarm_threshold_flags_that_share_of_stable_samples(fake_folder)
     assert model.info["threshold_rule"] == "false alarm 0.2"
     with pytest.raises(InvalidInputError, match="false-alarm"):
         train_selected(d, [ModelConfig(n_components=1, n_tactile=2)], false_alarm=1.5)
+
+
+def test_design_3_reaches_1000_n_per_m_and_runs_with_the_bound_raised():
+    draws = [episode_parameters(12, i) for i in range(200)]
+    kx = np.array([p["stiffness"][0] for p in draws])
+    assert kx.max() > 1000 and kx.max() <= TRAINING_MAX_STIFFNESS and kx.min() >= 300
+    assert all(p["max_stiffness"] >= max(p["stiffness"]) and p["design"] == 3 for p in draws)
+    # design 2 is unchanged (its caches stay valid) and never had a recorded bound
+    old = episode_parameters(11, 0, design=2)
+    assert "max_stiffness" not in old and 150 <= old["stiffness"][0] <= 800
+    # a firmer grasp gets more load (the drops stay in the data)
+    heavy = np.array([p["added_mass"] for p in draws])
+    assert heavy[kx > 800].max() > 0.6 > heavy[kx < 400].max()
+    with pytest.raises(InvalidInputError, match="design"):
+        episode_parameters(0, 0, design=7)
+
+
+def test_design_2_samples_get_the_stiffness_the_controller_applied(tmp_path, fake_episode):
+    rng = np.random.default_rng(4)
+    fake_episode(tmp_path, 0, rng, drop=False)
+    path = tmp_path / "ep_00000.npz"
+    with np.load(path) as f:
+        d = dict(f)
+    d["K"] = np.tile([750.0, 130.0, 120.0], (len(d["t"]), 1))  # commanded; applied at 600 N/m
+    np.savez(path, **d)
+    got = labelled_samples(tmp_path)
+    np.testing.assert_allclose(got["K"][0], [DESIGN2_MAX_STIFFNESS, 130.0, 120.0])
+    d["params"] = json.dumps({"max_stiffness": 1200.0})  # design 3 records the bound it ran with
+    np.savez(path, **d)
+    np.testing.assert_allclose(labelled_samples(tmp_path)["K"][0], [750.0, 130.0, 120.0])
+
+
+def test_samples_carry_their_past_and_folders_combine(fake_folder, tmp_path, fake_episode):
+    d = labelled_samples(fake_folder)
+    assert d["L_lag"].shape == (len(d["y"]), len(LAGS), 3)
+    with np.load(fake_folder / "ep_00001.npz") as f:
+        t, L = f["t"], f["L"]
+    first = int(np.argmin(np.abs(t - 1.0 - SETTLE)))  # the first labelled sample of episode 1
+    row = int(np.flatnonzero(d["episode"] == 1)[0])
+    for j, lag in enumerate(LAGS):
+        np.testing.assert_allclose(d["L_lag"][row, j], L[first - lag])
+    fake_episode(tmp_path, 1, np.random.default_rng(9), drop=True)
+    both = labelled_samples([fake_folder, tmp_path])
+    assert both["episodes"] == 25 and 100_001 in set(both["episode"].tolist())
+    assert len(both["y"]) > len(d["y"])
+    hist = ModelConfig(n_components=2, n_tactile=2, history=f"ndL:{LAGS[1] * SAMPLE_PERIOD:g}")
+    model, _ = train_selected(both, [hist])
+    assert model.history == (("ndL", LAGS[1] * SAMPLE_PERIOD),) and model.dim == 6 + 2 + 1
+    assert model.info["history"] == hist.history
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--history", "dK:0.1"], "history feature"),
+    (["--include", "no/such/folder"], "no episodes/ folder"),
+])
+def test_train_stability_refuses_bad_history_or_include(argv, message, tmp_path, capsys):
+    from drake_grasp.cli import main
+
+    assert main(["train-stability", "--out", str(tmp_path)] + argv) == 2
+    assert message in capsys.readouterr().err
