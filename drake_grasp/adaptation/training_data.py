@@ -1,0 +1,251 @@
+"""Training data for the stability model Θ (HFTS §IV, Eq. 18): randomised simulated
+grasps, cached one file each, and their labelled samples. Training and the honest
+measurement are :mod:`~drake_grasp.adaptation.training`.
+
+**Data** (:func:`collect`, design ``DESIGN`` = 3; design 2 made the v4 cache). Each
+randomised grasp (episode ``i`` of seed ``s`` draws its parameters from
+``numpy.random.default_rng([s, i])``) picks an object from ``TRAINING_OBJECTS``, a
+friction coefficient μ ~ U(0.7, 1.0), a stiffness K = K_x (1, r_y/6, r_z/6) with K_x
+log-uniform in ``STIFFNESS_RANGE`` (design 2: 150–800 N/m; design 3: 300–1200 N/m,
+complementing design 2 up to beyond the weight experiment's 1000 N/m) and r ~ U(0.7,
+1.3), an added mass (the paper's pepper beans) of U(0, ``MAX_ADDED_MASS`` · f) kg in the
+object before it is lifted plus a slow further filling of U(0, ``MAX_MASS_RATE`` · f)
+kg/s during the hold (f = 1 in design 2, (K_x / 240 N/m)^0.6 in design 3: a firmer grasp
+carries more, so it still drops now and then), tactile noise of ``TACTILE_NOISE`` N per
+electrode (as in the weight experiment), and, with probability 0.3, a horizontal push
+of U(0.2, 0.8) N for 0.3 s, U(0.5, 3) s into the hold. The load is in place before the
+first labelled sample (a sudden step of the load made the object slip at once), so the
+state at a sample carries most of what decides the outcome. The grasp runs without
+adaptation (fixed K) for ``HOLD_TIME`` s of hold or until the object is lost
+(:mod:`~drake_grasp.adaptation.episode`). Episodes are cached one file each
+(``episodes/ep_00012.npz``), so an interrupted run resumes where it stopped; a folder
+holds one seed, hold time and design.
+
+**The K recorded is the K applied.** The impedance controller clips every component of
+K at ``ImpedanceParams.max_stiffness`` (600 N/m by default), while an episode records
+the supervisor's command. Design 3 runs with the controller's bound raised to
+``TRAINING_MAX_STIFFNESS`` (≥ every K drawn) and stores ``ImpedanceParams.applied_stiffness``
+of the command (also the raw command as ``K_commanded``); design-2 episodes (bound
+600 N/m, commanded K up to 800) are clipped back to 600 N/m when they are read
+(:func:`labelled_samples`), so their samples carry the stiffness that acted.
+
+**Labels.** Every hold sample g = (K, L, S) taken ``SETTLE`` s after the hold began is
+*unstable* if the object is lost within ``HORIZON`` = 2 s after it, *stable* if it is
+still held 2 s later; samples of the last 2 s of a run that never dropped are unlabelled
+(censored), samples after a loss are dropped, and so are the samples before a push in
+a run that was lost after the push (the push had not begun: nothing in g can foretell
+it, so those labels would be noise).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from drake_grasp.errors import InvalidInputError
+
+__all__ = ["DESIGN", "HOLD_TIME", "HORIZON", "LAGS", "SAMPLE_PERIOD", "TRAINING_OBJECTS", "collect",
+           "episode_parameters", "labelled_samples"]
+
+TRAINING_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug", "box", "cylinder")
+DESIGN = 3  # version of the random draw below; a cache folder holds one design
+DESIGNS = (2, 3)
+HOLD_TIME = 6.0  # s
+HORIZON = 2.0  # s: "a drop within 2 s"
+SETTLE = 0.5  # s after the hold began
+SAMPLE_PERIOD = 0.05  # s
+# Since the impedance law holds the grasp centre (impedance.py) a fingertip grasp carries
+# 250 g and more at K0; the old 0.15 kg bound produced almost no drops.
+MAX_ADDED_MASS = 0.4  # kg (design 2; design 3 scales it with K, see episode_parameters)
+MAX_MASS_RATE = 0.04  # kg/s (design 2; design 3 scales it with K)
+TACTILE_NOISE = 0.01  # N per electrode, as in the weight experiment
+# Design 3 draws K_x up to 1200 N/m (force adaptation in the weight experiment goes to
+# 1000 N/m) and raises the impedance controller's bound for the run to the same value, so
+# the K recorded is the K applied. Design-2 episodes ran with the controller's default
+# bound (600 N/m) while recording the commanded K; labelled_samples clips them back.
+STIFFNESS_RANGE = {2: (150.0, 800.0), 3: (300.0, 1200.0)}  # N/m, K_x log-uniform (design 3 complements design 2)
+TRAINING_MAX_STIFFNESS = 1200.0  # N/m, ImpedanceParams.max_stiffness during design-3 runs
+DESIGN2_MAX_STIFFNESS = 600.0  # N/m, the controller bound design-2 episodes ran with
+LOAD_EXPONENT = 0.6  # design 3: load bounds x (K_x / 240 N/m)^0.6 (a firmer grasp carries more)
+
+
+def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
+    """The random draw of one training grasp (JSON-serialisable) of ``design`` 2 or 3."""
+    if design not in DESIGNS:
+        raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
+    rng = np.random.default_rng([seed, index])
+    lo, hi = STIFFNESS_RANGE[design]
+    kx = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    ratio = rng.uniform(0.7, 1.3, 2)
+    load = (kx / 240.0) ** LOAD_EXPONENT if design >= 3 else 1.0
+    params = {
+        "object": str(rng.choice(TRAINING_OBJECTS)),
+        "friction": float(rng.uniform(0.7, 1.0)),
+        "stiffness": [kx, kx * ratio[0] / 6, kx * ratio[1] / 6],
+        "added_mass": float(rng.uniform(0.0, MAX_ADDED_MASS * load)),
+        "mass_rate": float(rng.uniform(0.0, MAX_MASS_RATE * load)),
+        "push": None,
+        "tactile_noise": TACTILE_NOISE,
+    }
+    if rng.random() < 0.3:
+        angle = rng.uniform(0, 2 * np.pi)
+        magnitude = rng.uniform(0.2, 0.8)
+        params["push"] = [float(rng.uniform(0.5, 3.0)), 0.3,
+                          [float(magnitude * np.cos(angle)), float(magnitude * np.sin(angle)), 0.0]]
+    if design >= 3:
+        params["design"] = design
+        params["max_stiffness"] = TRAINING_MAX_STIFFNESS
+    return params
+
+
+def _run_one(args) -> tuple[int, dict]:
+    index, seed, folder, hold_time, design = args
+    import logging
+
+    from drake_grasp.adaptation.episode import run_episode
+    from drake_grasp.adaptation.impedance import ImpedanceParams
+    from drake_grasp.adaptation.tactile import TactileNoise
+    from drake_grasp.objects import get_object
+    from drake_grasp.station import Scenario
+    from drake_grasp.station.scenario import apply_overrides
+
+    logging.getLogger("drake").setLevel(logging.WARNING)
+    p = episode_parameters(seed, index, design)
+    impedance = ImpedanceParams(max_stiffness=p.get("max_stiffness", DESIGN2_MAX_STIFFNESS))
+    scenario = apply_overrides(Scenario(), {"object.name": p["object"], "plant.friction": p["friction"]})
+    m0 = get_object(p["object"]).mass
+
+    def mass(t):
+        return m0 + p["added_mass"] + p["mass_rate"] * max(t, 0.0)
+
+    push = None if p["push"] is None else (p["push"][0], p["push"][1], np.array(p["push"][2]))
+    noise = TactileNoise(noise=p.get("tactile_noise", 0.0), seed=int(seed) * 1_000_003 + int(index))
+    rec = run_episode(scenario, duration=hold_time, stiffness=p["stiffness"], mass_schedule=mass, push=push,
+                      record_period=SAMPLE_PERIOD, tactile_noise=noise, impedance=impedance)
+    path = Path(folder) / f"ep_{index:05d}.npz"
+    tmp = path.with_suffix(".tmp.npz")
+    # K: what the controller applied (the supervisor's command, clipped by the controller's bound).
+    np.savez_compressed(tmp, t=rec.t, K=impedance.applied_stiffness(rec.stiffness), K_commanded=rec.stiffness,
+                        L=rec.rest_length, S=rec.tactile, mass=rec.mass,
+                        hold_start=rec.hold_start, drop_time=rec.drop_time, finite=rec.finite,
+                        displacement=rec.displacement, contacts=rec.contacts, params=json.dumps(p))
+    os.replace(tmp, path)  # atomic: a killed run leaves no half-written episode
+    return index, {"dropped": rec.dropped, "wall": rec.wall_time_s}
+
+
+def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: bool = True,
+            hold_time: float = HOLD_TIME, design: int = DESIGN) -> Path:
+    """Simulates the missing episodes ``0..grasps-1`` into ``out_dir/episodes``.
+
+    Returns the episode folder. Existing episode files are kept (resume); a folder holds
+    one seed and one hold time.
+    """
+    if grasps < 1:
+        raise InvalidInputError(f"--grasps must be >= 1, got {grasps}")
+    if workers < 1:
+        raise InvalidInputError(f"--workers must be >= 1, got {workers}")
+    folder = Path(out_dir) / "episodes"
+    folder.mkdir(parents=True, exist_ok=True)
+    meta = folder / "seed.json"
+    if design not in DESIGNS:
+        raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
+    settings = {"seed": seed, "hold_time": hold_time, "design": design}
+    if meta.exists():
+        stored = json.loads(meta.read_text())
+        # A cache written before "design" existed had hold_time 4 s, so the hold time tells them apart.
+        if {k: stored.get(k, 2 if k == "design" else None) for k in settings} != settings:
+            raise InvalidInputError(f"{folder} holds episodes of {stored}, not {settings}; "
+                                    "use another --out or the same --seed")
+    meta.write_text(json.dumps(settings))
+    todo = [i for i in range(grasps) if not (folder / f"ep_{i:05d}.npz").exists()]
+    from tqdm import tqdm
+
+    bar = tqdm(total=grasps, initial=grasps - len(todo), desc="grasps", unit="grasp", disable=not progress)
+    jobs = [(i, seed, str(folder), hold_time, design) for i in todo]
+    if workers == 1:
+        for job in jobs:
+            _run_one(job)
+            bar.update(1)
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for _ in pool.imap_unordered(_run_one, jobs):
+                bar.update(1)
+    bar.close()
+    return folder
+
+
+LAGS = (1, 2, 5, 10, 20)  # samples (50 ms each) of history returned with every labelled sample
+
+
+def labelled_samples(folder, grasps: int | None = None) -> dict:
+    """Stacks the labelled samples of the cached episodes (see the module docstring).
+
+    ``folder`` is an episode folder or a list of them (e.g. a design-2 and a design-3
+    cache); episode ids of the i-th folder are offset by i × 100 000 so grasps stay
+    distinct. ``grasps`` (if given) keeps the episodes ``0..grasps-1`` of the FIRST folder
+    and all of the others.
+
+    Returns a dict of K (N, 3: the stiffness the controller applied), L (N, 3), S (N, 57),
+    K_lag / L_lag / S_lag (N, len(LAGS), ·: the same ``LAGS`` samples earlier, for rate
+    features), L0 (N, 3: L at the first sample of the hold), y (N,: 1 = lost within 2 s),
+    episode (N,), time_to_loss (N, s; inf if never lost), object (N, name), and the
+    episode count.
+    """
+    folders = [folder] if isinstance(folder, (str, Path)) else list(folder)
+    keys = ("K", "L", "S", "K_lag", "L_lag", "S_lag", "L0", "y", "episode", "time_to_loss", "object")
+    out = {k: [] for k in keys}
+    n_files = 0
+    for fi, fold in enumerate(folders):
+        files = sorted(Path(fold).glob("ep_*.npz"))
+        if grasps is not None and fi == 0:
+            files = [f for f in files if int(f.stem.split("_")[1]) < grasps]
+        n_files += len(files)
+        for f in files:
+            _episode_samples(f, fi * 100_000 + int(f.stem.split("_")[1]), out)
+    if not out["y"] or sum(len(y) for y in out["y"]) == 0:
+        raise InvalidInputError(f"no labelled samples in {folder}; run more grasps")
+    res = {k: np.concatenate(v) for k, v in out.items()}
+    res["episodes"] = n_files
+    return res
+
+
+def _episode_samples(f: Path, episode: int, out: dict) -> None:
+    with np.load(f) as d:
+        if not bool(d["finite"]):
+            return
+        t, hold, drop = d["t"], float(d["hold_start"]), float(d["drop_time"])
+        end = t[-1]
+        keep = t >= hold + SETTLE
+        params = json.loads(str(d["params"])) if "params" in d.files else {}
+        push = params.get("push")
+        if not np.isfinite(drop):
+            drop = np.inf
+        if np.isfinite(drop):
+            keep &= t < drop
+            y = (drop - t) <= HORIZON
+            if push is not None and hold + push[0] < drop:
+                keep &= t >= hold + push[0]  # lost after a push that had not begun: not in the state
+        else:
+            keep &= t <= end - HORIZON
+            y = np.zeros(len(t), bool)
+        # The K the controller applied: design-2 runs recorded the command, clipped at 600 N/m.
+        K = np.clip(d["K"], 0.0, params.get("max_stiffness", DESIGN2_MAX_STIFFNESS))
+        idx = np.flatnonzero(keep)
+        lag = np.maximum(idx[:, None] - np.array(LAGS)[None, :], 0)  # (n, lags)
+        first = int(np.searchsorted(t, hold - 1e-9))
+        out["K"].append(K[idx])
+        out["L"].append(d["L"][idx])
+        out["S"].append(d["S"][idx])
+        out["K_lag"].append(K[lag])
+        out["L_lag"].append(d["L"][lag])
+        out["S_lag"].append(d["S"][lag])
+        out["L0"].append(np.repeat(d["L"][min(first, len(t) - 1)][None, :], len(idx), axis=0))
+        out["y"].append(y[idx])
+        out["episode"].append(np.full(len(idx), episode))
+        out["time_to_loss"].append((drop - t)[idx])  # inf: never lost
+        out["object"].append(np.full(len(idx), str(params.get("object", ""))))
