@@ -6,7 +6,9 @@ placement); over ``--runs`` runs of Alg. 1 (each run: search + realisation + arm
 median and mean wall time per run, the median CPU time per run (``time.process_time``;
 robust to other processes on a shared machine), the time per stable grasp (total time /
 successes), the success rate (stable = force closure, fingertips on the contacts, hand
-clear of object and table, arm IK found) and the mean θ of the successes; the time to
+clear of object and table along the approach, no crossed fingers (the planner's finger
+check, :func:`~drake_grasp.tasks.synthesize.make_planner`), arm IK found: every check the
+CLI applies) and the mean θ of the successes; the time to
 the first stable grasp (runs repeated until one succeeds, median over
 ``max(5, runs / 5)`` attempts) for HFTS and for the uniform random contact sampler with
 the same objective, screens, realisation and arm check
@@ -20,8 +22,9 @@ Drake's ``InverseKinematics`` from the nominal arm). For T_p = 10, the first
 ``--sim-runs`` stable grasps per object are executed in the station (approach, close,
 lift, six-direction test) at mu = 0.6 and 1.0 (``--sim-runs 0``: none).
 
-Usage: ``python benchmarks/hfts_table.py [--runs 100] [--sim-runs 5] [--objects ...] [--arm-ik numpy|drake]
-[--no-arm-screen] [--out out/bench]``. Writes ``hfts_table.md`` and ``hfts_table.json`` into ``--out``.
+Usage: ``python benchmarks/hfts_table.py [--runs 100] [--sim-runs 0] [--objects ...] [--arm-ik numpy|drake]
+[--no-arm-screen] [--out out/hfts]``. Writes ``hfts_table.md`` and ``hfts_table.json`` into ``--out``
+(the defaults give the table of docs/synthesis.md; ``--sim-runs 5`` adds the simulation).
 """
 
 from __future__ import annotations
@@ -59,11 +62,14 @@ def query_times(table, count: int = 2000) -> dict:
     out = {}
     for label, eps in (("exact", 0.0), ("eps0.5", 0.5)):
         times = []
+        c0 = time.process_time()
         for c in codes:
             t = time.perf_counter()
             table.lookup_codes(c, eps=eps)
             times.append(time.perf_counter() - t)
         out[f"query_us_median_{label}"] = round(1e6 * float(np.median(times)), 1)
+        # CPU time per query (mean): robust to other processes, unlike the wall-time median
+        out[f"query_us_mean_cpu_{label}"] = round(1e6 * (time.process_time() - c0) / count, 1)
     t = time.process_time()  # CPU time: one long call's wall time is dominated by preemption on a loaded machine
     table.lookup_codes(codes)
     out["query_us_batched_per_code_cpu"] = round(1e6 * (time.process_time() - t) / count, 1)
@@ -82,14 +88,16 @@ def main() -> None:
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=100)
-    ap.add_argument("--sim-runs", type=int, default=5, help="stable grasps simulated per object at T_p = 10 (0: none)")
+    ap.add_argument("--sim-runs", type=int, default=0,
+                    help="stable grasps simulated per object at T_p = 10 (default 0: none; the simulated "
+                         "six-direction results are in docs/synthesis_sim.md, from the CLI)")
     ap.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--arm-ik", choices=("numpy", "drake"), default="numpy",
                     help="the arm check: numpy IK seeded from the arm map, verified with Drake FK (ArmReach.check), "
                          "or Drake's InverseKinematics from the nominal arm (tasks.synthesize.arm_checker)")
     ap.add_argument("--no-arm-screen", action="store_true", help="do not screen palm orientations with the arm map")
-    ap.add_argument("--out", type=Path, default=Path("out/bench"))
+    ap.add_argument("--out", type=Path, default=Path("out/hfts"))
     args = ap.parse_args()
     if args.runs < 1 or args.sim_runs < 0:
         ap.error("--runs must be >= 1 and --sim-runs >= 0")
@@ -146,11 +154,14 @@ def main() -> None:
                    "arm_ik_ms_median": ms(arm_s),
                    "time_per_success_ms_median": ms(r.time_s for r in ok),
                    "time_per_success_ms_total": round(1000 * total / len(ok), 1) if ok else None,
+                   "cpu_per_success_ms_total": round(1000 * sum(cpu_s) / len(ok), 1) if ok else None,
+                   "cpu_per_success_ms_median": ms(c for c, r in zip(cpu_s, results) if r.success),
                    "evaluations_mean": round(float(np.mean([r.evaluations for r in results])), 1),
                    "success_rate": round(len(ok) / len(results), 3),
                    "failures": {k: sum(r.reason.split(" (")[0] == k for r in results)
                                 for k in sorted({r.reason.split(" (")[0] for r in results if not r.success})},
                    "screen_rejections": dict(planner.screened),
+                   "realisation_rejections": dict(planner.rejections),
                    "theta_mean": round(float(np.mean([r.grasp.theta for r in ok])), 4) if ok else None,
                    "quality_mean": round(float(np.mean([r.grasp.quality for r in ok])), 4) if ok else None,
                    "residual_mm_mean": round(1000 * float(np.mean([r.grasp.residual for r in ok])), 2) if ok else None,
@@ -183,17 +194,22 @@ def main() -> None:
     (args.out / "hfts_table.json").write_text(json.dumps({"table": table_info, "settings": settings, "rows": rows},
                                                          indent=1))
     head = ("| object (#units) | T_p | #Levels | #Nodes | offline (s) | time/run median (ms) | CPU/run median (ms) "
-            "| without arm IK (ms) | per success (ms) | SR | θ | first stable HFTS (ms) | first stable random (ms) "
-            "| sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
-    lines = [head, "|" + "---|" * 15]
+            "| without arm IK (ms) | per success (ms) | CPU per success (ms) | SR | θ | first stable HFTS (ms) "
+            "| first stable random (ms) | sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
+    lines = [head, "|" + "---|" * 16]
     for r in rows:
         lines.append(f"| {r['object']} ({r['units']}) | {r['T_p']} | {r['levels']} | {r['nodes']} | {r['offline_s']} | "
                      f"{r['time_per_run_ms_median']} | {r['cpu_per_run_ms_median']} | "
                      f"{r['time_per_run_ms_median_without_arm_ik']} | {r['time_per_success_ms_total']} | "
+                     f"{r['cpu_per_success_ms_total']} | "
                      f"{100 * r['success_rate']:.0f}% | {r['theta_mean']} | "
                      f"{r['first_stable_ms_median_hfts']} | {r['first_stable_ms_median_random']} | "
                      f"{r.get('sim_mu0.6_2cm', '')} | {r.get('sim_mu1_2cm', '')} |")
-    text = f"Reachability table: {table_info}\n\nSettings: {settings}\n\n" + "\n".join(lines) + "\n"
+    notes = [f"- {r['object']} T_p={r['T_p']}: failed runs {r['failures']}; realisation/arm rejections (candidates) "
+             f"{r['realisation_rejections']}; screen rejections (nodes) {r['screen_rejections']}; "
+             f"evaluations/run {r['evaluations_mean']}" for r in rows]
+    text = (f"Reachability table: {table_info}\n\nSettings: {settings}\n\n" + "\n".join(lines) + "\n\n"
+            + "\n".join(notes) + "\n")
     (args.out / "hfts_table.md").write_text(text)
     print(text)
 

@@ -7,6 +7,8 @@ The loop baseline calls :func:`epsilon_exact` once per grasp (wrenches + one
 ``scipy.spatial.ConvexHull``), which is what a plain per-grasp implementation does.
 
     python benchmarks/quality.py [--grasps 20000] [--loop 400] [--out out/bench/quality.json]
+
+Rates are given in wall time and in CPU time of the process (the one to read on a shared machine).
 """
 
 from __future__ import annotations
@@ -33,22 +35,24 @@ def ellipsoid_grasps(num: int, rng: np.random.Generator) -> tuple[np.ndarray, np
     return points, normals / np.linalg.norm(normals, axis=-1, keepdims=True)
 
 
-def best_time(fn, repeats: int) -> float:
-    times = []
+def best_time(fn, repeats: int) -> tuple[float, float]:
+    """Best wall and best CPU (process) time of ``repeats`` calls (CPU: robust on a shared machine)."""
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return min(wall), min(cpu)
 
 
 def run_case(points, normals, *, mu, num_edges, loop, repeats):
     kw = dict(mu=mu, num_edges=num_edges)
     n_loop = min(loop, len(points))
-    t_loop = best_time(lambda: [epsilon_exact(p, n, **kw) for p, n in
-                                zip(points[:n_loop], normals[:n_loop])], 1)
+    t_loop, c_loop = best_time(lambda: [epsilon_exact(p, n, **kw) for p, n in
+                                        zip(points[:n_loop], normals[:n_loop])], 1)
     exact = np.array([epsilon_exact(p, n, **kw) for p, n in zip(points[:n_loop], normals[:n_loop])])
-    t_batch = best_time(lambda: epsilon(points, normals, **kw), repeats)
+    t_batch, c_batch = best_time(lambda: epsilon(points, normals, **kw), repeats)
     fast = epsilon(points[:n_loop], normals[:n_loop], **kw)
     fc = exact > 0
     rel = np.abs(fast[fc] - exact[fc]) / exact[fc] if fc.any() else np.array([0.0])
@@ -62,6 +66,9 @@ def run_case(points, normals, *, mu, num_edges, loop, repeats):
         "batched_grasps_per_s": batch_rate,
         "loop_grasps_per_s": loop_rate,
         "speedup": batch_rate / loop_rate,
+        "batched_grasps_per_cpu_s": len(points) / c_batch,
+        "loop_grasps_per_cpu_s": n_loop / c_loop,
+        "speedup_cpu": (len(points) / c_batch) / (n_loop / c_loop),
         "max_rel_error": float(rel.max()),
         "max_abs_error": float(np.abs(fast - exact).max()),
         "fc_disagreements": int(np.sum((fast > 0) != fc)),
@@ -90,12 +97,14 @@ def main(argv=None) -> int:
                          **run_case(points[fc], normals[fc], mu=mu, num_edges=num_edges,
                                     loop=args.loop, repeats=args.repeats)})
 
-    head = f"{'set':<14}{'mu':>5}{'edges':>6}{'FC%':>7}{'batched/s':>11}{'loop/s':>9}{'speedup':>9}{'max rel err':>13}"
+    head = (f"{'set':<14}{'mu':>5}{'edges':>6}{'FC%':>7}{'batched/s':>11}{'loop/s':>9}{'speedup':>9}"
+            f"{'CPU: batched/s':>16}{'loop/s':>9}{'speedup':>9}{'max rel err':>13}")
     print(head)
     print("-" * len(head))
     for r in rows:
         print(f"{r['set']:<14}{r['mu']:>5.1f}{r['num_edges']:>6d}{100 * r['force_closure_fraction']:>7.1f}"
               f"{r['batched_grasps_per_s']:>11.0f}{r['loop_grasps_per_s']:>9.0f}{r['speedup']:>9.1f}"
+              f"{r['batched_grasps_per_cpu_s']:>16.0f}{r['loop_grasps_per_cpu_s']:>9.0f}{r['speedup_cpu']:>9.1f}"
               f"{r['max_rel_error']:>13.1e}")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"machine": platform.platform(), "python": platform.python_version(),

@@ -10,7 +10,8 @@ palm's z axis pointing back at the arm base). :class:`ArmReach` moves that test 
   centroid (``palm_offset_H`` in the hand frame, e.g. the median over the reachability
   table) lies on the object's centre c, p_OH = c − R_OH · palm_offset_H, are solved with the batched numpy IK
   (:class:`~drake_grasp.synthesis.arm_ik.ArmChain`) from the nominal arm and
-  ``extra_seeds`` random seeds. The reachable orientations go into a KD-tree (9-D,
+  ``extra_seeds`` random seeds, then (``path_poses``) at the pre-grasp and lift poses of
+  :meth:`ArmReach.check` from that solution. The reachable orientations go into a KD-tree (9-D,
   rotation matrices flattened; chordal distance) with their joint solutions.
 * **Screen** (:meth:`ArmReach.screen`, batched, inside the hill climbing): the rotation
   angle from R_OH to the nearest reachable map orientation, minus ``tolerance``, is the
@@ -41,6 +42,7 @@ from drake_grasp.synthesis.arm_ik import ArmChain, rotation_error
 
 __all__ = ["NOMINAL_ARM", "ArmReach", "random_rotations"]
 
+SCREEN_CAP = 0.4  # rad, largest excess the arm screen resolves (module doc)
 NOMINAL_ARM = np.array([0.0, 1.3, 0.0, -1.6, 0.0, 1.2, 0.0])  # rad, as drake_grasp.tasks.synthesize
 
 
@@ -66,12 +68,14 @@ class ArmReach:
         palm_offset_H: (3,) m, the fingertip centroid of a typical grasp in the hand frame.
         num_orientations, extra_seeds, tolerance (rad), seed: the map.
         approach_distance, lift_height: m, the pre-grasp and lift poses of :meth:`check`.
+        path_poses: keep a map orientation only when the arm also reaches its pre-grasp and
+            lift poses (as :meth:`check` requires); False: the grasp pose alone.
     """
 
     def __init__(self, chain: ArmChain, R_WO: np.ndarray, p_WO: np.ndarray, centre_O: np.ndarray,
                  palm_offset_H: np.ndarray, *, kin=None, num_orientations: int = 20000, extra_seeds: int = 2,
                  tolerance: float = 0.12, seed: int = 0, approach_distance: float = 0.08,
-                 lift_height: float = 0.10):
+                 lift_height: float = 0.10, path_poses: bool = True):
         self.chain, self.kin = chain, kin
         self.R_WO, self.p_WO = np.asarray(R_WO, float), np.asarray(p_WO, float)
         self.centre_O = np.asarray(centre_O, float)
@@ -85,6 +89,7 @@ class ArmReach:
             raise InvalidInputError(f"ArmReach: num_orientations must be an integer >= 1; got {num_orientations}")
         self.tolerance = float(tolerance)
         self.approach_distance, self.lift_height = float(approach_distance), float(lift_height)
+        self.path_poses = bool(path_poses)
         start = time.perf_counter()
         self._build(num_orientations, extra_seeds, np.random.default_rng(seed))
         self.build_seconds = time.perf_counter() - start
@@ -112,7 +117,19 @@ class ArmReach:
                 break
             q, ok, _, _ = self.chain.ik(R_WH[todo], p_WH[todo], sd[todo], iterations=60)
             idx = np.flatnonzero(todo)[ok]
-            best_q[idx], found[idx] = q[ok], True
+            if self.path_poses and idx.size:
+                # Only orientations whose pre-grasp and lift poses the arm also reaches (seeded with
+                # the grasp solution, as in check()): most failed arm checks failed there.
+                n = idx.size
+                R2 = np.concatenate([R_WH[idx], R_WH[idx]])
+                p2 = np.concatenate([p_WH[idx] - self.approach_distance * R_WH[idx, :, 0],
+                                     p_WH[idx] + [0.0, 0.0, self.lift_height]])
+                _, ok2, _, _ = self.chain.ik(R2, p2, np.concatenate([q[ok], q[ok]]))
+                keep = ok2[:n] & ok2[n:]
+                idx, q_ok = idx[keep], q[ok][keep]
+            else:
+                q_ok = q[ok]
+            best_q[idx], found[idx] = q_ok, True
         self.map_rotations = R_OH[found]
         self.map_q = best_q[found]
         self.reachable_fraction = float(found.mean())
@@ -125,9 +142,14 @@ class ArmReach:
         """(B,) excess (rad) of the angle to the nearest reachable map orientation over ``tolerance``."""
         if self._tree is None:
             return np.full(len(R_OH), np.pi)
-        chord, _ = self._tree.query(np.asarray(R_OH).reshape(-1, 9), k=1)
-        # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2)
-        angle = 2.0 * np.arcsin(np.clip(chord / (2.0 * np.sqrt(2.0)), 0.0, 1.0))
+        # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2). The search is bounded at SCREEN_CAP rad past
+        # the tolerance (3x faster: far orientations are the expensive queries); beyond it the
+        # excess is SCREEN_CAP.
+        top = min(self.tolerance + SCREEN_CAP, np.pi)
+        chord, _ = self._tree.query(np.asarray(R_OH).reshape(-1, 9), k=1,
+                                    distance_upper_bound=2.0 * np.sqrt(2.0) * np.sin(top / 2) + 1e-12)
+        angle = 2.0 * np.arcsin(np.clip(chord / (2.0 * np.sqrt(2.0)), 0.0, 1.0))  # inf -> pi/2 clipped below
+        angle = np.where(np.isfinite(chord), angle, top)
         return np.clip(angle - self.tolerance, 0.0, None)
 
     def solve(self, R_OH: np.ndarray, p_OH: np.ndarray, *, seeds: int = 3) -> np.ndarray | None:

@@ -55,11 +55,16 @@ class HFTSGraph:
             Pass the object's centre of mass (``GraspObject.com``) when known.
         torque_scale: λ (1/m) for Q; default 1 / (largest unit distance from ``center``),
             one value for every node so qualities are comparable.
+        tilt: rad; > 0: triples with two parallel normals (singular tangent wrenches, half
+            of all triples on a box) get the epsilon of normals tilted by this much instead
+            of qhull's (:func:`~drake_grasp.synthesis.quality.epsilon`); 0: exact.
     """
 
     def __init__(self, hierarchy: Hierarchy, *, mu: float = 0.5, num_edges: int = 8,
-                 center: Sequence[float] | None = None, torque_scale: float | None = None):
+                 center: Sequence[float] | None = None, torque_scale: float | None = None,
+                 tilt: float = 0.0):
         self.hierarchy = hierarchy
+        self.tilt = float(tilt)  # rad, ``epsilon(..., tilt=...)`` for triples with parallel normals
         units = hierarchy.positions[0]
         self.center = units.mean(axis=0) if center is None else np.asarray(center, dtype=float)
         if self.center.shape != (3,) or not np.all(np.isfinite(self.center)):
@@ -175,6 +180,15 @@ class HFTSGraph:
         out = np.maximum(self.margin(nodes), 0.0)
         return float(out) if isinstance(nodes, HFTSNode) else out
 
+    def margin_of(self, nodes: Sequence[HFTSNode], points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """:meth:`margin` of nodes whose contacts (B, 3, 3) and normals the caller already has (cached)."""
+        todo = [k for k, nd in enumerate(nodes) if nd not in self._quality]
+        if todo:
+            q = epsilon(points[todo], normals[todo], mu=self.mu, num_edges=self.num_edges,
+                        torque_scale=self.torque_scale, center=self.center, signed=True, tilt=self.tilt)
+            self._quality.update(zip([nodes[k] for k in todo], q.tolist()))
+        return np.array([self._quality[nd] for nd in nodes])
+
     def margin(self, nodes: HFTSNode | Sequence[HFTSNode]) -> float | np.ndarray:
         """Signed epsilon (``epsilon(..., signed=True)``): Q where force closure, else <= 0, cached."""
         single = isinstance(nodes, HFTSNode)
@@ -183,7 +197,8 @@ class HFTSGraph:
         if todo:
             pn = [self.contacts(nd) for nd in todo]
             q = epsilon(np.stack([p for p, _ in pn]), np.stack([n for _, n in pn]), mu=self.mu,
-                        num_edges=self.num_edges, torque_scale=self.torque_scale, center=self.center, signed=True)
+                        num_edges=self.num_edges, torque_scale=self.torque_scale, center=self.center,
+                        signed=True, tilt=self.tilt)
             self._quality.update(zip(todo, q.tolist()))
         out = np.array([self._quality[nd] for nd in nodes])
         return float(out[0]) if single else out

@@ -17,7 +17,11 @@ Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
    near-equal matches, and it breaks ties between proposals. The batch of proposals
    is our change to the paper's one-neighbour step (a numpy call costs nearly the same
    for 1 or 32 grasps). ``stop_theta`` / ``stop_residual`` are stopCondition; the
-   level-0 climb also ends once ``enough_candidates`` feasible nodes have been seen.
+   level-0 climb also ends once ``enough_candidates`` feasible nodes have been seen, and
+   goes on past ``max_iter`` (up to ``bottom_max_iter``) while it has none. A level on which
+   nearly every hierarchy node has a single child (``chain_level_fraction``; level 1 of our
+   trees, whose nodes are mostly single units) is descended without a climb: it repeats
+   the level below, where the climb runs.
 3. Descend (line 5): the children (all of them when there are at most
    ``child_samples``, else that many random ones) are evaluated in one batch and the
    best is taken (the paper takes one random child). A descent whose climb ends on an
@@ -29,7 +33,9 @@ Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
    one that already failed: Kabsch palm pose, per-finger refinement
    (:mod:`drake_grasp.synthesis.grasp_pose`), hand-vs-object and hand-vs-table checks at
    the grasp pose and along the approach with the hand open
-   (:mod:`drake_grasp.synthesis.hand_collision`), then an optional ``arm_check`` (the
+   (:mod:`drake_grasp.synthesis.hand_collision`), with a finger check attached
+   (:meth:`HFTSPlanner.set_finger_check`) no two fingers interpenetrating at contact or
+   in the opened hand, then an optional ``arm_check`` (the
    iiwa IK, supplied by the caller: :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check`
    or :func:`drake_grasp.tasks.synthesize.arm_checker`).
 
@@ -50,6 +56,12 @@ all failed the finer screens: most descents were abandoned one level down.)
 has a slope towards closure; with Q = 0 there, Eq. 15 is a plateau at −αR on which the
 climb wandered (most failed descents ended on such nodes). The Q reported is the
 paper's (0 when not force closure).
+
+**Q of triples with two parallel normals** (two fingers on one face of a box, or on
+opposite faces): the tangent wrenches are linearly dependent there and the vectorised
+facet enumeration does not apply; Q is the epsilon of the normals tilted by
+``quality_tilt`` (1e-4 rad; within ~2e-5 of the exact value) instead of qhull's, which
+cost 1.7 ms per triple (:func:`~drake_grasp.synthesis.quality.epsilon`, ``tilt``).
 
 **Node values** (screens, R, Q) are cached per run. With ``keep_node_values`` (off by
 default) they are also kept across runs; off, a run starts from the offline start-level
@@ -95,6 +107,9 @@ class PlannerSettings:
     # paper's 6 mm (Fig. 13) ends levels early but halved our success rate (shallower optimisation)
     mu: float = 0.5  # friction for Q (planning; the simulation uses its own)
     num_edges: int = 8
+    # rad: node Q of triples with two parallel normals (box faces: C singular, the facet
+    # enumeration does not apply) from normals tilted by this much, not qhull (0: qhull, exact)
+    quality_tilt: float = 1e-4
     max_residual: float = 0.02  # m, largest R worth realising
     max_position_error: float = 0.0015  # m, fingertip centre error after refinement
     max_pad_angle: float = 0.8  # rad, pad vs −n after refinement
@@ -104,11 +119,20 @@ class PlannerSettings:
     # Start nodes kept at least: the best by w θ when fewer are feasible (e.g. 16 for objects with 1–2
     # feasible top triples, so that restarts do not all begin at one node). 0: feasible ones only (benchmarked).
     min_starts: int = 16
-    restarts: int = 8  # further descents from new top-level nodes when a descent realises nothing
+    restarts: int = 12  # further descents from new top-level nodes when a descent realises nothing
     abandon: bool = True  # end a descent whose climb on a screened level ends infeasible (then restart)
+    # ... or ends not force closure on a level <= this (-1: never); on the finest levels the climb
+    # rarely recovers closure below (a level-1 node has mostly one child).
+    abandon_unstable_below: int = -1
     # Before abandoning, this many times per descent: resume at the best feasible child not yet
     # taken on the failed level (or the nearest coarser level with one), reusing the values computed.
     backtracks: int = 0  # measured: 0 was as reliable and faster (milk, bottle2, spray)
+    # The level-0 climb goes on past max_iter, up to this many iterations, while it has no
+    # candidate (Q > 0, R <= max_residual): a few more neighbours cost far less than a new descent.
+    bottom_max_iter: int = 6
+    # No climb on a level where at least this fraction of the hierarchy nodes has a single child
+    # (level 1 of our trees: 89-98 % of its nodes are one unit, the level repeats level 0); > 1: off.
+    chain_level_fraction: float = 0.8
     enough_candidates: int | None = 16  # level-0 climb ends once this many screened, Q > 0 nodes are seen
     # Pad, collision and residual screens on levels <= this. On every level by default: with
     # the coarse levels screened less strictly, the start nodes' children were all infeasible.
@@ -116,8 +140,10 @@ class PlannerSettings:
     screen_pad_angle: float = 0.8  # rad, worst pad vs −n at the Kabsch pose
     screen_depth: float = 0.002  # m, deepest palm probe point inside the object at the Kabsch pose
     link_clearance: float = 0.008  # m, finger-link centre lines keep this off the object (half a link section)
-    lookup_eps: float = 0.5  # approximate KD search in the hill climbing (exact for realisation)
+    lookup_eps: float = 1.0  # approximate KD search in the hill climbing (exact for realisation)
+    lookup_k: int = 8  # nearest table entries in the climb's lookup (the most adaptable near-equal one is taken)
     table_alternatives: int = 2  # table configurations tried per triple
+    max_finger_overlap: float = 0.001  # m, deepest finger-vs-finger penetration accepted (with a finger check)
     approach_distance: float = 0.08  # m, pre-grasp stand-off along the palm normal x_H
     open_distance: float = 0.025  # m, fingertips retreat along n in the opened hand
     squeeze_distance: float = 0.015  # m, close targets this far past contact, along −n
@@ -230,7 +256,7 @@ class HFTSPlanner:
             self.hierarchy = build_hierarchy(self.space.points, self.space.normals, self.space.penalty,
                                              max_leaf_units=max_leaf_units, seed=seed)
             self.graph = HFTSGraph(self.hierarchy, mu=self.settings.mu, num_edges=self.settings.num_edges,
-                                   center=np.asarray(grasp_object.com, float))
+                                   center=np.asarray(grasp_object.com, float), tilt=self.settings.quality_tilt)
         self.checker = HandCollisionChecker(self.space.cloud_points, grasp_object.parts)
         self.depth = DepthGrid(grasp_object.parts)
         self._screen = HandScreen(table, self.depth, self.settings, self.checker.table_clearance)
@@ -240,6 +266,19 @@ class HFTSPlanner:
         self._offline_values: dict = {}
         self._offline_quality: dict = {}
         self.arm_reach = None
+        self.finger_check: Callable[[np.ndarray], tuple[float, str]] | None = None
+        # Realisation and arm-check rejections so far, by reason (candidates, not runs).
+        self.rejections: dict[str, int] = {}
+
+    def set_finger_check(self, overlap: Callable[[np.ndarray], tuple[float, str]] | None) -> None:
+        """Reject candidates whose fingers interpenetrate (None: no check).
+
+        ``overlap(hand_q)`` gives (deepest finger-versus-finger penetration in m, a label),
+        e.g. :meth:`drake_grasp.tasks.synthesize.FingerClearance.overlap` on the station's
+        collision geometry; a candidate is rejected in realisation (reason "fingers cross")
+        when it exceeds ``max_finger_overlap`` at contact or in the opened hand.
+        """
+        self.finger_check = overlap
 
     # ------------------------------------------------------------------ objective
 
@@ -251,30 +290,35 @@ class HFTSPlanner:
         constraints, the pad angle at the Kabsch pose and the depth-grid collision probe
         (:meth:`screen`). Q is evaluated for the survivors only, in one batched call.
         """
-        todo = [nd for nd in dict.fromkeys(nodes) if nd not in self._cache]
+        cache = self._cache
+        todo = [nd for nd in dict.fromkeys(nodes) if nd not in cache]
         if todo:
-            pn = [self.graph.contacts(nd) for nd in todo]
-            pts = np.stack([p for p, _ in pn])
-            nrm = np.stack([n for _, n in pn])
-            idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps)
-            idx, res = np.atleast_1d(idx), np.atleast_1d(res)
+            h = self.hierarchy
+            levels = np.array([nd.level for nd in todo])
+            comp = np.array([nd.nodes for nd in todo])
+            pts, nrm = np.empty((len(todo), 3, 3)), np.empty((len(todo), 3, 3))
+            w = np.empty(len(todo))
+            for level in np.unique(levels).tolist():  # one gather per level (usually one level)
+                at = levels == level
+                pts[at], nrm[at] = h.positions[level][comp[at]], h.normals[level][comp[at]]
+                w[at] = h.penalties[level][comp[at]].min(axis=1)  # Eq. 7
+            idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps, k=self.settings.lookup_k)
             ok, violation = np.zeros(len(todo), bool), np.zeros(len(todo))
-            for level in sorted({nd.level for nd in todo}):
-                at = np.array([nd.level == level for nd in todo])
+            for level in np.unique(levels).tolist():
+                at = levels == level
                 ok[at], violation[at] = self.screen(pts[at], nrm[at], idx[at], res[at],
                                                     fine=level <= self.settings.screen_levels)
             margin = np.zeros(len(todo))
             if np.any(ok):
-                margin[ok] = np.atleast_1d(self.graph.margin([nd for nd, k in zip(todo, ok) if k]))
+                margin[ok] = np.atleast_1d(self.graph.margin_of([nd for nd, k in zip(todo, ok) if k],
+                                                                pts[ok], nrm[ok]))
             q = np.maximum(margin, 0.0)
             # Eq. 15 with the signed epsilon: a grasp short of force closure scores below
             # −αR by its margin, so the climb has a slope towards closure (not a plateau).
             theta = np.where(ok, margin - self.settings.alpha * res, -1.0 - violation)
-            for k, nd in enumerate(todo):
-                w = self.graph.penalty(nd)
-                self._cache[nd] = (float(theta[k]), float(w * theta[k]), float(self.table.adaptability[idx[k]]),
-                                   int(idx[k]), float(q[k]), float(res[k]))
-        return np.array([self._cache[nd] for nd in nodes])
+            rows = np.stack([theta, w * theta, self.table.adaptability[idx], idx, q, res], axis=1)
+            cache.update(zip(todo, rows))
+        return np.array([cache[nd] for nd in nodes])
 
     def screen(self, pts: np.ndarray, nrm: np.ndarray, idx: np.ndarray, res: np.ndarray, *,
                fine: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -346,6 +390,8 @@ class HFTSPlanner:
                 cand, why = self._realise(node, val)
                 if cand is None:
                     reason = why
+                    key = why.split(" (")[0]
+                    self.rejections[key] = self.rejections.get(key, 0) + 1
                     failed.append(pts)
                     continue
                 any_clear = True
@@ -353,6 +399,8 @@ class HFTSPlanner:
                     arm_q = arm_check(cand)
                     if arm_q is None:
                         reason = "the arm cannot reach the palm pose (iiwa IK failed)"
+                        key = "the arm cannot reach the palm pose"
+                        self.rejections[key] = self.rejections.get(key, 0) + 1
                         failed.append(pts)
                         continue
                     cand.arm_q = np.asarray(arm_q, float)
@@ -404,6 +452,8 @@ class HFTSPlanner:
                 kids = graph.child_batch(g, s.child_samples, rng)
                 vals = self.evaluate(kids)
                 evaluations += len(kids)
+                if level == 0:
+                    bottom.update(zip(kids, vals))  # evaluated level-0 nodes are candidates too
                 order = np.lexsort((vals[:, 2], vals[:, 1]))[::-1]
                 g = kids[int(order[0])]
                 alternatives[level] = [kids[k] for k in order[1:] if vals[k, 0] > -1.0 and kids[k] != g]
@@ -411,7 +461,12 @@ class HFTSPlanner:
             evaluations += 1
             if level == 0:
                 bottom[g] = vg
-            for _ in range(s.max_iter * (s.fine_iter_factor if level <= s.screen_levels else 1)):
+            budget = s.max_iter * (s.fine_iter_factor if level <= s.screen_levels else 1)
+            if level > 0 and self._single_child_fraction(level) >= s.chain_level_fraction:
+                budget = 0  # the level repeats the one below (one child per node): climb there instead
+            for it in range(max(budget, s.bottom_max_iter if level == 0 else 0)):
+                if it >= budget and any(v[4] > 0 and v[5] <= s.max_residual for v in bottom.values()):
+                    break  # level 0 past maxIter: only until a realisable candidate is seen
                 iterations += 1
                 props = graph.random_neighbours(g, s.proposals, rng)
                 if not props:
@@ -433,7 +488,8 @@ class HFTSPlanner:
             if level == 0:
                 failed = not any(v[4] > 0 and v[5] <= s.max_residual for v in bottom.values())
             else:
-                failed = s.abandon and level <= s.screen_levels and vg[0] <= -1.0
+                failed = s.abandon and level <= s.screen_levels and (
+                    vg[0] <= -1.0 or (level <= s.abandon_unstable_below and vg[4] <= 0))
             if failed and backtracks < s.backtracks:
                 # Back to the nearest level (this one or coarser) with a feasible child left.
                 up = next((lv for lv in range(level, first) if alternatives.get(lv)), None)
@@ -446,6 +502,14 @@ class HFTSPlanner:
                 break  # failed: hill climbing ended on a screened-out node; the caller restarts
             level, descend = level - 1, True
         return bottom, iterations, evaluations
+
+    def _single_child_fraction(self, level: int) -> float:
+        """Fraction of the hierarchy nodes of ``level`` with exactly one child (cached)."""
+        cache = self.__dict__.setdefault("_single_child", {})
+        if level not in cache:
+            h = self.hierarchy
+            cache[level] = float(np.mean([len(h.children(level, j)) == 1 for j in range(h.level_size(level))]))
+        return cache[level]
 
     # ------------------------------------------------------------------ realisation
 
@@ -488,6 +552,11 @@ class HFTSPlanner:
         q_open, q_closed = hand_q_from_fingers(both.q[0]), both.q[1]
         if not (np.all(np.isfinite(q_open)) and np.all(np.isfinite(q_closed))):
             return None, "the open/close finger refinement diverged (non-finite joints)"
+        if self.finger_check is not None:  # crossed fingers: at contact and in the opened hand
+            for label, q in (("at contact", hand_q), ("in the opened hand", q_open)):
+                depth, pair = self.finger_check(q)
+                if depth > s.max_finger_overlap:
+                    return None, f"fingers cross {label} ({1000 * depth:.1f} mm, {pair})"
         approach = R_OH[:, 0]  # palm normal x_H in O
         open_boxes = hand_boxes(q_open)
         for frac in (1.0, 0.5, 0.0):

@@ -52,6 +52,9 @@ __all__ = [
     "tangent_frames",
 ]
 
+# Tilt axes of the three contacts for ``epsilon(..., tilt=...)``: fixed, pairwise different, so
+# that no two tilted normals stay parallel (unit vectors).
+TILT_AXES = np.array([[0.0, 0.6, 0.8], [0.8, 0.0, 0.6], [0.6, 0.8, 0.0]])
 _CHUNK = 256  # grasps per vectorised block: arrays of ~1 MB stay in cache (8 edges)
 
 
@@ -198,7 +201,7 @@ def epsilon_exact(points, normals, *, mu, num_edges=8, torque_scale=None, center
     return np.array([_hull_epsilon(g.reshape(-1, 6)) for g in w])
 
 
-def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None, signed=False):
+def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None, signed=False, tilt=0.0):
     """Ferrari–Canny epsilon of the L1 grasp wrench space, batched (HFTS Q(λ_g)).
 
     Args:
@@ -216,6 +219,13 @@ def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None,
         signed: three contacts only: a grasp that is not force closure gets the
             (negative) offset of its most violated facet instead of 0, a slope towards
             force closure for an optimiser (grasps that drop to the exact hull get 0).
+        tilt: three contacts only, rad. > 0: a grasp whose tangent wrenches are linearly
+            dependent (any two contacts with parallel normals, e.g. two fingers on one face
+            of a box, or on opposite faces) is evaluated once more with every normal tilted
+            by ``tilt`` about a fixed axis of its own (:data:`TILT_AXES`) before it drops to
+            the exact hull: an approximation (at 1e-4 rad, within 2.2e-5 of the exact
+            epsilon on 600 such triples of the milk carton) ~100x cheaper than qhull.
+            0 (default): exact.
 
     Returns:
         (B,) epsilon >= 0 (a float for (m, 3) input); 0 when the origin is not strictly
@@ -240,6 +250,15 @@ def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None,
         for s in range(0, B, _CHUNK):
             eps[s:s + _CHUNK] = epsilon3(a[s:s + _CHUNK], Bt[s:s + _CHUNK], num_edges, signed=signed)
         redo = np.flatnonzero(np.isnan(eps))
+        if redo.size and tilt > 0:
+            nt = n[redo] + tilt * np.cross(TILT_AXES[None], n[redo])
+            c = center if center is None or np.ndim(center) == 1 else np.asarray(center)[redo]
+            ts = (torque_scale if torque_scale is None or np.ndim(torque_scale) == 0
+                  else np.asarray(torque_scale)[redo])
+            a2, B2 = _cone_parts(p[redo], nt / np.linalg.norm(nt, axis=-1, keepdims=True), mu, c, ts)
+            for s in range(0, redo.size, _CHUNK):
+                eps[redo[s:s + _CHUNK]] = epsilon3(a2[s:s + _CHUNK], B2[s:s + _CHUNK], num_edges, signed=signed)
+            redo = redo[np.isnan(eps[redo])]
         if redo.size:
             c = center if center is None or np.ndim(center) == 1 else np.asarray(center)[redo]
             ts = (torque_scale if torque_scale is None or np.ndim(torque_scale) == 0

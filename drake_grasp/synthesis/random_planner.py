@@ -34,6 +34,7 @@ class RandomContactPlanner(HFTSPlanner):
         out._cache = {}
         out._screen = copy.copy(planner._screen)
         out._screen.reset_counts()
+        out.rejections = {}
         out.evaluations_per_run = evaluations_per_run
         return out
 

@@ -173,27 +173,31 @@ class ReachabilityTable:
     def __len__(self) -> int:
         return len(self.q)
 
-    def lookup(self, points: np.ndarray, normals: np.ndarray, *, eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def lookup(self, points: np.ndarray, normals: np.ndarray, *, eps: float = 0.0,
+               k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """T(λ) for B grasps: contacts (B, 3, 3) or (3, 3), outward normals, object frame.
 
         Args:
             eps: approximate KD search (``cKDTree.query``'s eps): the entries found are
                 within (1 + eps) of the true nearest distances, about 5x faster at 0.5.
                 R is always the true distance to the returned entry.
+            k: nearest entries among which the most adaptable near-equal one is taken
+                (default the table's ``k``); fewer is faster.
 
         Returns:
             indices into the table (B,) and residuals R (B,) in m (scalars for one grasp).
         """
         codes = encode_contacts(points, normals, normal_weight=self.normal_weight)
-        return self.lookup_codes(codes, eps=eps)
+        return self.lookup_codes(codes, eps=eps, k=k)
 
-    def lookup_codes(self, codes: np.ndarray, *, eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    def lookup_codes(self, codes: np.ndarray, *, eps: float = 0.0, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """T for encodings (12,) or (B, 12); see :meth:`lookup`. One code takes a lean path."""
-        if codes.ndim == 1:
+        if codes.ndim == 1 and k is None:
             return self._lookup_one(codes, eps)
+        codes = np.atleast_2d(codes)
         if not np.all(np.isfinite(codes)):
             raise InvalidInputError("reachability lookup: contacts must be finite")
-        order, dist, idx = self._ranked(codes, eps)
+        order, dist, idx = self._ranked(codes, eps, k)
         rows = np.arange(len(codes))
         return idx[rows, order[:, 0]], dist[rows, order[:, 0]]
 
@@ -214,9 +218,9 @@ class ReachabilityTable:
         sel = order[0, :count]
         return idx[0, sel], dist[0, sel]
 
-    def _ranked(self, codes: np.ndarray, eps: float = 0.0):
+    def _ranked(self, codes: np.ndarray, eps: float = 0.0, k: int | None = None):
         """Per query, the k nearest entries in lookup order (argsort indices), distances, indices."""
-        k = min(self.k, len(self))
+        k = min(self.k if k is None else int(k), len(self))
         dist, idx = self.tree.query(codes, k=k, eps=eps)
         dist, idx = dist.reshape(len(codes), k), idx.reshape(len(codes), k)
         cost = dist + self.unclear_cost * ~self.clear[idx]

@@ -8,7 +8,7 @@ that at the Kabsch palm pose of the looked-up table entry, for a batch:
 
 * ``pair_gap``: the contacts at least 2 r + 2 mm apart (two fingertips on one spot);
 * ``table_or_approach``: palm, mount and wrist box corners ``table_clearance`` above
-  the table plane z = 0, the palm normal x_H up by at most ``max_approach_up``
+  the table plane z = 0, the fingertip spheres at the contacts above it, the palm normal x_H up by at most ``max_approach_up``
   (no approach from below) and within ``max_approach_angle`` of ``approach_direction``;
 * with ``fine`` (the finer levels of the hierarchy): ``residual`` R <= ``max_residual``;
   ``pad_angle``: every pad direction of the entry within ``screen_pad_angle`` of −n;
@@ -79,7 +79,10 @@ class HandScreen:
         gap = np.min([np.linalg.norm(pts[:, i] - pts[:, j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))], 0)
         terms = {"pair_gap": (2 * TIP_RADIUS + 0.002 - gap) / 0.01}
         R, p = kabsch(self.table.centres[idx], contact_targets(pts, nrm))
-        terms["table_or_approach"] = self._table_excess(R, p)
+        # the fingertip spheres (centres p + r n) above the table as the exact check wants them
+        tips_low = (pts[..., 2] + TIP_RADIUS * nrm[..., 2]).min(axis=1) - TIP_RADIUS
+        terms["table_or_approach"] = (self._table_excess(R, p)
+                                      + np.clip((self.table_clearance - tips_low) / 0.01, 0.0, None))
         if self.arm is not None:
             terms["arm"] = self.arm.screen(R, p)
         if fine:

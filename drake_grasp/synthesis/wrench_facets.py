@@ -41,6 +41,7 @@ def edge_dirs(num_edges: int) -> np.ndarray:
 
 _SIGN_TOL = 1e-9
 _NULL_TOL = 1e-12
+_SMALL_BATCH = 48  # grasps: up to this many, the vectorised (i, j, l) of _polygon_edge_vertex
 
 
 def _cross(a, b):
@@ -83,8 +84,10 @@ def epsilon3(a, Bt, num_edges, signed=False):
     Q = mids @ Gb @ mids.T  # m_kᵀ G_jl m_n, (b, j, l, k, n)
 
     # Cheap types first: a facet with a negative offset already means epsilon = 0.
-    nearest = np.minimum(_polygon_polygon(alpha, Gb, e),
-                         _polygon_edge_vertex(col, alpha, Gb, Q, e, mids))
+    # Small batches (the hill climbing's): the six (i, j, l) on one axis, fewer numpy calls;
+    # large ones (benchmarks/quality.py): one at a time, the arrays stay in cache.
+    pev = _polygon_edge_vertex if len(col) <= _SMALL_BATCH else _polygon_edge_vertex_loop
+    nearest = np.minimum(_polygon_polygon(alpha, Gb, e), pev(col, alpha, Gb, Q, e, mids))
     alive = np.flatnonzero(nearest > 0)
     if alive.size:
         nearest[alive] = np.minimum(nearest[alive], _edge_edge_edge(col[alive], Q[alive]))
@@ -128,8 +131,49 @@ def _edge_edge_edge(col, Q):
     return _min_offset(D, norm2, lo >= -tol, hi <= tol, null)
 
 
+_PEV = np.array([(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)])  # (i, j, l)
+_PEV_ROWS = (_PEV[:, :, None] == np.arange(3)).astype(float)  # one-hot: row r of permutation p is contact c
+
+
 def _polygon_edge_vertex(col, alpha, Gb, Q, e, mids):
-    """(polygon i, edge j, vertex l): unknowns (s_j, v_l), rows ordered (i, j, l)."""
+    """(polygon i, edge j, vertex l): unknowns (s_j, v_l), rows ordered (i, j, l).
+
+    All six (i, j, l) at once, on a permutation axis p (one pass of numpy calls, not six).
+    """
+    nb, _, E, _ = col.shape
+    J, L = _PEV[:, 1], _PEV[:, 2]
+    ones = np.ones(3)
+    dprev, dnext = e - np.roll(e, 1, axis=0), e - np.roll(e, -1, axis=0)
+    d0 = np.arange(E)
+    cj = np.einsum("bpkc,prc->bpkr", col[:, J], _PEV_ROWS)  # (b, p, kj, 3), rows (i, j, l)
+    K = np.repeat(alpha[:, _PEV, L[:, None], :][:, :, None], E, axis=2)  # (b, p, q, 3, 2)
+    K[:, :, :, 2, :] += e  # row l meets vertex q of contact l
+    K1, K2 = K[..., 0], K[..., 1]
+    X = _cross(K1, K2)
+    # one matmul for the determinant and both cofactor columns: (b, p, kj, 3q)
+    R = cj @ np.concatenate([X, _cross(ones, K2), _cross(K1, ones)], axis=2).swapaxes(-1, -2)
+    Dv, v0, v1 = R[..., :E], R[..., E:2 * E], R[..., 2 * E:]
+    sj = X.sum(-1)[:, :, None, :]
+    # v in the normal cone of vertex q: v·(e_q - e_{q±1}) >= 0
+    g_prev = v0 * dprev[:, 0] + v1 * dprev[:, 1]
+    g_next = v0 * dnext[:, 0] + v1 * dnext[:, 1]
+    big = np.maximum(np.abs(sj), np.sqrt(v0 * v0 + v1 * v1))
+    tol = _SIGN_TOL * big
+    lo = np.minimum(np.minimum(sj, g_prev), g_next)
+    hi = np.maximum(np.maximum(sj, g_prev), g_next)
+    mG = mids @ Gb[:, J, L]  # m_kᵀ G_jl, (b, p, kj, 2)
+    Gll = Gb[:, L, L]  # (b, p, 2, 2)
+    Qjj = Q[:, J, J][:, :, d0, d0]  # (b, p, kj)
+    norm2 = (sj * sj * Qjj[..., None]
+             + 2 * sj * (mG[..., 0, None] * v0 + mG[..., 1, None] * v1)
+             + v0 * v0 * Gll[:, :, 0, 0, None, None] + v1 * v1 * Gll[:, :, 1, 1, None, None]
+             + 2 * v0 * v1 * Gll[:, :, 0, 1, None, None])
+    null = big <= _NULL_TOL * big.reshape(nb, len(_PEV), -1).max(axis=2)[:, :, None, None]
+    return _min_offset(Dv, norm2, lo >= -tol, hi <= tol, null)
+
+
+def _polygon_edge_vertex_loop(col, alpha, Gb, Q, e, mids):
+    """:func:`_polygon_edge_vertex`, one (i, j, l) at a time (faster for large batches: smaller arrays)."""
     nb, _, E, _ = col.shape
     ones = np.ones(3)
     dprev, dnext = e - np.roll(e, 1, axis=0), e - np.roll(e, -1, axis=0)

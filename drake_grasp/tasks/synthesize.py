@@ -2,8 +2,9 @@
 
 * :func:`make_planner` — the reachability table (cached) and an :class:`HFTSPlanner`.
 * :func:`arm_checker` — the iiwa IK for a candidate's palm pose, X_WH = X_WO X_OH, with the
-  object standing at ``scenario.object.position`` turned by ``yaw`` (Alg. 1's last check),
-  after :func:`with_finger_check` (no crossed fingers, on the station's collision geometry).
+  object standing at ``scenario.object.position`` turned by ``yaw`` (Alg. 1's last check).
+  Crossed fingers (:class:`FingerClearance`, on the station's collision geometry) are
+  rejected by the planner itself (:func:`make_planner` attaches the check).
 * :func:`synthesize` — runs of Alg. 1 until one gives a stable, collision-free, reachable
   grasp (or ``max_runs``), timed.
 * :func:`execute_grasp` — the grasp in simulation, approach, close, lift and the
@@ -26,9 +27,14 @@ from drake_grasp.tasks.grasp_execution import (  # noqa: F401  (re-exported)
 
 
 def make_planner(grasp_object, *, scenario=None, table=None, settings: PlannerSettings | None = None,
-                 max_leaf_units: int = 10, num_samples: int = 3000, seed: int = 0, progress: bool = True) -> HFTSPlanner:
+                 max_leaf_units: int = 10, num_samples: int = 3000, seed: int = 0, progress: bool = True,
+                 finger_check: bool = True) -> HFTSPlanner:
     """The planner for an object; with a scenario, palm normals are kept within 80° of the
-    horizontal direction from the arm base to the object (an arm on the near side)."""
+    horizontal direction from the arm base to the object (an arm on the near side).
+
+    With ``finger_check`` (default) the planner rejects crossed fingers in its realisation
+    step (:meth:`HFTSPlanner.set_finger_check` with :meth:`FingerClearance.overlap` on the
+    station's collision geometry of ``scenario.models``), with its own failure reason."""
     table = table if table is not None else load_or_build_table(progress=progress)
     settings = dc.replace(settings or PlannerSettings())
     if scenario is not None and settings.approach_direction is None:
@@ -36,14 +42,18 @@ def make_planner(grasp_object, *, scenario=None, table=None, settings: PlannerSe
         a = np.array([p_WO[0], p_WO[1], 0.0])
         if np.linalg.norm(a) > 1e-6:
             settings.approach_direction = tuple(R_WO.T @ (a / np.linalg.norm(a)))
-    return HFTSPlanner(grasp_object, table, settings=settings, max_leaf_units=max_leaf_units,
-                       num_samples=num_samples, seed=seed)
+    planner = HFTSPlanner(grasp_object, table, settings=settings, max_leaf_units=max_leaf_units,
+                          num_samples=num_samples, seed=seed)
+    if finger_check:
+        planner.set_finger_check(finger_clearance(scenario.models if scenario is not None else "local").overlap)
+    return planner
 
 
 def arm_checker(scenario, kin):
     """A callback for :meth:`HFTSPlanner.plan`: iiwa joint angles for the candidate, or None.
 
-    Candidates with crossed fingers are rejected before the IK (:func:`with_finger_check`).
+    The arm only: crossed fingers are the planner's own check (:func:`make_planner`); for a
+    planner built without it, wrap the callback in :func:`with_finger_check`.
     """
     from pydrake.math import RigidTransform, RotationMatrix
 
@@ -65,7 +75,7 @@ def arm_checker(scenario, kin):
         except UnreachableTargetError:
             return None
 
-    return with_finger_check(check, scenario.models)
+    return check
 
 
 def attach_arm_map(planner: HFTSPlanner, scenario, kin, *, seed: int = 0):
@@ -74,8 +84,8 @@ def attach_arm_map(planner: HFTSPlanner, scenario, kin, *, seed: int = 0):
     solved offline with a batched numpy IK), attaches it to ``planner`` so that Alg. 1
     screens palm orientations inside the climb, precomputes the planner's start level,
     and returns the matching ``arm_check``: the numpy IK seeded from the map at the grasp,
-    pre-grasp and lift poses (verified with Drake's FK), preceded by the finger check of
-    :func:`with_finger_check`. About 3 s per object on an idle machine."""
+    pre-grasp and lift poses (verified with Drake's FK). Crossed fingers are the planner's
+    own check (:func:`make_planner`). About 3 s per object on an idle machine."""
     from drake_grasp.synthesis.arm_reach import ArmReach
 
     if planner.failure is not None:  # no fingertip space to search: plan() reports why
@@ -84,12 +94,13 @@ def attach_arm_map(planner: HFTSPlanner, scenario, kin, *, seed: int = 0):
     reach = ArmReach.for_scenario(scenario, kin, np.asarray(planner.object.com, float), palm_offset_H, seed=seed)
     planner.set_arm_reach(reach)
     planner.start_nodes()
-    return with_finger_check(reach.check, scenario.models)
+    return reach.check
 
 
 def with_finger_check(arm_check, model_set: str = "local"):
     """``arm_check`` (a :meth:`HFTSPlanner.plan` callback) preceded by a finger-versus-finger
-    check: a candidate whose fingers interpenetrate deeper than ``FINGER_OVERLAP`` at
+    check, for planners built without :func:`make_planner`'s own finger check: a candidate
+    whose fingers interpenetrate deeper than ``FINGER_OVERLAP`` at
     contact or in the opened hand of the approach gives None. The planner's hand checks
     cover object and table only; in the station two crossed fingers push each other apart
     with ~100 N and shove one of them into the object during the approach."""

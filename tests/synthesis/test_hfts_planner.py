@@ -121,3 +121,24 @@ def test_screen_rejects_a_palm_inside_the_object(small_table):
     probes = planner._screen.base_probes
     assert planner.depth(probes + [0.0, 0.0, 0.03]).max() > 0.01  # palm probes moved into the box
     assert planner.depth(probes + [0.3, 0.0, 0.3]).max() < 0
+
+
+def test_finger_check_rejects_in_the_planner_with_its_own_reason(full_table):
+    """A planner whose finger check reports crossed fingers realises nothing and says why;
+    the candidates are counted under that reason, not as arm failures."""
+    planner = HFTSPlanner(get_object("cylinder"), full_table, num_samples=1500,
+                          settings=PlannerSettings(max_residual=0.03, restarts=1))
+    seen = []
+
+    def crossed(hand_q):
+        seen.append(np.asarray(hand_q).shape)
+        return 0.005, "link_1-link_5"
+
+    planner.set_finger_check(crossed)
+    result = planner.plan(0, arm_check=lambda cand: np.zeros(7))
+    assert not result.success and result.reason.startswith("fingers cross")
+    assert seen and all(s == (16,) for s in seen)
+    assert planner.rejections.get("fingers cross at contact", 0) >= 1
+    assert "the arm cannot reach the palm pose" not in planner.rejections
+    planner.set_finger_check(lambda hand_q: (0.0, ""))
+    assert planner.plan(0).success

@@ -178,3 +178,39 @@ def test_signed_epsilon_is_negative_below_force_closure():
         assert eps(ring, n, mu=0.5) == 0.0
         tilted.append(eps(ring, n, mu=0.5, signed=True))
     assert tilted[0] < 0 and tilted[1] < tilted[0]
+
+
+def test_tilt_approximates_parallel_normal_triples_without_the_hull():
+    """Two fingers on one face of a box and the thumb on the opposite face (the tangent
+    wrenches are dependent): ``tilt`` gives the exact epsilon to ~1e-4, not NaN or qhull's."""
+    from drake_grasp.synthesis.quality import _cone_parts
+    from drake_grasp.synthesis.wrench_facets import epsilon3
+
+    rng = np.random.default_rng(3)
+    B = 40
+    p = np.zeros((B, 3, 3))
+    p[:, 0] = np.c_[np.full(B, -0.03), rng.uniform(-0.02, 0.02, (B, 2))]  # thumb on x = -3 cm
+    p[:, 1:] = np.concatenate([np.full((B, 2, 1), 0.03), rng.uniform(-0.02, 0.02, (B, 2, 2))], axis=2)
+    n = np.sign(p[..., :1]) * np.array([1.0, 0.0, 0.0])  # outward ±x
+    a, Bt = _cone_parts(p, n, 0.5, None, 10.0)
+    assert np.all(np.isnan(epsilon3(a, Bt, 8)))  # the facet enumeration does not apply
+    exact = epsilon_exact(p, n, mu=0.5, torque_scale=10.0)
+    tilted = epsilon(p, n, mu=0.5, torque_scale=10.0, tilt=1e-4)
+    assert np.any(exact > 0) and np.any(exact == 0)
+    np.testing.assert_allclose(tilted, exact, atol=2e-4)
+    np.testing.assert_array_equal(epsilon(p, n, mu=0.5, torque_scale=10.0), exact)  # default: the hull
+
+
+def test_vectorised_and_looped_facet_enumeration_agree(grasps):
+    """Small batches take the permutation-vectorised (polygon, edge, vertex) path, large ones
+    the loop; both give the same numbers."""
+    from drake_grasp.synthesis import wrench_facets
+    from drake_grasp.synthesis.quality import _cone_parts
+
+    points, normals = grasps
+    a, Bt = _cone_parts(points[:40], normals[:40], 0.5, None, None)
+    small = wrench_facets.epsilon3(a, Bt, 8, signed=True)
+    big = wrench_facets.epsilon3(np.concatenate([a] * 2), np.concatenate([Bt] * 2), 8, signed=True)
+    assert 40 <= wrench_facets._SMALL_BATCH < 80
+    np.testing.assert_array_equal(np.isnan(small), np.isnan(big[:40]))
+    np.testing.assert_allclose(small, big[:40], rtol=1e-12, atol=1e-15)
