@@ -3,6 +3,7 @@ the adaptation diagram's Graphviz picture.
 
     python diagrams/adaptation_weight.py --scenario drake_grasp/station/scenarios/default.yaml \
         --condition gait --out out/adaptation
+    python diagrams/adaptation_weight.py --object bottle2 --seed 0 --condition force --out out/weight_v5
 """
 
 from __future__ import annotations
@@ -16,8 +17,7 @@ import numpy as np
 
 def main(argv=None) -> int:
     from drake_grasp.adaptation.episode import run_episode
-    from drake_grasp.adaptation.experiments import MAX_STIFFNESS, plot_time_series
-    from drake_grasp.adaptation.impedance import ImpedanceParams
+    from drake_grasp.adaptation.experiments import MAX_STIFFNESS, UNSTABLE_STOP, plot_time_series, weight_controller
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -26,6 +26,9 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, help="station scenario YAML (default: the built-in default)")
+    parser.add_argument("--object", help="an object placed as in the weight experiment's --seed (overrides the "
+                        "scenario's object, position and yaw; tactile noise as there)")
+    parser.add_argument("--seed", type=int, default=0, help="with --object: the experiment's seed (default 0)")
     parser.add_argument("--condition", choices=ADAPTATION_MODES, default="gait")
     parser.add_argument("--rate", type=float, default=0.1, help="filling rate (kg/s, default 0.1)")
     parser.add_argument("--duration", type=float, default=15.0, help="longest hold (s, default 15)")
@@ -37,6 +40,13 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     scenario = load_scenario(args.scenario)
+    noise = None
+    if args.object:
+        from drake_grasp.adaptation.experiments import _scenario
+        from drake_grasp.adaptation.tactile import TactileNoise
+
+        scenario = _scenario(args.object, args.seed, scenario.plant.friction)
+        noise = TactileNoise(noise=0.01, seed=args.seed)
     model = StabilityModel.load(args.model)
     meshcat = None if args.no_replay else start_meshcat()
     station = make_station(scenario=scenario, meshcat=meshcat)
@@ -48,10 +58,10 @@ def main(argv=None) -> int:
         if station.visualizer is not None:
             station.visualizer.StartRecording(False)
 
+    impedance, settings = weight_controller(args.max_stiffness)  # the weight experiment's controller
     rec = run_episode(scenario, duration=args.duration, model=model, adaptation=args.condition, station=station,
-                      mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=2.0, on_start=start,
-                      impedance=ImpedanceParams(max_stiffness=args.max_stiffness),
-                      supervisor={"max_stiffness": args.max_stiffness},
+                      mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=UNSTABLE_STOP,
+                      on_start=start, impedance=impedance, supervisor=settings, tactile_noise=noise,
                       planner_factory=gaiting_planner_for if args.condition == "gait" else None)
     plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
                             model.threshold)

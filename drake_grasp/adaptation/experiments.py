@@ -25,12 +25,21 @@ from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError
 
-__all__ = ["WeightRun", "plot_time_series", "plot_weights", "run_weight_experiment", "summarise"]
+__all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "plot_time_series", "plot_weights",
+           "report", "run_weight_experiment", "summarise", "weight_controller"]
 
 # N/m. Force adaptation's bound here: with the grasp centre held, a fixed K_x of 240 / 600
 # / 1000 N/m drops bottle2 at 359 / 524 / 814 g (0.1 kg/s, seed 0; no joint reached its
 # torque limit), so the package default of 600 would cap adaptation at 1.5x.
 MAX_STIFFNESS = 1000.0
+# Force adaptation's reaction in this experiment (SupervisorConfig overrides; the package
+# defaults, 600 N/m/s after 0.3 s, stay for the shaking experiment and data collection).
+# Measured (shipped v4 model, seed 0, 0.1 kg/s): the first "unstable" sample comes 0.85 s
+# before bottle1 drops and 0.35 s before spray does; at 600 N/m/s after 0.3 s K rose only
+# 240 -> 278 (bottle1) and 240 -> 300 N/m (spray) before the drop (389 / 188 g held). At
+# 3000 N/m/s after 0.05 s K reaches the bound within 0.3 s of the first unstable sample
+# and the same runs held 804 / 363 g.
+WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05}
 
 
 @dataclasses.dataclass
@@ -49,7 +58,11 @@ class WeightRun:
     nodes_explored: list
     max_stiffness: float = float("nan")  # N/m, the largest K_x commanded
     unstable_fraction: float = float("nan")  # of the hold's samples predicted unstable
-
+    # Fig. 21 per gait (see drake_grasp.adaptation.shake.gait_statistics)
+    gait_durations_ms: list = dataclasses.field(default_factory=list)
+    likelihood_improvement: list = dataclasses.field(default_factory=list)
+    rest_length_error_m: list = dataclasses.field(default_factory=list)
+    plan_cpu_ms: list = dataclasses.field(default_factory=list)  # CPU time per plan (plan_times_ms is wall time)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -72,10 +85,11 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
     """One run of the weight experiment (module docstring); ``record`` receives the EpisodeRecord.
 
     ``max_stiffness`` (N/m) bounds force adaptation (supervisor and impedance controller);
-    ``supervisor`` overrides other :class:`SupervisorConfig` fields."""
+    ``supervisor`` overrides other :class:`SupervisorConfig` fields (on top of
+    :data:`WEIGHT_SUPERVISOR`). The same settings apply to all three conditions."""
     from drake_grasp.adaptation.episode import run_episode
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
-    from drake_grasp.adaptation.impedance import ImpedanceParams
+    from drake_grasp.adaptation.shake import gait_statistics
     from drake_grasp.objects import get_object
 
     if condition not in ADAPTATION_MODES:
@@ -89,14 +103,24 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
         planners.append(gaiting_planner_for(station))
         return planners[-1]
 
+    samples: dict = {"t": [], "tips": [], "gait_target": []}
+
+    def sample(t, root, ad):  # for the gaiting statistics
+        samples["t"].append(t)
+        samples["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
+            ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
+        samples["gait_target"].append(ad.supervisor.GetOutputPort("gait_target").Eval(
+            ad.supervisor.GetMyContextFromRoot(root)).copy())
+
+    impedance, settings = weight_controller(max_stiffness, supervisor)
     rec = run_episode(_scenario(name, seed, friction), duration=max_time, model=model, adaptation=condition,
                       mass_schedule=lambda t: m0 + rate * max(t, 0.0),
                       tactile_noise=TactileNoise(noise=0.01, seed=seed),
-                      planner_factory=factory if condition == "gait" else None, unstable_stop=2.0,
-                      impedance=ImpedanceParams(max_stiffness=max_stiffness),
-                      supervisor={"max_stiffness": max_stiffness, **(supervisor or {})})
+                      planner_factory=factory if condition == "gait" else None, unstable_stop=UNSTABLE_STOP,
+                      impedance=impedance, supervisor=settings, on_sample=sample)
     if record is not None:
         record(rec)
+    stats = gait_statistics(rec, {k: np.asarray(v) for k, v in samples.items()})
     if rec.dropped:
         end, reason = rec.drop_time, "dropped"
     elif np.isfinite(rec.stop_time):
@@ -111,8 +135,22 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
                      reason=reason, gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait")),
                      switches=len(rec.switch_log), finite=bool(rec.finite), wall_time_s=round(rec.wall_time_s, 2),
                      plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
+                     plan_cpu_ms=[round(1000 * p.cpu_time, 3) for p in plans],
                      nodes_explored=[int(p.nodes_explored) for p in plans],
-                     max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable)
+                     max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable, **stats)
+
+
+UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable" this long (HFTS §VI-B.1)
+
+
+def weight_controller(max_stiffness: float = MAX_STIFFNESS, supervisor: dict | None = None):
+    """(ImpedanceParams, SupervisorConfig overrides) of the weight experiment: force
+    adaptation bounded at ``max_stiffness`` N/m and :data:`WEIGHT_SUPERVISOR`, then
+    ``supervisor``. Used by :func:`weight_run` and ``diagrams/adaptation_weight.py``."""
+    from drake_grasp.adaptation.impedance import ImpedanceParams
+
+    return (ImpedanceParams(max_stiffness=max_stiffness),
+            {"max_stiffness": max_stiffness, **WEIGHT_SUPERVISOR, **(supervisor or {})})
 
 
 def _job(args):
@@ -179,11 +217,86 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
 
 
 def summarise(runs: list[WeightRun]) -> dict:
-    """{object: {condition: (mean g, std g, n)}} of the weight held, in grams (as Fig. 15)."""
+    """{object: {condition: (mean g, sample std g (ddof 1; 0 for one run), n)}} of the
+    weight held, in grams (as Fig. 15)."""
     out: dict = {}
     for r in runs:
         out.setdefault(r.object, {}).setdefault(r.condition, []).append(1000 * r.weight_held_kg)
-    return {o: {c: (float(np.mean(v)), float(np.std(v)), len(v)) for c, v in cs.items()} for o, cs in out.items()}
+    return {o: {c: (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else 0.0, len(v))
+                for c, v in cs.items()} for o, cs in out.items()}
+
+
+def report(runs: list[WeightRun]) -> str:
+    """The results as Markdown: a Fig. 15 table (mean ± sample std, g; the ratios of the
+    means), how the runs ended, and the issue's targets (force + gaiting >= 2x no
+    adaptation on at least five of six objects and above force only on average; no run
+    crashed or NaN) checked on these runs."""
+    table = summarise(runs)
+    by: dict = {}
+    for r in runs:
+        by.setdefault((r.object, r.condition), []).append(r)
+
+    def cell(o, c):
+        m, sd, n = table[o].get(c, (float("nan"), 0.0, 0))
+        return f"{m:.0f} ± {sd:.0f} (n={n})"
+
+    lines = ["| object | empty (g) | no adaptation (g) | force adaptation (g) | force + gaiting (g) | gait / none "
+             "| gait / force | force / none | gaits per run | max K (N/m, gait) |", "|" + "---|" * 10]
+    twice, objects = 0, list(table)
+    for o in objects:
+        mean = {c: table[o].get(c, (float("nan"),))[0] for c in ADAPTATION_MODES}
+        g = by.get((o, "gait"), [])
+        twice += bool(mean["gait"] >= 2 * mean["none"])
+        empty = next(x.empty_mass_kg for x in runs if x.object == o)
+        lines.append(f"| {o} | {1000 * empty:.0f} | {cell(o, 'none')} | "
+                     f"{cell(o, 'force')} | {cell(o, 'gait')} | {mean['gait'] / mean['none']:.2f} | "
+                     f"{mean['gait'] / mean['force']:.2f} | {mean['force'] / mean['none']:.2f} | "
+                     f"{np.mean([x.gaits for x in g]) if g else float('nan'):.1f} | "
+                     f"{np.mean([x.max_stiffness for x in g]) if g else float('nan'):.0f} |")
+    means = {c: [table[o][c][0] for o in objects if c in table[o]] for c in ADAPTATION_MODES}
+    avg = {c: float(np.mean(v)) if v else float("nan") for c, v in means.items()}
+    lines += ["", f"mean over objects: none {avg['none']:.0f} g, force {avg['force']:.0f} g, "
+              f"force + gaiting {avg['gait']:.0f} g"]
+    for c in ADAPTATION_MODES:
+        ends: dict = {}
+        for r in runs:
+            if r.condition == c:
+                ends[r.reason] = ends.get(r.reason, 0) + 1
+        lines.append(f"- {c}: " + ", ".join(f"{k} {v}" for k, v in sorted(ends.items())))
+    finite = all(r.finite and np.isfinite(r.weight_held_kg) for r in runs)
+    lines += ["", f"- force + gaiting >= 2x no adaptation on {twice} of {len(objects)} objects (target: 5 of 6): "
+              f"{'met' if twice >= 5 else 'NOT MET'}",
+              f"- force + gaiting above force only on average ({avg['gait']:.0f} vs {avg['force']:.0f} g): "
+              f"{'met' if avg['gait'] > avg['force'] else 'NOT MET'}",
+              f"- no run crashed or produced NaN ({len(runs)} runs): {'met' if finite else 'NOT MET'}"]
+    return "\n".join(lines) + "\n"
+
+
+def gait_summary(runs: list[WeightRun]) -> dict:
+    """Fig. 21's statistics over the runs that gaited, per object (``all`` for every
+    object): gaits per run, and over all gaits / plans the median and mean of the gait
+    duration (ms), log-likelihood improvement, plan time (wall and CPU, ms), rest-length
+    error (m) and nodes explored. NaN where there is nothing to average."""
+    groups: dict = {}
+    for r in runs:
+        if r.condition == "gait":
+            groups.setdefault(r.object, []).append(r)
+            groups.setdefault("all", []).append(r)
+
+    def stats(values):
+        v = np.asarray(values, float)
+        if not len(v):
+            return {"n": 0, "median": float("nan"), "mean": float("nan")}
+        return {"n": int(len(v)), "median": round(float(np.median(v)), 4), "mean": round(float(np.mean(v)), 4)}
+
+    return {o: {"runs": len(rs), "gaits_per_run": round(float(np.mean([r.gaits for r in rs])), 2),
+                "gait_duration_ms": stats([d for r in rs for d in r.gait_durations_ms]),
+                "likelihood_improvement": stats([d for r in rs for d in r.likelihood_improvement]),
+                "plan_time_ms": stats([d for r in rs for d in r.plan_times_ms]),
+                "plan_cpu_ms": stats([d for r in rs for d in r.plan_cpu_ms]),
+                "rest_length_error_m": stats([d for r in rs for d in r.rest_length_error_m]),
+                "nodes_explored": stats([d for r in rs for d in r.nodes_explored])}
+            for o, rs in groups.items()}
 
 
 def plot_weights(runs: list[WeightRun], path) -> Path:

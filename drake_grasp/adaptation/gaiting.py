@@ -118,7 +118,9 @@ def fingertip_workspace(model_set: str = "local", samples_per_joint: int = 7) ->
 @dataclasses.dataclass(frozen=True)
 class GaitPlan:
     """A plan: ``finger`` (1 index, 2 middle), ``node`` (level, index), ``p_hat`` (3, m,
-    hand frame), the weighted objective, the start objective, nodes explored, time (s)."""
+    hand frame), the weighted objective, the start objective, nodes explored, wall time
+    (s) and the process's CPU time for it (s; on a loaded machine the wall time also
+    counts the waits for a core)."""
 
     finger: int
     node: tuple[int, int]
@@ -127,6 +129,7 @@ class GaitPlan:
     start_objective: float
     nodes_explored: int
     plan_time: float
+    cpu_time: float = float("nan")
 
     @property
     def improves(self) -> bool:
@@ -191,7 +194,7 @@ class GaitSearch:
         """Alg. 2 for one fingertip (1 index, 2 middle); tips_H (3, 3) thumb, index, middle."""
         if finger not in RELOCATABLE:
             raise InvalidInputError(f"only index (1) or middle (2) may be relocated, got {finger}")
-        start_time = time.perf_counter()
+        start_time, start_cpu = time.perf_counter(), time.process_time()
         tips_H = np.asarray(tips_H, float)
         L_star = np.asarray(L_star, float)
         X_OH = X_HO.inverse()
@@ -239,15 +242,15 @@ class GaitSearch:
         level = int(self._level[best])
         return GaitPlan(finger=finger, node=(level, int(best - self._offset[level])), p_hat=np.asarray(best_p),
                         objective=best_theta, start_objective=float(theta0[0]), nodes_explored=explored,
-                        plan_time=time.perf_counter() - start_time)
+                        plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)
 
     def plan(self, tips_H, X_HO, L_star) -> GaitPlan:
         """Plans index and middle and keeps the lower weighted objective (HFTS §V)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plans = [self.plan_finger(f, tips_H, X_HO, L_star) for f in RELOCATABLE]
         best = min(plans, key=lambda p: p.objective)
         return dataclasses.replace(best, nodes_explored=sum(p.nodes_explored for p in plans),
-                                   plan_time=time.perf_counter() - t0)
+                                   plan_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0)
 
 
 class GaitingPlanner(LeafSystem):

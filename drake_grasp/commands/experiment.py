@@ -25,6 +25,8 @@ def add_arguments(p) -> None:
                    help="longest hold (s, default 15: up to 1.5 kg more than the empty object at 0.1 kg/s)")
     p.add_argument("--model", type=Path, help="a stability model .npz (default: the shipped one)")
     p.add_argument("--workers", type=int, default=1, help="weight: parallel simulation processes (default 1)")
+    p.add_argument("--plot-object", help="weight: the object of the Fig. 18-style time plots (seed 0 of each "
+                   "condition; default the first of --objects)")
     p.add_argument("--out", type=Path, help="output folder (default out/<experiment>)")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     shake = p.add_argument_group("shake (HFTS Figs. 20, 21)")
@@ -39,7 +41,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from drake_grasp.adaptation.experiments import check_runs, plot_time_series, plot_weights, run_weight_experiment
-    from drake_grasp.adaptation.experiments import summarise, weight_run
+    from drake_grasp.adaptation.experiments import gait_summary, report, summarise, weight_run
     from drake_grasp.adaptation.stability import StabilityModel
 
     args.out = args.out or Path("out") / args.which
@@ -53,8 +55,11 @@ def run(args) -> int:
         raise InvalidInputError(f"--max-time must be in (0, 120] s, got {args.max_time}")
     if not 1 <= args.workers <= 64:
         raise InvalidInputError(f"--workers must be in [1, 64], got {args.workers}")
+    plot_object = args.plot_object or args.objects[0]
+    if plot_object not in args.objects:
+        raise InvalidInputError(f"--plot-object {plot_object!r} is not one of --objects {args.objects}")
     model = StabilityModel.load(args.model)
-    records = {(args.objects[0], c, 0): None for c in args.conditions}  # for the Fig. 18-style plots
+    records = {(plot_object, c, 0): None for c in args.conditions}  # for the Fig. 18-style plots
     runs = run_weight_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), model=model,
                                  out_dir=args.out, rate=args.rate, max_time=args.max_time, workers=args.workers,
                                  records=records)
@@ -67,12 +72,19 @@ def run(args) -> int:
         else:
             plot(rec)
     table = summarise(runs)
-    out = {"summary_g": table, "figure": str(figure), "runs": len(runs)}
+    gaits = gait_summary(runs)  # Fig. 21 from the force + gaiting runs
+    (args.out / "gait_statistics.json").write_text(json.dumps(gaits, indent=2))
+    (args.out / "weight_table.md").write_text(report(runs))
+    out = {"summary_g": table, "gait_statistics": gaits, "figure": str(figure), "runs": len(runs)}
     print(json.dumps(out))
     if not args.json:
         for o, cs in table.items():
             cells = ", ".join(f"{c} {m:.0f} ± {s:.0f} g" for c, (m, s, _) in cs.items())
             print(f"{o}: {cells}", file=sys.stderr)
+        if "all" in gaits:
+            g = gaits["all"]
+            print(f"gaiting: {g['gaits_per_run']} gaits per run, plan time median {g['plan_time_ms']['median']} ms "
+                  f"(CPU {g['plan_cpu_ms']['median']} ms) over {g['plan_time_ms']['n']} plans", file=sys.stderr)
     check_runs(runs)
     return 0
 

@@ -214,3 +214,19 @@ def test_system_ports_and_config_checks():
                      "grasp_centre", "gait_request", "phase", "switch_log"]
     with pytest.raises(UnknownNameError, match="valid: force, gait, none"):
         SupervisorConfig(adaptation="always").validate()
+
+
+def test_the_weight_experiments_escalation_reaches_the_bound_within_a_third_of_a_second():
+    from drake_grasp.adaptation.experiments import weight_controller
+
+    _, settings = weight_controller()
+    cfg = dataclasses.replace(CFG, **settings)
+    s = _in_hold(cfg)
+    same = np.r_[s.stiffness, 0.05, 0.05, 0.05]  # the regression answers the current K
+    unstable = np.array([-50.0, 1.0, 0, ADAPT])
+    t = 0.4
+    while s.stiffness[0] < cfg.max_stiffness and t < 2.0:
+        s = step(s, cfg, t, **_inputs(stability=unstable, estimate=np.r_[s.stiffness, 0.05, 0.05, 0.05]))
+        t += 0.01
+    assert s.stiffness[0] == pytest.approx(cfg.max_stiffness) and t - 0.4 <= 0.35
+    assert same[0] < s.stiffness[0]

@@ -1,0 +1,75 @@
+"""The weight experiment's bookkeeping: the summary table, Fig. 21 statistics, settings."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, WEIGHT_SUPERVISOR, WeightRun, gait_summary,
+                                                summarise, weight_controller)
+from drake_grasp.adaptation.supervisor import SupervisorConfig
+
+
+def _run(obj="jug", condition="gait", seed=0, held=0.5, **kw):
+    fields = dict(object=obj, condition=condition, seed=seed, empty_mass_kg=0.1, weight_held_kg=held,
+                  reason="dropped", gaits=0, switches=3, finite=True, wall_time_s=1.0, plan_times_ms=[],
+                  nodes_explored=[])
+    fields.update(kw)
+    return WeightRun(**fields)
+
+
+def test_summary_is_mean_and_sample_std_in_grams():
+    runs = [_run(held=h, seed=i) for i, h in enumerate((0.4, 0.5, 0.6))] + [_run(condition="none", held=0.3)]
+    table = summarise(runs)
+    mean, std, n = table["jug"]["gait"]
+    assert n == 3 and mean == pytest.approx(500.0)
+    assert std == pytest.approx(100.0)  # ddof 1: sqrt((100² + 0 + 100²) / 2)
+    assert table["jug"]["none"] == (pytest.approx(300.0), 0.0, 1)  # one run: no spread
+
+
+def test_gait_summary_pools_the_gaiting_runs_only():
+    runs = [_run(gaits=2, plan_times_ms=[2.0, 4.0, 9.0], nodes_explored=[800, 600, 700],
+                 gait_durations_ms=[300.0, 500.0], likelihood_improvement=[1.5, -0.5], rest_length_error_m=[0.004]),
+            _run(obj="milk", gaits=0),
+            _run(condition="force", gaits=0, plan_times_ms=[99.0])]
+    g = gait_summary(runs)
+    assert set(g) == {"jug", "milk", "all"}
+    assert g["all"]["runs"] == 2 and g["all"]["gaits_per_run"] == 1.0
+    assert g["all"]["plan_time_ms"] == {"n": 3, "median": 4.0, "mean": 5.0}  # the force run's plan is not counted
+    assert g["jug"]["gait_duration_ms"]["median"] == 400.0
+    assert g["jug"]["likelihood_improvement"]["mean"] == 0.5
+    assert g["milk"]["nodes_explored"]["n"] == 0 and np.isnan(g["milk"]["nodes_explored"]["median"])
+
+
+def test_old_result_lines_still_load():
+    line = {k: v for k, v in _run().to_json().items()
+            if k not in ("gait_durations_ms", "likelihood_improvement", "rest_length_error_m")}
+    r = WeightRun(**json.loads(json.dumps(line)))
+    assert r.gait_durations_ms == [] and r.rest_length_error_m == []
+
+
+def test_one_controller_for_every_condition():
+    impedance, settings = weight_controller()
+    assert impedance.max_stiffness == MAX_STIFFNESS and settings["max_stiffness"] == MAX_STIFFNESS
+    cfg = SupervisorConfig(**settings).validate()
+    for name, value in WEIGHT_SUPERVISOR.items():
+        assert getattr(cfg, name) == value
+    # overrides win, the rest stays
+    _, s = weight_controller(800.0, {"escalate": False})
+    assert s["max_stiffness"] == 800.0 and s["escalate"] is False and s["stiffness_rate"] == WEIGHT_SUPERVISOR[
+        "stiffness_rate"]
+
+
+def test_report_checks_the_targets_on_the_runs():
+    from drake_grasp.adaptation.experiments import report
+
+    runs = []
+    for obj, (none, force, gait) in {"jug": (0.2, 0.5, 0.45), "milk": (0.3, 0.4, 0.7)}.items():
+        for seed in range(2):
+            for c, held in (("none", none), ("force", force), ("gait", gait)):
+                runs.append(_run(obj=obj, condition=c, seed=seed, held=held, max_stiffness=1000.0))
+    text = report(runs)
+    assert "| jug | 100 | 200 ± 0 (n=2) | 500 ± 0 (n=2) | 450 ± 0 (n=2) | 2.25 | 0.90 | 2.50 |" in text
+    assert "on 2 of 2 objects (target: 5 of 6): NOT MET" in text  # 2 < 5
+    assert "above force only on average (575 vs 450 g): met" in text
+    assert "(12 runs): met" in text
