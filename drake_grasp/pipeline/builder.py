@@ -211,6 +211,7 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     b.Connect(phase, hand.GetInputPort("phase"))
     b.Connect(enclose.GetOutputPort("hand_state_desired"), hand.GetInputPort("enclose_state_desired"))
     b.Connect(sup.GetOutputPort("hand_state_desired"), hand.GetInputPort("supervisor_state_desired"))
+    b.Connect(sup.GetOutputPort("phase"), hand.GetInputPort("supervisor_phase"))
     b.Connect(hand.get_output_port(), st.GetInputPort("hand_state_desired"))
     watched = [station.object_body, *station.extra_bodies]
     monitor = b.AddNamedSystem("clearance", ClearanceMonitor(plant, [station.robot.iiwa, station.robot.allegro],

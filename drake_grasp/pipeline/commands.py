@@ -98,11 +98,19 @@ class HandCommandSelector(LeafSystem):
     """The hand's joint targets by phase: the preshape during reach and approach, the
     enclose planner's trajectory during the enclose, the supervisor's from the grip on.
 
+    The supervisor starts one control tick after the sequencer enters ``grip`` (both update
+    at the same instant and the supervisor reads the phase from before the update); until it
+    has left its own ``approach`` (its ``phase`` index 0) its command is still its initial
+    state's, an open hand, so the enclose planner's command is kept until then (when the
+    optional ``supervisor_phase`` input is connected). Without it the fingers were
+    commanded open for one tick at the hand-off and sprang ~2 cm off the object.
+
     Ports (in declaration order):
         input ``phase`` (4): the sequencer's.
         input ``enclose_state_desired`` (32), ``supervisor_state_desired`` (32): Allegro
             joint targets (rad) and velocities (rad/s).
         output ``hand_state_desired`` (32).
+        input ``supervisor_phase`` (3, optional): the supervisor's ``phase`` output.
     """
 
     def __init__(self, preshape):
@@ -112,12 +120,18 @@ class HandCommandSelector(LeafSystem):
         self._enclose = self.DeclareVectorInputPort("enclose_state_desired", 32)
         self._supervisor = self.DeclareVectorInputPort("supervisor_state_desired", 32)
         self.DeclareVectorOutputPort("hand_state_desired", BasicVector(32), self._calc)
+        self._supervisor_phase = self.DeclareVectorInputPort("supervisor_phase", 3)
+
+    def _supervisor_started(self, context) -> bool:
+        if not self._supervisor_phase.HasValue(context):
+            return True
+        return int(self._supervisor_phase.Eval(context)[0]) > 0  # past the supervisor's "approach"
 
     def _calc(self, context, output) -> None:
         phase = int(self._phase.Eval(context)[0])
         if phase < ENCLOSE:
             output.SetFromVector(self._preshape)
-        elif phase == ENCLOSE:
+        elif phase == ENCLOSE or not self._supervisor_started(context):
             output.SetFromVector(self._enclose.Eval(context))
         else:
             output.SetFromVector(self._supervisor.Eval(context))

@@ -92,7 +92,7 @@ def _path_clearance(kin, clearance, poses, q0, hand_q, seed, samples: int = 4) -
     return worst
 
 
-def fingertip_choice(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
+def fingertip_choice(scenario, station, kin, *, seed: int = 0, margin: float = 0.002) -> GraspChoice:
     """The scripted fingertip grasp at the scene's target, approached along the horizontal
     from the arm base to the object.
 
@@ -100,9 +100,18 @@ def fingertip_choice(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
     IK solutions along the approach and the lift (seeded from the start; not the
     configurations the diff IK will take, so only a hint): negative where an
     obstacle-blind arm would pass through an obstacle (the cluttered scene's bottle, about -55 mm),
-    which the diff IK's dampers then stop. (Turning the approach about the object's axis by
-    up to 45 deg found no clear approach there, and 15 deg, the least bad, made the reach
-    itself fail beside the box: not done.)
+    which the diff IK's dampers then stop.
+
+    When that distance is below the obstacles' safety distance (+ ``margin``), the grasp is
+    turned about the target's vertical axis and/or its stand-off shortened
+    (:func:`_clear_turn`): at the grasp pose the iiwa's wrist (links 5-7) is fixed by the
+    palm pose, so no elbow motion (the diff IK's null space) can move it off an obstacle;
+    only a different palm pose can. The first candidate (smallest turn, longest stand-off)
+    whose IK paths grasp → pre-grasp and grasp → lift, started at the clearest IK solution
+    of the grasp pose, keep ``margin`` beyond the safety distance is taken, and that grasp
+    IK becomes the diff IK's null-space target. ``record["turn_deg"]``,
+    ``record["standoff_m"]`` and ``record["planned_obstacle_clearance_m"]`` report the
+    choice; if no candidate is clear the unturned grasp is kept (and fails at the approach).
     """
     from drake_grasp.adaptation.grasp import HAND_CLOSED, HAND_PRESHAPE, fingertip_grasp_frame
     from drake_grasp.pipeline.enclose import fingertip_contacts
@@ -117,11 +126,109 @@ def fingertip_choice(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
     X_grasp = fingertip_grasp_frame(station.scenario, station.grasp_object)
     X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
     d = _path_clearance(kin, clearance, [X_pre, X_grasp, X_lift], scenario.scene.iiwa_q0, q_open, seed)
+    q_nominal = np.asarray(scenario.scene.iiwa_q0, float)
+    record = {"planned_obstacle_clearance_m": round(d, 4) if np.isfinite(d) else None, "turn_deg": 0.0,
+              "standoff_m": scenario.scene.standoff}
+    if clearance is not None and d < c.safety_distance + margin:
+        record["unturned_obstacle_clearance_m"] = record["planned_obstacle_clearance_m"]
+        found = _clear_turn(scenario, kin, clearance, X_grasp, q_open, c.safety_distance + margin, seed)
+        if found is not None:
+            turn, standoff, X_grasp, q_nominal, d = found
+            X_pre, X_lift = _poses(X_grasp, standoff, scenario.lift_height)
+            record.update(turn_deg=turn, standoff_m=standoff, planned_obstacle_clearance_m=round(d, 4))
     contacts = fingertip_contacts(station.grasp_object, X_grasp.inverse() @ object_pose(scenario.scene.target),
                                   q_open, HAND_CLOSED)
-    record = {"touch": contacts.touch, "planned_obstacle_clearance_m": round(d, 4) if np.isfinite(d) else None}
+    record = {"touch": contacts.touch, **record}
     return GraspChoice("fingertip", X_pre, X_grasp, X_lift, q_open, HAND_CLOSED.copy(), contacts.master,
-                       {"thumb": contacts.thumb_q}, np.asarray(scenario.scene.iiwa_q0, float), record)
+                       {"thumb": contacts.thumb_q}, q_nominal, record)
+
+
+TURNS_DEG = (0.0, 10.0, -10.0, 20.0, -20.0, 30.0, -30.0)  # about the target's vertical axis
+STANDOFF_FRACTIONS = (1.0, 5 / 6, 2 / 3)  # of the scene's stand-off (0.12 m: 12, 10, 8 cm)
+
+
+def _pose_ik(kin, X, q_seed, hand_q, joint3=None):
+    """Arm IK at X near q_seed (joint 3 fixed when given), or None; one solver start."""
+    from pydrake.math import RotationMatrix
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import Solve
+
+    ik = InverseKinematics(kin.plant, kin.context, with_joint_limits=True)
+    q = ik.q()
+    ik.prog().AddBoundingBoxConstraint(hand_q, hand_q, q[7:])
+    if joint3 is not None:
+        ik.prog().AddBoundingBoxConstraint(joint3, joint3, q[2])
+    p = X.translation()
+    ik.AddPositionConstraint(kin.hand_frame, np.zeros(3), kin.plant.world_frame(), p - 1e-3, p + 1e-3)
+    ik.AddOrientationConstraint(kin.hand_frame, RotationMatrix(), kin.plant.world_frame(), X.rotation(), 1e-2)
+    ik.prog().AddQuadraticErrorCost(np.eye(7), q_seed, q[:7])
+    result = Solve(ik.prog(), np.r_[q_seed, hand_q])
+    return result.GetSolution(q)[:7] if result.is_success() else None
+
+
+def _clearest_ik(kin, clearance, X, q0, hand_q, seed, starts: int = 3):
+    """Of IK solutions at X over a grid of joint 3 (the iiwa's self-motion, roughly), the one with
+    the largest obstacle clearance (ties: nearest ``q0``); (q, clearance) or (None, -inf)."""
+    rng = np.random.default_rng(seed)
+    seeds = [np.asarray(q0, float)] + [rng.uniform(0.9 * kin.lower[:7], 0.9 * kin.upper[:7]) for _ in range(starts)]
+    best, best_score, best_d = None, -np.inf, -np.inf
+    for joint3 in np.arange(-2.8, 2.81, 0.2):
+        for s in seeds:
+            s = s.copy()
+            s[2] = joint3
+            q = _pose_ik(kin, X, s, hand_q, joint3)
+            if q is None:
+                continue
+            d = float(np.min(clearance.distances(q)))
+            score = d - 1e-3 * float(np.linalg.norm(q - q0))
+            if score > best_score:
+                best, best_score, best_d = q, score, d
+    return best, best_d
+
+
+def _ik_path_clearance(kin, clearance, q_from, X0, X1, hand_q, samples: int = 12) -> float:
+    """Smallest obstacle clearance (m) along IK solutions seeded one from the other on the straight
+    line X0 → X1 (orientation of X0); -inf if a step fails or jumps (> 0.5 rad in a joint)."""
+    from pydrake.math import RigidTransform
+
+    q, worst = np.asarray(q_from, float), np.inf
+    for u in np.linspace(0.0, 1.0, samples + 1):
+        X = RigidTransform(X0.rotation(), (1 - u) * X0.translation() + u * X1.translation())
+        q_next = _pose_ik(kin, X, q, hand_q)
+        if q_next is None or np.max(np.abs(q_next - q)) > 0.5:
+            return -np.inf
+        q = q_next
+        worst = min(worst, float(np.min(clearance.distances(q))))
+    return worst
+
+
+def _clear_turn(scenario, kin, clearance, X_grasp, hand_q, required: float, seed: int):
+    """The first (turn, stand-off) of TURNS_DEG x STANDOFF_FRACTIONS whose approach and lift keep
+    ``required`` m from the obstacles: (turn (deg), stand-off (m), X_grasp, q at the grasp, clearance)
+    or None. Turns are about the target's vertical axis through its origin."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    hand_q = kin.clamp_hand(hand_q)
+    axis = np.r_[np.asarray(scenario.scene.target.position, float)[:2], 0.0]
+    q0 = np.asarray(scenario.scene.iiwa_q0, float)
+    for turn in TURNS_DEG:
+        T = RigidTransform(axis) @ RigidTransform(RotationMatrix.MakeZRotation(np.radians(turn)), np.zeros(3)) \
+            @ RigidTransform(-axis)
+        X_g = T @ X_grasp
+        q_g, d_g = _clearest_ik(kin, clearance, X_g, q0, hand_q, seed)
+        if q_g is None or d_g < required:
+            continue
+        _, X_lift = _poses(X_g, scenario.scene.standoff, scenario.lift_height)
+        d_lift = _ik_path_clearance(kin, clearance, q_g, X_g, X_lift, hand_q)
+        if d_lift < required:
+            continue
+        for fraction in STANDOFF_FRACTIONS:
+            standoff = round(fraction * scenario.scene.standoff, 4)
+            X_pre, _ = _poses(X_g, standoff, scenario.lift_height)
+            d_app = _ik_path_clearance(kin, clearance, q_g, X_g, X_pre, hand_q)
+            if d_app >= required:
+                return turn, standoff, X_g, q_g, min(d_g, d_lift, d_app)
+    return None
 
 
 def _squeezed(name, q_contact, q_close, depth: float):

@@ -1,5 +1,7 @@
 """The grasp choices planned before the simulation: poses, preshape, contacts."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -55,3 +57,26 @@ def test_hfts_choice(station_and_kin):
     tip = allegro_finger("index").point(g.q_closed[0:4])
     assert np.linalg.norm(g.master_contact - tip) < np.linalg.norm(allegro_finger("index").point(g.q_open[0:4]) - tip)
     kin.palm_ik(g.X_pre, g.q_nominal, g.q_open)  # reachable from its nominal configuration
+
+
+
+def test_fingertip_choice_turns_away_from_a_blocking_obstacle():
+    from drake_grasp.reach.clearance import ArmClearance, obstacles_from_station
+    from drake_grasp.reach.scene import make_reach_station
+    from drake_grasp.station.kinematics import RobotKinematics
+
+    scenario = load_pipeline_scenario(scene=Path(__file__).resolve().parents[2] / "drake_grasp/reach/scenes/cluttered.yaml", object_name="bottle1")
+    station = make_reach_station(scene=scenario.scene)
+    kin = RobotKinematics(station.scenario.models)
+    g = choose_grasp(scenario, station, kin)
+    # unturned, every IK solution at the grasp pose puts iiwa_link_6 ~5 cm into the bottle obstacle
+    assert g.record["unturned_obstacle_clearance_m"] < 0
+    assert g.record["turn_deg"] != 0 and g.record["standoff_m"] <= scenario.scene.standoff
+    R = g.X_grasp.rotation().matrix()
+    assert np.allclose(g.X_grasp.translation() - g.X_pre.translation(), g.record["standoff_m"] * R[:, 0])
+    assert np.isclose(R[2, 0], 0.0, atol=1e-9)  # still a horizontal approach (turned about the vertical)
+    clearance = ArmClearance(obstacles_from_station(station), g.q_open, model_set=station.scenario.models,
+                             influence_distance=0.2)
+    kin.palm_ik(g.X_grasp, g.q_nominal, g.q_open)  # q_nominal is an IK solution of the grasp pose ...
+    assert clearance.distances(g.q_nominal).min() >= scenario.scene.arm_clearance.safety_distance  # ... and clear
+    assert g.record["planned_obstacle_clearance_m"] >= scenario.scene.arm_clearance.safety_distance
