@@ -5,8 +5,9 @@ Data flow: an object mesh -> :func:`fingertip_space` (fingertip units, Eqs. 1–
 :class:`HFTSGraph` (the lazily explored product graph over three fingertips,
 Eqs. 6–9), scored with the Ferrari–Canny :func:`epsilon` (§III-C.1); the reachability
 table (:func:`load_or_build_table`, Eqs. 10–12, on a numpy Allegro FK) and
-:class:`HFTSPlanner` (Alg. 1, Eqs. 13–16, with the palm pose, finger refinement and the
-hand-vs-object/table checks, screened cheaply inside the climb with a :class:`DepthGrid`
+:class:`HFTSPlanner` (Alg. 1, Eqs. 13–16; its realisation step, :class:`Realiser`, does the
+palm pose, finger refinement, the hand-vs-object/table and finger-crossing checks, screened
+cheaply inside the climb with a :class:`DepthGrid`
 and the arm map :class:`ArmReach` of the object placement, whose batched numpy iiwa IK
 (:class:`ArmChain`) is also the arm check); :class:`RandomContactPlanner` is the benchmark
 baseline.
@@ -26,6 +27,7 @@ from drake_grasp.synthesis.hfts_graph import FINGERS, HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hfts_planner import GraspCandidate, HFTSPlanner, PlannerSettings, SynthesisResult
 from drake_grasp.synthesis.hierarchy import Hierarchy, build_hierarchy
 from drake_grasp.synthesis.occupancy import DepthGrid
+from drake_grasp.synthesis.realise import Realiser
 from drake_grasp.synthesis.quality import (
     contact_wrenches,
     epsilon,
@@ -53,6 +55,7 @@ __all__ = [
     "PlannerSettings",
     "RandomContactPlanner",
     "ReachabilityTable",
+    "Realiser",
     "SynthesisResult",
     "build_reachability_table",
     "encode_contacts",

@@ -21,9 +21,9 @@ reachability residual R and Alg. 1 are not part of this module.
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 from collections.abc import Iterator, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,9 +36,12 @@ __all__ = ["FINGERS", "HFTSGraph", "HFTSNode"]
 FINGERS = ("thumb", "index", "middle")
 
 
-@dataclasses.dataclass(frozen=True, order=True)
-class HFTSNode:
-    """λ_{i,j}: a hierarchy level i and one hierarchy node per fingertip (thumb, index, middle)."""
+class HFTSNode(NamedTuple):
+    """λ_{i,j}: a hierarchy level i and one hierarchy node per fingertip (thumb, index, middle).
+
+    A named tuple (hashable, ordered by (level, nodes)): it keys the per-run node caches, and
+    tuple hashing is done in C (a frozen dataclass's ``__hash__`` was ~4 % of a run's CPU).
+    """
 
     level: int
     nodes: tuple[int, int, int]

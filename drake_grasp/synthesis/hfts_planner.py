@@ -28,16 +28,14 @@ Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
    infeasible node is abandoned (``abandon``): the run restarts from another start node
    (optionally after ``backtracks`` resumptions at the best unused feasible child; off by
    default, it did not pay).
-4. Realise: the level-0 nodes visited are ranked by (θ, A); the best few with Q > 0 and
-   R <= ``max_residual`` are tried in turn, skipping triples within ``diversity`` of
-   one that already failed: Kabsch palm pose, per-finger refinement
-   (:mod:`drake_grasp.synthesis.grasp_pose`), hand-vs-object and hand-vs-table checks at
-   the grasp pose and along the approach with the hand open
-   (:mod:`drake_grasp.synthesis.hand_collision`), with a finger check attached
-   (:meth:`HFTSPlanner.set_finger_check`) no two fingers interpenetrating at contact or
-   in the opened hand, then an optional ``arm_check`` (the
-   iiwa IK, supplied by the caller: :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check`
-   or :func:`drake_grasp.tasks.synthesize.arm_checker`).
+4. Realise (:mod:`drake_grasp.synthesis.realise`): the level-0 nodes visited are ranked by
+   (θ, A) and the best few with Q > 0 and R <= ``max_residual`` are turned into a grasp
+   (palm pose, finger refinement, hand collision, the finger check attached with
+   :meth:`HFTSPlanner.set_finger_check`, the caller's ``arm_check``); the first that
+   passes every check ends the run.
+
+Settings: :class:`~drake_grasp.synthesis.planner_settings.PlannerSettings` (re-exported
+here, as is :class:`~drake_grasp.synthesis.realise.GraspCandidate`).
 
 **Screens before quality** (:class:`~drake_grasp.synthesis.screens.HandScreen`, batched,
 at the Kabsch palm pose of the looked-up table configuration, on every level): pair
@@ -79,116 +77,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-from drake_grasp.errors import InvalidInputError
-from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
+from drake_grasp.synthesis.allegro_fk import TIP_RADIUS
 from drake_grasp.synthesis.fingertip_space import fingertip_space
-from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch, refine_fingers, refine_grasp
-from drake_grasp.synthesis.hand_collision import HandCollisionChecker, hand_boxes
+from drake_grasp.synthesis.hand_collision import HandCollisionChecker
 from drake_grasp.synthesis.hfts_graph import HFTSGraph, HFTSNode
 from drake_grasp.synthesis.hierarchy import build_hierarchy
 from drake_grasp.synthesis.occupancy import DepthGrid
+from drake_grasp.synthesis.planner_settings import PlannerSettings
 from drake_grasp.synthesis.reachability import ReachabilityTable
+from drake_grasp.synthesis.realise import GraspCandidate, Realiser
 from drake_grasp.synthesis.screens import HandScreen
 
-__all__ = ["GraspCandidate", "HFTSPlanner", "PlannerSettings", "SynthesisResult"]
-
-
-@dataclasses.dataclass
-class PlannerSettings:
-    """Parameters of Alg. 1 and of the realisation step (SI units)."""
-
-    alpha: float = 5.0  # 1/m, weight of R in θ (Eq. 15)
-    zeta: float = 0.005  # randomness of Eq. 16 (units of θ)
-    max_iter: int = 2  # iterations per level (maxIter)
-    fine_iter_factor: int = 1  # the screened levels (<= screen_levels) get this many times max_iter
-    proposals: int = 32  # neighbours evaluated per iteration (one batched call)
-    stop_theta: float | None = None  # stopCondition: θ >= this ends a level; None: never
-    stop_residual: float | None = None  # stopCondition: Q > 0 (screens passed) and R <= this (m); the
-    # paper's 6 mm (Fig. 13) ends levels early but halved our success rate (shallower optimisation)
-    mu: float = 0.5  # friction for Q (planning; the simulation uses its own)
-    num_edges: int = 8
-    # rad: node Q of triples with two parallel normals (box faces: C singular, the facet
-    # enumeration does not apply) from normals tilted by this much, not qhull (0: qhull, exact)
-    quality_tilt: float = 1e-4
-    max_residual: float = 0.02  # m, largest R worth realising
-    max_position_error: float = 0.0015  # m, fingertip centre error after refinement
-    max_pad_angle: float = 0.8  # rad, pad vs −n after refinement
-    realize_attempts: int = 4  # level-0 contact triples tried per descent
-    diversity: float = 0.01  # m, skip triples with every contact this close to a failed triple's
-    child_samples: int = 64  # children evaluated when descending a level (all when there are <= this many); the best is taken
-    # Start nodes kept at least: the best by w θ when fewer are feasible (e.g. 16 for objects with 1–2
-    # feasible top triples, so that restarts do not all begin at one node). 0: feasible ones only (benchmarked).
-    min_starts: int = 16
-    restarts: int = 12  # further descents from new top-level nodes when a descent realises nothing
-    abandon: bool = True  # end a descent whose climb on a screened level ends infeasible (then restart)
-    # ... or ends not force closure on a level <= this (-1: never); on the finest levels the climb
-    # rarely recovers closure below (a level-1 node has mostly one child).
-    abandon_unstable_below: int = -1
-    # Before abandoning, this many times per descent: resume at the best feasible child not yet
-    # taken on the failed level (or the nearest coarser level with one), reusing the values computed.
-    backtracks: int = 0  # measured: 0 was as reliable and faster (milk, bottle2, spray)
-    # The level-0 climb goes on past max_iter, up to this many iterations, while it has no
-    # candidate (Q > 0, R <= max_residual): a few more neighbours cost far less than a new descent.
-    bottom_max_iter: int = 6
-    # No climb on a level where at least this fraction of the hierarchy nodes has a single child
-    # (level 1 of our trees: 89-98 % of its nodes are one unit, the level repeats level 0); > 1: off.
-    chain_level_fraction: float = 0.8
-    enough_candidates: int | None = 16  # level-0 climb ends once this many screened, Q > 0 nodes are seen
-    # Pad, collision and residual screens on levels <= this. On every level by default: with
-    # the coarse levels screened less strictly, the start nodes' children were all infeasible.
-    screen_levels: int = 99
-    screen_pad_angle: float = 0.8  # rad, worst pad vs −n at the Kabsch pose
-    screen_depth: float = 0.002  # m, deepest palm probe point inside the object at the Kabsch pose
-    link_clearance: float = 0.008  # m, finger-link centre lines keep this off the object (half a link section)
-    lookup_eps: float = 1.0  # approximate KD search in the hill climbing (exact for realisation)
-    lookup_k: int = 8  # nearest table entries in the climb's lookup (the most adaptable near-equal one is taken)
-    table_alternatives: int = 2  # table configurations tried per triple
-    max_finger_overlap: float = 0.001  # m, deepest finger-vs-finger penetration accepted (with a finger check)
-    approach_distance: float = 0.08  # m, pre-grasp stand-off along the palm normal x_H
-    open_distance: float = 0.025  # m, fingertips retreat along n in the opened hand
-    squeeze_distance: float = 0.015  # m, close targets this far past contact, along −n
-    table_clearance: float = 0.01  # m, palm/mount/wrist boxes above the table at the grasp pose
-    max_approach_up: float = 0.5  # largest z component of the palm normal x_H (sin 30°)
-    # Preferred approach (unit vector in O, e.g. from the arm base towards the object) and the
-    # largest angle (rad) between it and the palm normal; None: any direction.
-    approach_direction: tuple | None = None
-    max_approach_angle: float = 1.4
-    # Keep node values (screens, R, Q) across runs. False: every run starts from the per-object
-    # offline values only (the start level), so a run's time does not depend on earlier runs.
-    keep_node_values: bool = False
-
-    def validate(self) -> PlannerSettings:
-        for name in ("alpha", "zeta", "max_residual", "max_position_error", "approach_distance"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise InvalidInputError(f"planner setting {name} must be finite and > 0; got {value}")
-        if int(self.restarts) != self.restarts or self.restarts < 0:
-            raise InvalidInputError(f"planner setting restarts must be an integer >= 0; got {self.restarts}")
-        for name in ("max_iter", "proposals", "realize_attempts"):
-            value = getattr(self, name)
-            if int(value) != value or value < 1:
-                raise InvalidInputError(f"planner setting {name} must be an integer >= 1; got {value}")
-        return self
-
-
-@dataclasses.dataclass
-class GraspCandidate:
-    """A realised grasp: contacts, hand configuration and palm pose in the object frame."""
-
-    contacts: np.ndarray  # (3, 3) m, thumb/index/middle, object frame
-    normals: np.ndarray  # (3, 3) outward unit normals
-    hand_q: np.ndarray  # (16,) rad, at contact
-    hand_q_open: np.ndarray  # (16,) rad, fingertips retreated along n (approach)
-    hand_q_close: np.ndarray  # (16,) rad, targets past contact (squeeze)
-    R_OH: np.ndarray  # (3, 3)
-    p_OH: np.ndarray  # (3,) m
-    quality: float
-    residual: float
-    theta: float
-    adaptability: float
-    position_error: float  # m, worst fingertip after refinement
-    pad_angle: float  # rad, worst pad misalignment
-    arm_q: np.ndarray | None = None
+__all__ = ["GraspCandidate", "HFTSPlanner", "PlannerSettings", "SynthesisResult"]  # the first and third re-exported
 
 
 @dataclasses.dataclass
@@ -294,20 +194,28 @@ class HFTSPlanner:
         todo = [nd for nd in dict.fromkeys(nodes) if nd not in cache]
         if todo:
             h = self.hierarchy
-            levels = np.array([nd.level for nd in todo])
             comp = np.array([nd.nodes for nd in todo])
-            pts, nrm = np.empty((len(todo), 3, 3)), np.empty((len(todo), 3, 3))
-            w = np.empty(len(todo))
-            for level in np.unique(levels).tolist():  # one gather per level (usually one level)
-                at = levels == level
-                pts[at], nrm[at] = h.positions[level][comp[at]], h.normals[level][comp[at]]
-                w[at] = h.penalties[level][comp[at]].min(axis=1)  # Eq. 7
-            idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps, k=self.settings.lookup_k)
-            ok, violation = np.zeros(len(todo), bool), np.zeros(len(todo))
-            for level in np.unique(levels).tolist():
-                at = levels == level
-                ok[at], violation[at] = self.screen(pts[at], nrm[at], idx[at], res[at],
-                                                    fine=level <= self.settings.screen_levels)
+            level_set = sorted({nd.level for nd in todo})
+            if len(level_set) == 1:  # the usual case: one gather, one screen call
+                level = level_set[0]
+                pts, nrm = h.positions[level][comp], h.normals[level][comp]
+                w = h.penalties[level][comp].min(axis=1)  # Eq. 7
+                idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps, k=self.settings.lookup_k)
+                ok, violation = self.screen(pts, nrm, idx, res, fine=level <= self.settings.screen_levels)
+            else:
+                levels = np.array([nd.level for nd in todo])
+                pts, nrm = np.empty((len(todo), 3, 3)), np.empty((len(todo), 3, 3))
+                w = np.empty(len(todo))
+                for level in level_set:  # one gather per level
+                    at = levels == level
+                    pts[at], nrm[at] = h.positions[level][comp[at]], h.normals[level][comp[at]]
+                    w[at] = h.penalties[level][comp[at]].min(axis=1)  # Eq. 7
+                idx, res = self.table.lookup(pts, nrm, eps=self.settings.lookup_eps, k=self.settings.lookup_k)
+                ok, violation = np.zeros(len(todo), bool), np.zeros(len(todo))
+                for level in level_set:
+                    at = levels == level
+                    ok[at], violation[at] = self.screen(pts[at], nrm[at], idx[at], res[at],
+                                                        fine=level <= self.settings.screen_levels)
             margin = np.zeros(len(todo))
             if np.any(ok):
                 margin[ok] = np.atleast_1d(self.graph.margin_of([nd for nd, k in zip(todo, ok) if k],
@@ -366,48 +274,19 @@ class HFTSPlanner:
         s = self.settings
         iterations = evaluations = 0
         best_theta = -math.inf
-        reason = "no force-closure, reachable level-0 grasp found"
-        any_clear = False
-        tried: set[HFTSNode] = set()
-        failed: list[np.ndarray] = []
+        realiser = self.realiser(arm_check)
         for _ in range(1 + s.restarts):
             bottom, its, evs = self._search(rng)
             iterations, evaluations = iterations + its, evaluations + evs
             ranked = sorted(bottom.items(), key=lambda kv: (kv[1][0], kv[1][2]), reverse=True)
             if ranked:
                 best_theta = max(best_theta, float(ranked[0][1][0]))
-            attempts = 0
-            for node, val in ranked:
-                if attempts >= s.realize_attempts:
-                    break
-                if node in tried or not (val[4] > 0 and val[5] <= s.max_residual):
-                    continue
-                pts = self.graph.contacts(node)[0]
-                if any(np.abs(pts - f).max() < s.diversity for f in failed):
-                    continue  # next to a triple that failed: it would most likely fail the same way
-                tried.add(node)
-                attempts += 1
-                cand, why = self._realise(node, val)
-                if cand is None:
-                    reason = why
-                    key = why.split(" (")[0]
-                    self.rejections[key] = self.rejections.get(key, 0) + 1
-                    failed.append(pts)
-                    continue
-                any_clear = True
-                if arm_check is not None:
-                    arm_q = arm_check(cand)
-                    if arm_q is None:
-                        reason = "the arm cannot reach the palm pose (iiwa IK failed)"
-                        key = "the arm cannot reach the palm pose"
-                        self.rejections[key] = self.rejections.get(key, 0) + 1
-                        failed.append(pts)
-                        continue
-                    cand.arm_q = np.asarray(arm_q, float)
+            cand = realiser.best_of(ranked, self.graph.contacts)
+            if cand is not None:
                 return SynthesisResult(True, "ok", cand, time.perf_counter() - start, iterations, evaluations,
                                        best_theta, True)
-        return SynthesisResult(False, reason, None, time.perf_counter() - start, iterations, evaluations,
-                               best_theta, any_clear)
+        return SynthesisResult(False, realiser.reason, None, time.perf_counter() - start, iterations, evaluations,
+                               best_theta, realiser.any_clear)
 
     def start_nodes(self) -> list[HFTSNode]:
         """The feasible nodes of the first searched level (θ > 0), computed once per object.
@@ -513,60 +392,7 @@ class HFTSPlanner:
 
     # ------------------------------------------------------------------ realisation
 
-    def _realise(self, node: HFTSNode, val: np.ndarray) -> tuple[GraspCandidate | None, str]:
-        """Try the node's best table configurations in lookup order; the first that works wins."""
-        pts, nrm = self.graph.contacts(node)
-        indices, residuals = self.table.alternatives(pts, nrm, self.settings.table_alternatives)
-        why = "no table configuration within max_residual"
-        for idx, res in zip(indices, residuals):
-            if res > self.settings.max_residual:
-                break
-            cand, why = self._realise_with(pts, nrm, int(idx), float(res), float(val[4]), self.graph.penalty(node))
-            if cand is not None:
-                return cand, why
-        return None, why
-
-    def _realise_with(self, pts, nrm, idx: int, residual: float, quality: float, weight: float):
-        s = self.settings
-        targets_O = contact_targets(pts, nrm)
-        R_OH, p_OH = kabsch(self.table.centres[idx], targets_O)
-        fit = refine_grasp(self.table.q[idx], R_OH, p_OH, targets_O, -nrm)
-        R_OH, p_OH = fit.R_OH, fit.p_OH
-        to_H = lambda x: (x - p_OH) @ R_OH  # noqa: E731 (object frame -> hand frame)
-        inward_H = -nrm @ R_OH
-        if not (np.all(np.isfinite(fit.q)) and np.all(np.isfinite(fit.R_OH)) and np.all(np.isfinite(fit.p_OH))):
-            return None, "the palm pose refinement diverged (non-finite pose)"  # never hand a NaN on
-        if not fit.position_error.max() <= s.max_position_error:
-            return None, f"fingertips cannot reach the contacts (error {1000 * fit.position_error.max():.1f} mm)"
-        if not fit.pad_angle.max() <= s.max_pad_angle:
-            return None, f"a contact would be made off the fingertip pad ({np.degrees(fit.pad_angle.max()):.0f} deg)"
-        hand_q = hand_q_from_fingers(fit.q)
-        col = self.checker.check(R_OH, p_OH, hand_q)
-        if not col["object_clear"]:
-            return None, f"hand collides with the object ({1000 * col['penetration']:.1f} mm)"
-        if not col["table_clear"]:
-            return None, f"hand below the table (lowest point {1000 * col['lowest']:.0f} mm)"
-        both = refine_fingers(fit.q, np.stack([to_H(targets_O + s.open_distance * nrm),
-                                               to_H(targets_O - s.squeeze_distance * nrm)]),
-                              np.stack([inward_H, inward_H]))  # opened, closed in one batch
-        q_open, q_closed = hand_q_from_fingers(both.q[0]), both.q[1]
-        if not (np.all(np.isfinite(q_open)) and np.all(np.isfinite(q_closed))):
-            return None, "the open/close finger refinement diverged (non-finite joints)"
-        if self.finger_check is not None:  # crossed fingers: at contact and in the opened hand
-            for label, q in (("at contact", hand_q), ("in the opened hand", q_open)):
-                depth, pair = self.finger_check(q)
-                if depth > s.max_finger_overlap:
-                    return None, f"fingers cross {label} ({1000 * depth:.1f} mm, {pair})"
-        approach = R_OH[:, 0]  # palm normal x_H in O
-        open_boxes = hand_boxes(q_open)
-        for frac in (1.0, 0.5, 0.0):
-            c = self.checker.check(R_OH, p_OH - frac * s.approach_distance * approach, q_open, contact_fingers=(),
-                                   boxes=open_boxes)
-            if not (c["object_clear"] and c["table_clear"]):
-                return None, "the approach with the open hand collides"
-        return GraspCandidate(
-            contacts=pts, normals=nrm, hand_q=hand_q, hand_q_open=q_open, hand_q_close=hand_q_from_fingers(q_closed),
-            R_OH=R_OH, p_OH=p_OH, quality=quality, residual=residual, theta=quality - s.alpha * residual,
-            adaptability=float(self.table.adaptability[idx]), position_error=float(fit.position_error.max()),
-            pad_angle=float(fit.pad_angle.max())), "ok"
-
+    def realiser(self, arm_check: Callable[[GraspCandidate], np.ndarray | None] | None = None) -> Realiser:
+        """A :class:`~drake_grasp.synthesis.realise.Realiser` for one run (counts into ``rejections``)."""
+        return Realiser(self.table, self.checker, self.settings, finger_check=self.finger_check,
+                        arm_check=arm_check, rejections=self.rejections)

@@ -114,6 +114,14 @@ def _centre_and_scale(p: np.ndarray, center, torque_scale) -> tuple[np.ndarray, 
 # ------------------------------------------------------------------------ wrenches
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of 3-vectors (…, 3), broadcast; the same products and differences, so the
+    same bits, at ~2.5x its speed on small batches (``np.cross`` moves axes on every call)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def tangent_frames(r: np.ndarray, force_dir: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tangent basis (t1, t2) per contact, each (B, m, 3); t1 × t2 = force_dir.
 
@@ -129,10 +137,10 @@ def tangent_frames(r: np.ndarray, force_dir: np.ndarray) -> tuple[np.ndarray, np
     if np.any(bad):
         f = force_dir[bad]
         axis = np.eye(3)[np.argmin(np.abs(f), axis=-1)]
-        t1[bad] = np.cross(f, axis)
+        t1[bad] = cross3(f, axis)
         size[bad] = np.linalg.norm(t1[bad], axis=-1)
     t1 = t1 / size[..., None]
-    return t1, np.cross(force_dir, t1)
+    return t1, cross3(force_dir, t1)
 
 
 def _cone_parts(p, n, mu, center, torque_scale):
@@ -144,9 +152,9 @@ def _cone_parts(p, n, mu, center, torque_scale):
     f0 = -n
     t1, t2 = tangent_frames(r, f0)
     lam = lam[:, None, None]
-    a = np.concatenate([f0, lam * np.cross(r, f0)], axis=-1)
-    b1 = mu * np.concatenate([t1, lam * np.cross(r, t1)], axis=-1)
-    b2 = mu * np.concatenate([t2, lam * np.cross(r, t2)], axis=-1)
+    a = np.concatenate([f0, lam * cross3(r, f0)], axis=-1)
+    b1 = mu * np.concatenate([t1, lam * cross3(r, t1)], axis=-1)
+    b2 = mu * np.concatenate([t2, lam * cross3(r, t2)], axis=-1)
     return a, np.stack([b1, b2], axis=-1)
 
 
@@ -251,7 +259,7 @@ def epsilon(points, normals, *, mu, num_edges=8, torque_scale=None, center=None,
             eps[s:s + _CHUNK] = epsilon3(a[s:s + _CHUNK], Bt[s:s + _CHUNK], num_edges, signed=signed)
         redo = np.flatnonzero(np.isnan(eps))
         if redo.size and tilt > 0:
-            nt = n[redo] + tilt * np.cross(TILT_AXES[None], n[redo])
+            nt = n[redo] + tilt * cross3(TILT_AXES[None], n[redo])
             c = center if center is None or np.ndim(center) == 1 else np.asarray(center)[redo]
             ts = (torque_scale if torque_scale is None or np.ndim(torque_scale) == 0
                   else np.asarray(torque_scale)[redo])

@@ -66,11 +66,12 @@ from drake_grasp.paths import cache_dir
 from drake_grasp.synthesis.allegro_fk import (
     SYNTHESIS_FINGERS,
     TIP_RADIUS,
-    _load_generate,
     _chain,
+    _load_generate,
     allegro_fingers,
     finger_jacobian,
 )
+from drake_grasp.synthesis.quality import cross3
 
 __all__ = ["ReachabilityTable", "build_reachability_table", "encode_contacts", "encode_tips",
            "load_or_build_table", "tangent_adaptability"]
@@ -96,9 +97,9 @@ def encode_tips(centres: np.ndarray, pads: np.ndarray, normal_weight: float = NO
     dist = np.stack([np.linalg.norm(e_ti, axis=-1), np.linalg.norm(e_tm, axis=-1),
                      np.linalg.norm(e_im, axis=-1)], axis=-1)
     x = e_ti / np.maximum(dist[..., :1], 1e-12)
-    z = np.cross(e_ti, e_tm)
+    z = cross3(e_ti, e_tm)
     z = z / np.maximum(np.linalg.norm(z, axis=-1, keepdims=True), 1e-12)
-    y = np.cross(z, x)
+    y = cross3(z, x)
     frame = np.stack([x, y, z], axis=-2)  # rows: local axes in the input frame
     local = np.einsum("...ij,...fj->...fi", frame, d)
     return np.concatenate([dist, normal_weight * local.reshape(local.shape[:-2] + (9,))], axis=-1)

@@ -38,6 +38,7 @@ from drake_grasp.synthesis.reachability import ReachabilityTable, _finger_points
 
 __all__ = ["SCREENS", "HandScreen"]
 
+_PAIR_A, _PAIR_B = [0, 0, 1], [1, 2, 2]
 SCREENS = ("pair_gap", "table_or_approach", "arm", "residual", "pad_angle", "collision")
 
 
@@ -76,7 +77,7 @@ class HandScreen:
             ``counts`` under the first screen that fails.
         """
         s = self.settings
-        gap = np.min([np.linalg.norm(pts[:, i] - pts[:, j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))], 0)
+        gap = np.linalg.norm(pts[:, _PAIR_A] - pts[:, _PAIR_B], axis=2).min(axis=1)  # pairs (0,1), (0,2), (1,2)
         terms = {"pair_gap": (2 * TIP_RADIUS + 0.002 - gap) / 0.01}
         R, p = kabsch(self.table.centres[idx], contact_targets(pts, nrm))
         # the fingertip spheres (centres p + r n) above the table as the exact check wants them
@@ -90,14 +91,15 @@ class HandScreen:
             pads_O = np.einsum("bij,bfj->bfi", R, self.table.pads[idx])
             terms["pad_angle"] = np.cos(s.screen_pad_angle) - np.einsum("bfi,bfi->bf", pads_O, -nrm).min(axis=1)
             terms["collision"] = self._collision_excess(R, p, idx)
-        ok = np.ones(len(pts), bool)
-        violation = np.zeros(len(pts))
-        for name, excess in terms.items():
-            bad = excess > 0
-            self.counts[name] += int(np.sum(ok & bad))
-            ok &= ~bad
-            violation += np.clip(excess, 0.0, None)
-        return ok, violation
+        excess = np.stack(list(terms.values()))  # (screens, B)
+        bad = excess > 0
+        ok = ~bad.any(axis=0)
+        if not ok.all():  # count each rejected node under its first failing screen
+            first = np.bincount(bad.argmax(axis=0)[~ok], minlength=len(terms))
+            for name, count in zip(terms, first.tolist()):
+                self.counts[name] += count
+        # summed over the screens in order (a reduction along axis 0 adds row by row)
+        return ok, np.maximum(excess, 0.0).sum(axis=0)
 
     def _table_excess(self, R: np.ndarray, p: np.ndarray) -> np.ndarray:
         """(B,) > 0 where the palm pose puts palm/mount/wrist below the table, the palm up, or out of the cone."""
