@@ -24,7 +24,7 @@ from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityMod
 from drake_grasp.adaptation.supervisor import Supervisor, SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise, TactileSensor
 
-__all__ = ["AdaptationDiagram", "build_adaptation_diagram"]
+__all__ = ["AdaptationDiagram", "AdaptationSystems", "build_adaptation_diagram", "wire_adaptation"]
 
 
 @dataclasses.dataclass
@@ -41,41 +41,42 @@ class AdaptationDiagram:
         return system.GetMyContextFromRoot(root_context)
 
 
-def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel | None = None,
-                             config: SupervisorConfig | None = None, tactile_noise: TactileNoise | None = None,
-                             impedance: ImpedanceParams | None = None, planner=None) -> AdaptationDiagram:
-    """The station with tactile sensing, impedance control, supervisor, estimator, planner.
+@dataclasses.dataclass
+class AdaptationSystems:
+    """The systems :func:`wire_adaptation` added (estimator/planner None when replaced by constants)."""
 
-    Args:
-        station: a :class:`~drake_grasp.station.Station`.
-        arm_trajectory: iiwa joint trajectory (7, rad), e.g. from
-            :func:`~drake_grasp.adaptation.grasp.plan_fingertip_grasp`.
-        model: the stability model Θ; None → always "stable".
-        config: supervisor constants (close timing, K0, adaptation mode).
-        tactile_noise: sensor faults.
-        impedance: impedance constants.
-        planner: a :class:`~drake_grasp.adaptation.gaiting.GaitingPlanner` system or None.
+    tactile: object
+    impedance: object
+    supervisor: object
+    estimator: object | None
+    planner: object | None
+
+
+def wire_adaptation(builder, station_system, station, supervisor, *, model: StabilityModel | None = None,
+                    tactile_noise: TactileNoise | None = None, impedance: ImpedanceParams | None = None,
+                    planner=None) -> AdaptationSystems:
+    """Adds the post-grasp loop to ``builder`` around ``station_system`` (the station's
+    diagram already in the builder): tactile sensor, impedance controller, ``supervisor``
+    (a :class:`Supervisor` system, added here), the estimator for ``model`` (or constant
+    "stable"), the gaiting ``planner`` (or constant "no plan"). Every port between them and
+    to the station is connected except the supervisor's ``hand_state_desired`` (the caller
+    routes the hand command: the adaptation diagram straight to the station, the pipeline
+    through its phase-dependent selector).
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+    from pydrake.systems.primitives import ConstantVectorSource
 
-    b = DiagramBuilder()
-    st = b.AddNamedSystem("station", station.diagram)
-    arm = b.AddNamedSystem("arm_trajectory", TrajectorySource(arm_trajectory, output_derivative_order=1))
-    b.Connect(arm.get_output_port(), st.GetInputPort("iiwa_state_desired"))
+    b, st = builder, station_system
     tactile = b.AddNamedSystem("tactile", TactileSensor(station.plant, station.robot.allegro, noise=tactile_noise))
     b.Connect(st.GetOutputPort("contact_results"), tactile.GetInputPort("contact_results"))
     b.Connect(st.GetOutputPort("body_poses"), tactile.GetInputPort("body_poses"))
     imp = b.AddNamedSystem("impedance", VirtualFrameImpedanceController(
         model_set=station.scenario.models, params=impedance))
-    sup = b.AddNamedSystem("supervisor", Supervisor(config))
+    sup = b.AddNamedSystem("supervisor", supervisor)
     b.Connect(st.GetOutputPort("hand_state_measured"), imp.GetInputPort("hand_state"))
     b.Connect(imp.GetOutputPort("hand_torque_ff"), st.GetInputPort("hand_torque_ff"))
-    b.Connect(sup.GetOutputPort("hand_state_desired"), st.GetInputPort("hand_state_desired"))
-    for name in ("stiffness", "rest_length", "gait_target"):
+    for name in ("stiffness", "rest_length", "gait_target", "grasp_centre"):
         b.Connect(sup.GetOutputPort(name), imp.GetInputPort(name))
     b.Connect(sup.GetOutputPort("impedance_enabled"), imp.GetInputPort("enabled"))
-    b.Connect(sup.GetOutputPort("grasp_centre"), imp.GetInputPort("grasp_centre"))
     b.Connect(st.GetOutputPort("hand_state_measured"), sup.GetInputPort("hand_state"))
     b.Connect(tactile.GetOutputPort("tactile"), sup.GetInputPort("tactile"))
     b.Connect(tactile.GetOutputPort("tactile_valid"), sup.GetInputPort("tactile_valid"))
@@ -92,21 +93,50 @@ def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel |
         for name in ("stability", "stiffness_adapted", "rest_length_target"):
             b.Connect(estimator.GetOutputPort(name), sup.GetInputPort(name))
     else:
-        stable = b.AddNamedSystem("always_stable", ConstantVectorSource(np.array([0.0, 0.0, 0.0, 0.0])))
+        stable = b.AddNamedSystem("always_stable", ConstantVectorSource(np.zeros(4)))
         b.Connect(stable.get_output_port(), sup.GetInputPort("stability"))
         zeros = b.AddNamedSystem("no_estimate", ConstantVectorSource(np.zeros(3)))
         b.Connect(zeros.get_output_port(), sup.GetInputPort("stiffness_adapted"))
         b.Connect(zeros.get_output_port(), sup.GetInputPort("rest_length_target"))
     if planner is not None:
-        pl = b.AddNamedSystem("gaiting", planner)
-        b.Connect(sup.GetOutputPort("gait_request"), pl.GetInputPort("gait_request"))
-        b.Connect(imp.GetOutputPort("fingertip_positions"), pl.GetInputPort("fingertip_positions"))
-        b.Connect(st.GetOutputPort("body_poses"), pl.GetInputPort("body_poses"))
-        b.Connect(pl.GetOutputPort("gait_plan"), sup.GetInputPort("gait_plan"))
+        planner = b.AddNamedSystem("gaiting", planner)
+        b.Connect(sup.GetOutputPort("gait_request"), planner.GetInputPort("gait_request"))
+        b.Connect(imp.GetOutputPort("fingertip_positions"), planner.GetInputPort("fingertip_positions"))
+        b.Connect(st.GetOutputPort("body_poses"), planner.GetInputPort("body_poses"))
+        b.Connect(planner.GetOutputPort("gait_plan"), sup.GetInputPort("gait_plan"))
     else:
         none = b.AddNamedSystem("no_plan", ConstantVectorSource(np.r_[0.0, -1.0, np.zeros(6)]))
         b.Connect(none.get_output_port(), sup.GetInputPort("gait_plan"))
+    return AdaptationSystems(tactile=tactile, impedance=imp, supervisor=sup, estimator=estimator, planner=planner)
+
+
+def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel | None = None,
+                             config: SupervisorConfig | None = None, tactile_noise: TactileNoise | None = None,
+                             impedance: ImpedanceParams | None = None, planner=None) -> AdaptationDiagram:
+    """The station with tactile sensing, impedance control, supervisor, estimator, planner
+    (:func:`wire_adaptation`), the arm following ``arm_trajectory``.
+
+    Args:
+        station: a :class:`~drake_grasp.station.Station`.
+        arm_trajectory: iiwa joint trajectory (7, rad), e.g. from
+            :func:`~drake_grasp.adaptation.grasp.plan_fingertip_grasp`.
+        model: the stability model Θ; None → always "stable".
+        config: supervisor constants (close timing, K0, adaptation mode).
+        tactile_noise: sensor faults.
+        impedance: impedance constants.
+        planner: a :class:`~drake_grasp.adaptation.gaiting.GaitingPlanner` system or None.
+    """
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+
+    b = DiagramBuilder()
+    st = b.AddNamedSystem("station", station.diagram)
+    arm = b.AddNamedSystem("arm_trajectory", TrajectorySource(arm_trajectory, output_derivative_order=1))
+    b.Connect(arm.get_output_port(), st.GetInputPort("iiwa_state_desired"))
+    systems = wire_adaptation(b, st, station, Supervisor(config), model=model, tactile_noise=tactile_noise,
+                              impedance=impedance, planner=planner)
+    b.Connect(systems.supervisor.GetOutputPort("hand_state_desired"), st.GetInputPort("hand_state_desired"))
     diagram = b.Build()
     diagram.set_name("adaptation")
-    return AdaptationDiagram(diagram=diagram, station=station, tactile=tactile, impedance=imp, supervisor=sup,
-                             estimator=estimator, planner=planner)
+    return AdaptationDiagram(diagram=diagram, station=station, tactile=systems.tactile, impedance=systems.impedance,
+                             supervisor=systems.supervisor, estimator=systems.estimator, planner=systems.planner)

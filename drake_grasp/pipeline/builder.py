@@ -72,9 +72,9 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource, LogVectorOutput
 
-    from drake_grasp.adaptation.impedance import ImpedanceParams, VirtualFrameImpedanceController
+    from drake_grasp.adaptation.diagram import wire_adaptation
+    from drake_grasp.adaptation.impedance import ImpedanceParams
     from drake_grasp.adaptation.supervisor import SupervisorConfig
-    from drake_grasp.adaptation.tactile import TactileSensor
     from drake_grasp.objects import get_object
     from drake_grasp.pipeline.commands import HandCommandSelector, PalmCommand, PhaseAtLeast
     from drake_grasp.pipeline.enclose import PRESHAPE_KIND, PipelineEnclosePlanner
@@ -158,53 +158,22 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     impedance = ImpedanceParams()
     cfg = SupervisorConfig(close_duration=timing.close, adaptation=scenario.adaptation)
     cfg.centre_stiffness = impedance.centre_stiffness
-    tactile = b.AddNamedSystem("tactile", TactileSensor(plant, station.robot.allegro))
-    b.Connect(st.GetOutputPort("contact_results"), tactile.GetInputPort("contact_results"))
-    b.Connect(st.GetOutputPort("body_poses"), tactile.GetInputPort("body_poses"))
-    imp = b.AddNamedSystem("impedance", VirtualFrameImpedanceController(model_set=station.scenario.models,
-                                                                        params=impedance))
-    sup = b.AddNamedSystem("supervisor", PipelineSupervisor(cfg, period=CONTROL_PERIOD, q_closed=grasp.q_closed))
-    b.Connect(phase, sup.GetInputPort("pipeline_phase"))
-    b.Connect(sup.GetOutputPort("phase"), seq.GetInputPort("supervisor_phase"))
-    b.Connect(st.GetOutputPort("hand_state_measured"), imp.GetInputPort("hand_state"))
-    b.Connect(imp.GetOutputPort("hand_torque_ff"), st.GetInputPort("hand_torque_ff"))
-    for name in ("stiffness", "rest_length", "gait_target", "grasp_centre"):
-        b.Connect(sup.GetOutputPort(name), imp.GetInputPort(name))
-    b.Connect(sup.GetOutputPort("impedance_enabled"), imp.GetInputPort("enabled"))
-    b.Connect(st.GetOutputPort("hand_state_measured"), sup.GetInputPort("hand_state"))
-    b.Connect(tactile.GetOutputPort("tactile"), sup.GetInputPort("tactile"))
-    b.Connect(tactile.GetOutputPort("tactile_valid"), sup.GetInputPort("tactile_valid"))
-    b.Connect(imp.GetOutputPort("rest_length_measured"), sup.GetInputPort("rest_length_measured"))
-    b.Connect(imp.GetOutputPort("fingertip_positions"), sup.GetInputPort("fingertip_positions"))
-    estimator = None
+    model = None
     if scenario.stability_model:
-        from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityModel
+        from drake_grasp.adaptation.stability import StabilityModel
 
-        estimator = b.AddNamedSystem("stability", GmmStabilityEstimator(StabilityModel.load()))
-        b.Connect(sup.GetOutputPort("stiffness"), estimator.GetInputPort("stiffness"))
-        b.Connect(imp.GetOutputPort("rest_length_measured"), estimator.GetInputPort("rest_length"))
-        b.Connect(tactile.GetOutputPort("tactile"), estimator.GetInputPort("tactile"))
-        b.Connect(tactile.GetOutputPort("tactile_valid"), estimator.GetInputPort("tactile_valid"))
-        for name in ("stability", "stiffness_adapted", "rest_length_target"):
-            b.Connect(estimator.GetOutputPort(name), sup.GetInputPort(name))
-    else:
-        stable = b.AddNamedSystem("always_stable", ConstantVectorSource(np.zeros(4)))
-        zeros = b.AddNamedSystem("no_estimate", ConstantVectorSource(np.zeros(3)))
-        b.Connect(stable.get_output_port(), sup.GetInputPort("stability"))
-        b.Connect(zeros.get_output_port(), sup.GetInputPort("stiffness_adapted"))
-        b.Connect(zeros.get_output_port(), sup.GetInputPort("rest_length_target"))
-    planner = None
+        model = StabilityModel.load()
+    gait_planner = None
     if scenario.adaptation == "gait":
         from drake_grasp.adaptation.gaiting import gaiting_planner_for
 
-        planner = b.AddNamedSystem("gaiting", gaiting_planner_for(station))
-        b.Connect(sup.GetOutputPort("gait_request"), planner.GetInputPort("gait_request"))
-        b.Connect(imp.GetOutputPort("fingertip_positions"), planner.GetInputPort("fingertip_positions"))
-        b.Connect(st.GetOutputPort("body_poses"), planner.GetInputPort("body_poses"))
-        b.Connect(planner.GetOutputPort("gait_plan"), sup.GetInputPort("gait_plan"))
-    else:
-        none = b.AddNamedSystem("no_plan", ConstantVectorSource(np.r_[0.0, -1.0, np.zeros(6)]))
-        b.Connect(none.get_output_port(), sup.GetInputPort("gait_plan"))
+        gait_planner = gaiting_planner_for(station)
+
+    loop = wire_adaptation(b, st, station, PipelineSupervisor(cfg, period=CONTROL_PERIOD, q_closed=grasp.q_closed),
+                           model=model, impedance=impedance, planner=gait_planner)
+    tactile, imp, sup, estimator, planner = loop.tactile, loop.impedance, loop.supervisor, loop.estimator, loop.planner
+    b.Connect(phase, sup.GetInputPort("pipeline_phase"))
+    b.Connect(sup.GetOutputPort("phase"), seq.GetInputPort("supervisor_phase"))
 
     # -- the hand's command, and the clearance monitor ------------------------------------
     hand = b.AddNamedSystem("hand_selector", HandCommandSelector(hand_q))
