@@ -24,7 +24,7 @@ import numpy as np
 
 from drake_grasp.enclose.allegro_kinematics import allegro_finger
 from drake_grasp.enclose.hand_plan import FINGER_SLICES
-from drake_grasp.errors import PlanningError, UnknownNameError
+from drake_grasp.errors import PlanningError, UnknownNameError, UnreachableTargetError
 
 GRASPS = ("fingertip", "hfts")
 
@@ -265,12 +265,22 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
             found.append((R_start.InvertAndCompose(R).ToAngleAxis().angle(), len(found), result.grasp))
     if not found:
         raise PlanningError(f"HFTS found no executable grasp of {station.grasp_object.name} in {runs} runs: {reason}")
-    turn, _, g = min(found, key=lambda c: (c[0], c[1]))
-    X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
-    X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
-    q_open = kin.clamp_hand(g.hand_q_open)
-    q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift), g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0,
-                      q_open, seed)[0]
+    # nearest the start orientation first; a candidate whose pre-grasp, grasp or lift pose has
+    # no arm IK at the scene's stand-off is passed over (the planner's arm map checks its own)
+    unreachable = []
+    for turn, _, g in sorted(found, key=lambda c: (c[0], c[1])):
+        X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
+        X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
+        q_open = kin.clamp_hand(g.hand_q_open)
+        try:
+            q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift),
+                              g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0, q_open, seed)[0]
+            break
+        except UnreachableTargetError as e:
+            unreachable.append(str(e))
+    else:
+        raise UnreachableTargetError(f"none of the {len(found)} HFTS grasps of {station.grasp_object.name} has arm "
+                                     f"IK at its pre-grasp, grasp and lift poses; first: {unreachable[0]}")
     # the planner's contact configuration hand_q puts the tip spheres on the surface
     q_contact = np.asarray(g.hand_q, float)
     q_close = np.asarray(g.hand_q_close, float)
@@ -278,7 +288,7 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     q_master = _squeezed("index", q_contact, q_close, squeeze)
     master = allegro_finger("index").point(q_master)
     record = {"runs": runs, "candidates": len(found), "time_s": round(elapsed, 4), "quality": float(g.quality),
-              "turn_from_start_deg": round(float(np.degrees(turn)), 1)}
+              "turn_from_start_deg": round(float(np.degrees(turn)), 1), "passed_over_unreachable": len(unreachable)}
     return GraspChoice("hfts", X_pre, X_grasp, X_lift, q_open, q_close, master, timed, q_pre, record)
 
 
