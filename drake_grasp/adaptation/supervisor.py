@@ -67,7 +67,8 @@ from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "step", "two_fingers_hold"]
+__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "close_to_contact", "step",
+           "two_fingers_hold"]
 
 PHASES = ("approach", "close", "hold", "adapt", "gait", "safe_hold")
 APPROACH, CLOSE, HOLD, ADAPTING, GAITING, SAFE_HOLD = range(6)
@@ -169,6 +170,32 @@ def _centre(fingertips) -> np.ndarray:
     return np.r_[1.0, c] if np.all(np.isfinite(c)) and np.any(c != 0) else np.zeros(4)
 
 
+def close_to_contact(s: SupervisorState, cfg: SupervisorConfig, t: float, *, t0: float, q_from, q_closed, hand_q,
+                     tip_force, rest_length, fingertips) -> None:
+    """Position control to contact, one sample (updates ``s`` in place): unfrozen fingers
+    move from ``q_from`` toward ``q_closed`` (16, rad) on a minimum-jerk profile over
+    ``cfg.close_duration`` from ``t0``; a finger whose tactile sum exceeds
+    ``cfg.contact_force`` keeps its measured joints. With all three touching, or
+    ``close_duration + 0.2`` s after ``t0``, the hold begins (K0, ℓ = L − squeeze depth,
+    the grasp centre at the fingertips' centroid)."""
+    u = np.clip((t - t0) / cfg.close_duration, 0.0, 1.0)
+    u = 10 * u**3 - 15 * u**4 + 6 * u**5
+    q_from, q_closed = np.asarray(q_from, float), np.asarray(q_closed, float)
+    for f, joints in GRASP_JOINTS.items():
+        if not s.frozen[f]:
+            if tip_force[f] > cfg.contact_force:
+                s.frozen[f] = True
+                s.q_target[joints] = hand_q[joints]
+            else:
+                s.q_target[joints] = q_from[joints] + u * (q_closed[joints] - q_from[joints])
+    if s.frozen.all() or t >= t0 + cfg.close_duration + 0.2:
+        s.stiffness = np.asarray(cfg.stiffness, float).copy()
+        s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+        s.centre = _centre(fingertips)
+        s.hold_since = t
+        _switch(s, t, HOLD, "contact on all three fingertips" if s.frozen.all() else "close timeout")
+
+
 def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_force, tactile_valid, rest_length,
          stability, estimate, plan, fingertips, dt: float) -> SupervisorState:
     """One supervisor sample (pure: returns a new state). Inputs as the system's ports;
@@ -180,21 +207,8 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             _switch(s, t, CLOSE, "close_start")
         return s
     if s.phase == CLOSE:
-        u = np.clip((t - cfg.close_start) / cfg.close_duration, 0.0, 1.0)
-        u = 10 * u**3 - 15 * u**4 + 6 * u**5
-        for f, joints in GRASP_JOINTS.items():
-            if not s.frozen[f]:
-                if tip_force[f] > cfg.contact_force:
-                    s.frozen[f] = True
-                    s.q_target[joints] = hand_q[joints]
-                else:
-                    s.q_target[joints] = HAND_PRESHAPE[joints] + u * (HAND_CLOSED[joints] - HAND_PRESHAPE[joints])
-        if s.frozen.all() or t >= cfg.close_start + cfg.close_duration + 0.2:
-            s.stiffness = np.asarray(cfg.stiffness, float).copy()
-            s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
-            s.centre = _centre(fingertips)
-            s.hold_since = t
-            _switch(s, t, HOLD, "contact on all three fingertips" if s.frozen.all() else "close timeout")
+        close_to_contact(s, cfg, t, t0=cfg.close_start, q_from=HAND_PRESHAPE, q_closed=HAND_CLOSED, hand_q=hand_q,
+                         tip_force=tip_force, rest_length=rest_length, fingertips=fingertips)
         return s
 
     # Impedance phases: the flexion joints of the three grasping fingers follow their

@@ -149,21 +149,10 @@ STANDOFF_FRACTIONS = (1.0, 5 / 6, 2 / 3)  # of the scene's stand-off (0.12 m: 12
 
 def _pose_ik(kin, X, q_seed, hand_q, joint3=None):
     """Arm IK at X near q_seed (joint 3 fixed when given), or None; one solver start."""
-    from pydrake.math import RotationMatrix
-    from pydrake.multibody.inverse_kinematics import InverseKinematics
-    from pydrake.solvers import Solve
-
-    ik = InverseKinematics(kin.plant, kin.context, with_joint_limits=True)
-    q = ik.q()
-    ik.prog().AddBoundingBoxConstraint(hand_q, hand_q, q[7:])
-    if joint3 is not None:
-        ik.prog().AddBoundingBoxConstraint(joint3, joint3, q[2])
-    p = X.translation()
-    ik.AddPositionConstraint(kin.hand_frame, np.zeros(3), kin.plant.world_frame(), p - 1e-3, p + 1e-3)
-    ik.AddOrientationConstraint(kin.hand_frame, RotationMatrix(), kin.plant.world_frame(), X.rotation(), 1e-2)
-    ik.prog().AddQuadraticErrorCost(np.eye(7), q_seed, q[:7])
-    result = Solve(ik.prog(), np.r_[q_seed, hand_q])
-    return result.GetSolution(q)[:7] if result.is_success() else None
+    try:
+        return kin.palm_ik(X, q_seed, hand_q, fixed=None if joint3 is None else {2: joint3})
+    except UnreachableTargetError:
+        return None
 
 
 def _clearest_ik(kin, clearance, X, q0, hand_q, seed, starts: int = 3):

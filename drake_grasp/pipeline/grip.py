@@ -25,7 +25,7 @@ import numpy as np
 
 from drake_grasp.adaptation.grasp import HAND_CLOSED
 from drake_grasp.adaptation.supervisor import (
-    APPROACH, CLOSE, GRASP_JOINTS, HOLD, Supervisor, SupervisorConfig, SupervisorState, _centre, _switch, step,
+    APPROACH, CLOSE, Supervisor, SupervisorConfig, SupervisorState, _switch, close_to_contact, step,
 )
 from drake_grasp.pipeline.sequencer import GRIP
 
@@ -45,23 +45,8 @@ def close_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, t0: float
     if s.phase == APPROACH:
         s.q_target = np.asarray(hand_q, float).copy()
         _switch(s, t, CLOSE, "grip: close to contact from the enclosed hand")
-    u = np.clip((t - t0) / cfg.close_duration, 0.0, 1.0)
-    u = 10 * u**3 - 15 * u**4 + 6 * u**5
-    q_from, q_closed = np.asarray(q_from, float), np.asarray(q_closed, float)
-    for f, joints in GRASP_JOINTS.items():
-        if s.frozen[f]:
-            continue
-        if tip_force[f] > cfg.contact_force:
-            s.frozen[f] = True
-            s.q_target[joints] = hand_q[joints]
-        else:
-            s.q_target[joints] = q_from[joints] + u * (q_closed[joints] - q_from[joints])
-    if s.frozen.all() or t >= t0 + cfg.close_duration + 0.2:
-        s.stiffness = np.asarray(cfg.stiffness, float).copy()
-        s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
-        s.centre = _centre(fingertips)
-        s.hold_since = t
-        _switch(s, t, HOLD, "contact on all three fingertips" if s.frozen.all() else "close timeout")
+    close_to_contact(s, cfg, t, t0=t0, q_from=q_from, q_closed=q_closed, hand_q=hand_q, tip_force=tip_force,
+                     rest_length=rest_length, fingertips=fingertips)
     return s
 
 

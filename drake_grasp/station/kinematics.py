@@ -53,13 +53,16 @@ class RobotKinematics:
         return np.clip(np.asarray(hand_q, float), lo, hi)
 
     def palm_ik(
-        self, X_WH, q_seed, hand_q, *, position_tol=1e-3, angle_tol=1e-2, restarts: int = 0, seed: int = 0
+        self, X_WH, q_seed, hand_q, *, position_tol=1e-3, angle_tol=1e-2, restarts: int = 0, seed: int = 0,
+        fixed: dict | None = None,
     ) -> np.ndarray:
         """Arm joint angles (7) that put ``hand_root`` at ``X_WH``, near ``q_seed``.
 
         With ``restarts`` > 0 the solver also starts from that many random arm
         configurations (drawn from ``seed``) and the solution nearest ``q_seed`` wins;
         use it for the first pose of a path, then seed each next pose with the last.
+        ``fixed`` maps arm joint indices (0-6) to values (rad) held there (e.g. a point of
+        the iiwa's self-motion).
 
         Raises:
             InvalidInputError: the pose or seed holds NaN.
@@ -76,6 +79,8 @@ class RobotKinematics:
         q = ik.q()
         hand_q = self.clamp_hand(hand_q)
         ik.prog().AddBoundingBoxConstraint(hand_q, hand_q, q[7:])
+        for j, value in (fixed or {}).items():
+            ik.prog().AddBoundingBoxConstraint(value, value, q[int(j)])
         ik.AddPositionConstraint(
             self.hand_frame, np.zeros(3), self.plant.world_frame(), p - position_tol, p + position_tol
         )
