@@ -22,6 +22,8 @@ def add_arguments(p) -> None:
                    help="the scripted fingertip grasp (default) or an HFTS grasp synthesised for the object")
     p.add_argument("--adaptation", choices=("none", "force", "gait"), help="supervisor mode (default gait)")
     p.add_argument("--hold", type=finite_float, help="hold time in the air (s, default 2)")
+    p.add_argument("--model", type=Path, metavar="NPZ",
+                   help="the GMM stability model file (default: the one shipped in drake_grasp/adaptation/data)")
     p.add_argument("--replay", type=Path, metavar="HTML",
                    help="write a Meshcat replay there (and the diagram as <name>_diagram.dot next to it)")
     p.add_argument("--dot", type=Path, help="write the diagram's Graphviz .dot there")
@@ -37,6 +39,8 @@ def run(args) -> int:
         scenario.adaptation = args.adaptation
     if args.grasp is not None:
         scenario.grasp = args.grasp
+    if args.model is not None:
+        scenario.stability_model_path = str(args.model)
     if args.hold is not None:
         if not 0 < args.hold <= 600:
             raise InvalidInputError(f"--hold must be in (0, 600] s, got {args.hold}")

@@ -3,7 +3,8 @@
 Every phase's LeafSystem (reach perception and field, diff IK, enclose planner, tactile
 sensor, impedance controller, supervisor, GMM estimator, gaiting planner) is wired to the
 one station ``MultibodyPlant``; :class:`~.sequencer.PhaseSequencer` holds the phase in
-its abstract state and logs every switch; :func:`~.builder.build_pipeline_diagram`
+its abstract state and logs every switch (a large palm turn is made first in joint space,
+:mod:`~.turn`); :func:`~.builder.build_pipeline_diagram`
 builds it and :func:`~.run.run_pipeline` runs it in one Simulator (docs/pipeline.md).
 """
 
@@ -15,9 +16,11 @@ from drake_grasp.pipeline.grip import PipelineSupervisor, close_step
 from drake_grasp.pipeline.run import PipelineResult, run_pipeline
 from drake_grasp.pipeline.scenario import PipelineScenario, PipelineTiming, load_pipeline_scenario
 from drake_grasp.pipeline.sequencer import PHASES, PhaseSequencer, SequencerConfig, SequencerState, sequencer_step
+from drake_grasp.pipeline.turn import JointMove, plan_joint_move, plan_turn
+from drake_grasp.pipeline.turn_system import PipelineDiffIK
 
 __all__ = [
-    "PHASES", "FingertipContacts", "HandCommandSelector", "PalmCommand", "PhaseAtLeast", "PhaseSequencer",
+    "PHASES", "FingertipContacts", "HandCommandSelector", "JointMove", "PipelineDiffIK", "plan_joint_move", "plan_turn", "PalmCommand", "PhaseAtLeast", "PhaseSequencer",
     "PipelineDiagram", "PipelineEnclosePlanner", "PipelineResult", "PipelineScenario", "PipelineSupervisor",
     "PipelineTiming", "SequencerConfig", "SequencerState", "build_pipeline_diagram", "close_step",
     "fingertip_contacts", "GRASPS", "GraspChoice", "choose_grasp", "fingertip_choice", "hfts_choice", "load_pipeline_scenario", "palm_command", "run_pipeline", "sequencer_step",

@@ -16,8 +16,10 @@
 Planning that happens before the simulation (in Python, here): the grasp
 (:func:`~drake_grasp.pipeline.grasps.choose_grasp`: the scripted fingertip grasp or an
 HFTS grasp), its pre-grasp and lift poses (checked with the arm IK: an unreachable pose
-fails here with UnreachableTargetError), and the fingertip contacts. Everything else happens on
-line, in the one simulation.
+fails here with UnreachableTargetError), the fingertip contacts, and, when the pre-grasp's
+palm is turned more than ``scenario.turn_threshold_deg`` from the start, the joint-space
+path of the ``turn`` phase (:func:`~drake_grasp.pipeline.turn.plan_turn`). Everything else
+happens on line, in the one simulation.
 """
 
 from __future__ import annotations
@@ -56,6 +58,9 @@ class PipelineDiagram:
     hand_q: np.ndarray
     grasp: object  # GraspChoice
     iiwa_q0: np.ndarray
+    move: object | None = None  # JointMove of the turn phase, or None
+    stability_log: object | None = None  # VectorLogSink of the estimator's (log p, m_d, nearest, decision)
+    stability_threshold: float | None = None
 
 
 def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat=None,
@@ -80,8 +85,9 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     from drake_grasp.pipeline.enclose import PRESHAPE_KIND, PipelineEnclosePlanner
     from drake_grasp.pipeline.grasps import choose_grasp
     from drake_grasp.pipeline.grip import PipelineSupervisor
+    from drake_grasp.pipeline.turn import plan_turn
+    from drake_grasp.pipeline.turn_system import PipelineDiffIK
     from drake_grasp.reach.classifier import default_classifier
-    from drake_grasp.reach.diff_ik import PalmDiffIK
     from drake_grasp.reach.monitor import BodyPoseSelector, ClearanceMonitor
     from drake_grasp.reach.perception import ReachPerception, SceneItem
     from drake_grasp.reach.prototypes import OBJECT_CLASSES
@@ -97,6 +103,10 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     kin = RobotKinematics(station.scenario.models)
     p_HC = np.asarray(P_HC_DEFAULT, float)
     grasp = choose_grasp(scenario, station, kin, seed=seed)
+    move, turn_record = plan_turn(scenario, station, kin, grasp, seed=seed)
+    grasp = dc.replace(grasp, record={**grasp.record, "reach_turn": turn_record})
+    if move is not None:  # the diff IK continues from the move's goal: keep its null space there
+        grasp = dc.replace(grasp, q_nominal=move.q_goal.copy())
     hand_q, X_pre, X_grasp, X_lift = grasp.q_open, grasp.X_pre, grasp.X_grasp, grasp.X_lift
 
     b = DiagramBuilder()
@@ -107,7 +117,9 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
 
     # -- sequencer ---------------------------------------------------------------
     seq = b.AddNamedSystem("sequencer", PhaseSequencer(X_pre, p_HC, SequencerConfig(
-        timing=timing, lift_height=scenario.lift_height, drop_height=scenario.drop_height), period=CONTROL_PERIOD,
+        timing=timing, lift_height=scenario.lift_height, drop_height=scenario.drop_height,
+        turn_duration=move.duration if move is not None else None, turn_reason=move.reason if move is not None else ""),
+        period=CONTROL_PERIOD,
         X_grasp=X_grasp))
     b.Connect(palm.get_output_port(), seq.GetInputPort("palm_pose_measured"))
     b.Connect(st.GetOutputPort("object_state"), seq.GetInputPort("object_state"))
@@ -129,12 +141,13 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     n_clear = len(clearance.names) if clearance is not None else 0
     command = b.AddNamedSystem("palm_command", PalmCommand(
         X_pre, X_grasp, X_lift, approach=timing.approach, lift=timing.lift, n_clearance=n_clear,
-        target_index=n_clear - 1 if clearance is not None else None))
+        target_index=n_clear - 1 if clearance is not None else None, hold_orientation=move is not None, p_HC=p_HC))
     b.Connect(phase, command.GetInputPort("phase"))
     b.Connect(field.GetOutputPort("palm_pose_desired"), command.GetInputPort("reach_pose_desired"))
     b.Connect(field.GetOutputPort("palm_velocity_desired"), command.GetInputPort("reach_velocity_desired"))
-    diff_ik = b.AddNamedSystem("diff_ik", PalmDiffIK(kin, hand_q, grasp.q_nominal, period=CONTROL_PERIOD,
-                                                    clearance=clearance, clearance_gate=clearance is not None))
+    diff_ik = b.AddNamedSystem("diff_ik", PipelineDiffIK(kin, hand_q, grasp.q_nominal, move=move, period=CONTROL_PERIOD,
+                                                        clearance=clearance, clearance_gate=clearance is not None))
+    b.Connect(phase, diff_ik.GetInputPort("phase"))
     b.Connect(command.GetOutputPort("palm_pose_desired"), diff_ik.GetInputPort("palm_pose_desired"))
     b.Connect(command.GetOutputPort("palm_velocity_desired"), diff_ik.GetInputPort("palm_velocity_desired"))
     if clearance is not None:
@@ -162,7 +175,7 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     if scenario.stability_model:
         from drake_grasp.adaptation.stability import StabilityModel
 
-        model = StabilityModel.load()
+        model = StabilityModel.load(scenario.stability_model_path or None)
     gait_planner = None
     if scenario.adaptation == "gait":
         from drake_grasp.adaptation.gaiting import gaiting_planner_for
@@ -187,10 +200,13 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
                                                              watched))
     b.Connect(st.GetOutputPort("query_object"), monitor.get_input_port())
     clearance_log = LogVectorOutput(monitor.get_output_port(), b, MONITOR_PERIOD)
+    stability_log = (LogVectorOutput(estimator.GetOutputPort("stability"), b, MONITOR_PERIOD)
+                     if estimator is not None and model is not None else None)
     diagram = b.Build()
     diagram.set_name("pipeline")
     return PipelineDiagram(diagram=diagram, station=station, sequencer=seq, supervisor=sup, enclose=enclose,
                            perception=perception, reach_field=field, diff_ik=diff_ik, tactile=tactile, impedance=imp,
                            estimator=estimator, planner=planner, clearance_log=clearance_log, X_pre=X_pre,
                            X_grasp=X_grasp, X_lift=X_lift, hand_q=hand_q, grasp=grasp,
-                           iiwa_q0=np.asarray(scene.iiwa_q0, float))
+                           iiwa_q0=np.asarray(scene.iiwa_q0, float), move=move, stability_log=stability_log,
+                           stability_threshold=float(model.threshold) if model is not None else None)

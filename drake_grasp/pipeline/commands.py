@@ -11,7 +11,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_grasp.pipeline.sequencer import APPROACH, ENCLOSE, GRIP, LIFT, REACH
+from drake_grasp.pipeline.sequencer import APPROACH, ENCLOSE, GRIP, LIFT, REACH, TURN
 
 
 def min_jerk(u: float) -> tuple[float, float]:
@@ -44,6 +44,12 @@ class PalmCommand(LeafSystem):
     the grasp pose, the lift and the held pose of :func:`palm_command`, all with the
     pre-grasp orientation.
 
+    With ``hold_orientation`` (after a joint-space ``turn``, which leaves the palm in the
+    pre-grasp orientation) the reach takes only the field's palm point ``p_HC`` and its
+    velocity, with the pre-grasp orientation: the field's own orientation is a slerp from
+    the start orientation by the distance covered, which would turn the palm back. During
+    the ``turn`` the field's command is passed through (the diff IK plays the joint move).
+
     Ports (in declaration order):
         input ``phase`` (4): the sequencer's.
         input ``reach_pose_desired`` (abstract RigidTransform), ``reach_velocity_desired``
@@ -55,9 +61,10 @@ class PalmCommand(LeafSystem):
     """
 
     def __init__(self, X_pre, X_grasp, X_lift, *, approach: float, lift: float, n_clearance: int = 0,
-                 target_index: int | None = None):
+                 target_index: int | None = None, hold_orientation: bool = False, p_HC=(0.0, 0.0, 0.0)):
         super().__init__()
         self._R = X_pre.rotation()
+        self._hold, self._p_HC = bool(hold_orientation), np.asarray(p_HC, float)
         self._p = dict(p_pre=X_pre.translation(), p_grasp=X_grasp.translation(), p_lift=X_lift.translation())
         self._approach, self._lift = float(approach), float(lift)
         self._phase = self.DeclareVectorInputPort("phase", 4)
@@ -75,21 +82,30 @@ class PalmCommand(LeafSystem):
         return palm_command(int(phase), context.get_time(), float(start), approach=self._approach, lift=self._lift,
                             **self._p)
 
+    def _reach_held(self, context):
+        """The field's palm point and its velocity, with the pre-grasp orientation: (X_WH, V_WH)."""
+        X, V = self._pose.Eval(context), np.asarray(self._vel.Eval(context), float)
+        r = X.rotation().multiply(self._p_HC)
+        p_C, v_C = X.translation() + r, V[3:] + np.cross(V[:3], r)
+        return RigidTransform(self._R, p_C - self._R.multiply(self._p_HC)), np.r_[np.zeros(3), v_C]
+
     def _calc_pose(self, context, output) -> None:
-        if int(self._phase.Eval(context)[0]) == REACH:
-            output.set_value(self._pose.Eval(context))
+        phase = int(self._phase.Eval(context)[0])
+        if phase in (TURN, REACH):
+            output.set_value(self._reach_held(context)[0] if self._hold and phase == REACH else self._pose.Eval(context))
             return
         output.set_value(RigidTransform(self._R, self._command(context)[0]))
 
     def _calc_velocity(self, context, output) -> None:
-        if int(self._phase.Eval(context)[0]) == REACH:
-            output.SetFromVector(self._vel.Eval(context))
+        phase = int(self._phase.Eval(context)[0])
+        if phase in (TURN, REACH):
+            output.SetFromVector(self._reach_held(context)[1] if self._hold and phase == REACH else self._vel.Eval(context))
             return
         output.SetFromVector(np.r_[np.zeros(3), self._command(context)[1]])
 
     def _calc_active(self, context, output) -> None:
         active = np.ones(self._n)
-        if self._target is not None and int(self._phase.Eval(context)[0]) != REACH:
+        if self._target is not None and int(self._phase.Eval(context)[0]) not in (TURN, REACH):
             active[self._target] = 0.0
         output.SetFromVector(active)
 

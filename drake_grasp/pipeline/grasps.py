@@ -6,10 +6,14 @@
 * ``hfts``: Alg. 1 of the HFTS paper for the target (``drake_grasp.tasks.synthesize``:
   reachability table, arm map, finger check): of the first ``candidates`` stable,
   collision-free, arm-reachable grasps (runs of Alg. 1), the one whose palm orientation
-  is nearest the arm's start orientation (the reach turns the palm on the way, and the
-  diff IK got stuck at a wrist limit turning 158 deg to bottle1's first grasp). Its palm pose, open configuration (the
-  preshape) and closing targets replace the scripted grasp's; its index contact is the
-  enclose planner's master contact. The GMM model was not trained on such grasps
+  is nearest the arm's start orientation (turns beyond ``turn_threshold_deg`` are made by
+  a joint-space move, :mod:`drake_grasp.pipeline.turn`), passing over candidates with no
+  arm IK at their pre-grasp, grasp or lift pose and those whose grasp or lift pose puts the
+  arm within the obstacles' safety distance for every IK solution (a pre-grasp that does gets
+  a shorter stand-off, 10 or 8 cm; a second batch of candidates is synthesised when the
+  whole first one is passed over). Its palm pose, open configuration (the preshape) and
+  closing targets replace the scripted grasp's; its index contact is the enclose planner's
+  master contact. The GMM model was not trained on such grasps
   (docs/pipeline.md).
 
 Both give a :class:`GraspChoice`; every pose is checked with the arm IK from the scene's
@@ -228,14 +232,78 @@ def _squeezed(name, q_contact, q_close, depth: float):
     return a + min(1.0, depth / travel) * (b - a) if travel > 1e-9 else a.copy()
 
 
+def _obstacle_margin_fn(scenario, station, hand_q):
+    """q → smallest (robot distance − safety distance) (m) to the obstacles (not the target or the
+    table), or None without obstacles or dampers."""
+    from drake_grasp.pipeline.turn import scene_margin_fn
+
+    if not station.extra_bodies or not scenario.scene.arm_clearance.enabled:
+        return None
+    return scene_margin_fn(scenario.scene, station, hand_q, target=False, table=False)
+
+
+def _obstacle_clearance(margin, kin, poses, q_ref, hand_q) -> float:
+    """Over ``poses``, the worst of (the best ``margin`` over the arm's IK solutions at the pose (a
+    joint-3 grid of the self-motion)); +inf when ``margin`` is None. The iiwa's wrist is fixed by the
+    palm pose, so a pose whose every solution is too close is blocked whatever the diff IK does."""
+    from drake_grasp.pipeline.turn import ik_solutions
+
+    if margin is None:
+        return np.inf
+    worst = np.inf
+    for X in poses:
+        solutions = ik_solutions(kin, X, q_ref, hand_q)
+        worst = min(worst, max((margin(q) for q in solutions), default=-np.inf))
+    return worst
+
+
+def _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable: list, blocked: list):
+    """Of ``batch`` ((turn, index, grasp), ...), the first executable candidate: (turn, grasp, X_pre,
+    X_grasp, X_lift, q_open, q_pre, stand-off) or None; passed-over ones are appended to
+    ``unreachable`` / ``blocked``."""
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    chosen = None
+    # nearest the start orientation first; a candidate whose pre-grasp, grasp or lift pose has
+    # no arm IK is passed over (the planner's arm map checks its own), and so is one whose grasp or
+    # lift pose is blocked by an obstacle; a blocked pre-grasp gets a shorter stand-off (12, 10, 8 cm)
+    for turn, _, g in sorted(batch, key=lambda c: (c[0], c[1])):
+        X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
+        q_open = kin.clamp_hand(g.hand_q_open)
+        margin = _obstacle_margin_fn(scenario, station, q_open)  # ~0.1 s: the hand's shape is the candidate's
+        q_ref = g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0
+        for fraction in STANDOFF_FRACTIONS:
+            standoff = round(fraction * scenario.scene.standoff, 4)
+            X_pre, X_lift = _poses(X_grasp, standoff, scenario.lift_height)
+            try:
+                q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift), q_ref, q_open, seed)[0]
+            except UnreachableTargetError as e:
+                unreachable.append(str(e))
+                break
+            if fraction == STANDOFF_FRACTIONS[0]:
+                clear = _obstacle_clearance(margin, kin, (X_grasp, X_lift), q_pre, q_open)
+                if clear < 0.0:
+                    blocked.append(round(clear, 4))
+                    break
+            if _obstacle_clearance(margin, kin, (X_pre,), q_pre, q_open) >= 0.0:
+                chosen = (turn, g, X_pre, X_grasp, X_lift, q_open, q_pre, standoff)
+                break
+        else:
+            blocked.append("pre-grasp")
+        if chosen is not None:
+            return chosen
+    return None
+
+
 def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, max_runs: int = 30,
                 squeeze: float = 0.001) -> GraspChoice:
     """An HFTS grasp of the target (module docstring).
 
     Raises:
         PlanningError: no stable, collision-free, reachable grasp in ``max_runs`` runs.
+        UnreachableTargetError: every candidate (of up to two batches) was passed over.
     """
-    from pydrake.math import RigidTransform, RotationMatrix
+    from pydrake.math import RotationMatrix
 
     from drake_grasp.reach.scene import object_pose
     from drake_grasp.tasks.synthesize import attach_arm_map, make_planner, synthesize
@@ -246,30 +314,30 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     X_WO = object_pose(scenario.scene.target)
     R_start = kin.palm_pose(np.asarray(scenario.scene.iiwa_q0, float)).rotation()
     found, runs, elapsed, reason = [], 0, 0.0, ""
-    while len(found) < candidates and runs < max_runs and planner.failure is None:
-        result, n, dt = synthesize(planner, rng, arm_check=arm_check, max_runs=max_runs - runs)
-        runs, elapsed, reason = runs + n, elapsed + dt, result.reason
-        if result.success and result.grasp is not None:
-            R = X_WO.rotation().multiply(RotationMatrix(result.grasp.R_OH))
-            found.append((R_start.InvertAndCompose(R).ToAngleAxis().angle(), len(found), result.grasp))
+    unreachable, blocked = [], []
+    chosen, evaluated = None, 0
+    # batches of ``candidates``: a second batch only when every candidate of the first is passed over
+    while chosen is None and runs < max_runs and planner.failure is None and evaluated < 2 * candidates:
+        while len(found) < evaluated + candidates and runs < max_runs and planner.failure is None:
+            result, n, dt = synthesize(planner, rng, arm_check=arm_check, max_runs=max_runs - runs)
+            runs, elapsed, reason = runs + n, elapsed + dt, result.reason
+            if result.success and result.grasp is not None:
+                R = X_WO.rotation().multiply(RotationMatrix(result.grasp.R_OH))
+                found.append((R_start.InvertAndCompose(R).ToAngleAxis().angle(), len(found), result.grasp))
+        batch, evaluated = found[evaluated:], len(found)
+        if not batch:
+            break
+        chosen = _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable, blocked)
     if not found:
         raise PlanningError(f"HFTS found no executable grasp of {station.grasp_object.name} in {runs} runs: {reason}")
-    # nearest the start orientation first; a candidate whose pre-grasp, grasp or lift pose has
-    # no arm IK at the scene's stand-off is passed over (the planner's arm map checks its own)
-    unreachable = []
-    for turn, _, g in sorted(found, key=lambda c: (c[0], c[1])):
-        X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
-        X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
-        q_open = kin.clamp_hand(g.hand_q_open)
-        try:
-            q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift),
-                              g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0, q_open, seed)[0]
-            break
-        except UnreachableTargetError as e:
-            unreachable.append(str(e))
-    else:
-        raise UnreachableTargetError(f"none of the {len(found)} HFTS grasps of {station.grasp_object.name} has arm "
-                                     f"IK at its pre-grasp, grasp and lift poses; first: {unreachable[0]}")
+    if chosen is None:
+        raise UnreachableTargetError(
+            f"none of the {len(found)} HFTS grasps ({runs} runs) of {station.grasp_object.name} is executable: "
+            f"{len(unreachable)} have no arm IK at their pre-grasp, grasp or lift pose"
+            + (f" (first: {unreachable[0]})" if unreachable else "")
+            + f", {len(blocked)} put the arm within the obstacles' safety distance at the grasp or lift, or at "
+              "the pre-grasp for every stand-off")
+    turn, g, X_pre, X_grasp, X_lift, q_open, q_pre, standoff = chosen
     # the planner's contact configuration hand_q puts the tip spheres on the surface
     q_contact = np.asarray(g.hand_q, float)
     q_close = np.asarray(g.hand_q_close, float)
@@ -277,7 +345,8 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     q_master = _squeezed("index", q_contact, q_close, squeeze)
     master = allegro_finger("index").point(q_master)
     record = {"runs": runs, "candidates": len(found), "time_s": round(elapsed, 4), "quality": float(g.quality),
-              "turn_from_start_deg": round(float(np.degrees(turn)), 1), "passed_over_unreachable": len(unreachable)}
+              "turn_from_start_deg": round(float(np.degrees(turn)), 1), "passed_over_unreachable": len(unreachable),
+              "passed_over_blocked": len(blocked), "standoff_m": standoff}
     return GraspChoice("hfts", X_pre, X_grasp, X_lift, q_open, q_close, master, timed, q_pre, record)
 
 

@@ -44,6 +44,7 @@ class PipelineResult:
     realtime_factor: float
     replay: str | None = None
     diagram_dot: str | None = None
+    stability: dict = dc.field(default_factory=dict)  # the GMM estimator during the hold (stability_summary)
 
     @property
     def success(self) -> bool:
@@ -51,6 +52,25 @@ class PipelineResult:
 
     def to_json(self) -> dict:
         return {**dc.asdict(self), "success": self.success}
+
+
+def stability_summary(times, data, t_hold: float, threshold: float | None) -> dict:
+    """The estimator's (log p, m_d, nearest, decision) samples from the hold's start on: log p at
+    the first sample, its min and median, the threshold, and the fraction of samples that were
+    not "stable" (decision 1 adapt or 2 gait; 3 no_data left out)."""
+    if threshold is None or not np.isfinite(t_hold) or data.size == 0:
+        return {}
+    at = times >= t_hold - 1e-9
+    if not np.any(at):
+        return {}
+    ll, md, decision = data[0, at], data[1, at], data[3, at]
+    valid = decision != 3
+    return {"threshold": round(threshold, 3), "log_p_first": round(float(ll[0]), 3),
+            "log_p_min": round(float(ll[valid].min()), 3) if valid.any() else None,
+            "log_p_median": round(float(np.median(ll[valid])), 3) if valid.any() else None,
+            "mahalanobis_first": round(float(md[0]), 3), "decision_first": int(decision[0]),
+            "unstable_fraction": round(float(np.mean(decision[valid] > 0)), 3) if valid.any() else None,
+            "samples": int(at.sum())}
 
 
 def plant_hand(station):
@@ -100,6 +120,8 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     tm = scenario.timing
     horizon = (tm.reach_timeout + tm.approach + tm.approach_settle + tm.enclose + tm.enclose_settle + tm.close
                + 1.0 + tm.grip_settle + tm.lift + tm.hold + 0.5)
+    if pd.move is not None:
+        horizon += pd.move.duration + pd.sequencer.config.turn_settle
     simulator = Simulator(pd.diagram, context)
     simulator.set_target_realtime_rate(0)
     simulator.set_monitor(monitor)
@@ -120,7 +142,9 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     for (k, t0, w0, c0), (_, t1, w1, c1) in zip(marks[:-1], marks[1:]):
         if k in (DONE, FAILED):
             continue
-        phases[PHASES[k]] = {"sim_s": round(t1 - t0, 3), "wall_s": round(w1 - w0, 3), "cpu_s": round(c1 - c0, 3)}
+        p = phases.setdefault(PHASES[k], {"sim_s": 0.0, "wall_s": 0.0, "cpu_s": 0.0})
+        for key, value in (("sim_s", t1 - t0), ("wall_s", w1 - w0), ("cpu_s", c1 - c0)):
+            p[key] = round(p[key] + value, 3)
     s = pd.sequencer.state(seq_ctx)
     pc = station.plant_context(context)
     X_WH = plant_hand(station).EvalPoseInWorld(pc)
@@ -144,6 +168,10 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     if meshcat is not None and replay is not None:
         replay_path = str(save_replay(meshcat, station.visualizer, replay))
     failure = crash or next((r for t, f, to, r in s.log if to == "failed"), None)
+    stability = {}
+    if pd.stability_log is not None:
+        log = pd.stability_log.FindLog(context)
+        stability = stability_summary(log.sample_times(), log.data(), s.hold_start, pd.stability_threshold)
     final_phase = "failed" if crash else PHASES[s.phase]
     return PipelineResult(
         object=scenario.scene.target.name, obstacles=[o.name for o in scenario.scene.obstacles],
@@ -158,4 +186,4 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         gaits=int(pd.supervisor.GetOutputPort("phase").Eval(sup_ctx)[2]), classification=labels,
         sim_time_s=round(t_end, 3), wall_time_s=round(wall, 3), cpu_time_s=round(cpu, 3),
         build_time_s=round(build, 3), realtime_factor=round(t_end / wall, 3) if wall > 0 else float("inf"),
-        replay=replay_path, diagram_dot=dot_path)
+        replay=replay_path, diagram_dot=dot_path, stability=stability)

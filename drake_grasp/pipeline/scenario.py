@@ -73,10 +73,15 @@ class PipelineScenario:
         grasp: ``fingertip`` (the adaptation module's scripted grasp) or ``hfts`` (HFTS
             synthesis for the target; :mod:`drake_grasp.pipeline.grasps`).
         adaptation: the supervisor's mode, ``none``, ``force`` or ``gait``.
-        stability_model: use the shipped GMM stability model (False: always "stable").
+        stability_model: use a GMM stability model (False: always "stable").
+        stability_model_path: that model's ``.npz`` file ("": the one shipped in
+            ``adaptation/data``).
         lift_height: how far the grasp pose is lifted (m).
         drop_height: the object counts as dropped once it has risen less than this
             fraction of ``lift_height`` during the hold.
+        turn_threshold_deg: palm turns from the start to the pre-grasp larger than this
+            are made by a joint-space move (:mod:`drake_grasp.pipeline.turn`) before the
+            field's reach; 180 switches it off.
     """
 
     scene: ReachScene = dc.field(default_factory=ReachScene)
@@ -84,8 +89,10 @@ class PipelineScenario:
     grasp: str = "fingertip"
     adaptation: str = "gait"
     stability_model: bool = True
+    stability_model_path: str = ""
     lift_height: float = 0.10
     drop_height: float = 0.5
+    turn_threshold_deg: float = 90.0
 
     def validate(self):
         """Raises InvalidInputError naming the bad field; returns self."""
@@ -99,6 +106,10 @@ class PipelineScenario:
             raise InvalidInputError(f"lift_height must be 0.02-0.3 m, got {self.lift_height}")
         if not (math.isfinite(self.drop_height) and 0 < self.drop_height < 1):
             raise InvalidInputError(f"drop_height must be a fraction in (0, 1), got {self.drop_height}")
+        if self.stability_model_path and not Path(self.stability_model_path).is_file():
+            raise InvalidInputError(f"stability model {self.stability_model_path} does not exist")
+        if not (math.isfinite(self.turn_threshold_deg) and 0 <= self.turn_threshold_deg <= 180):
+            raise InvalidInputError(f"turn_threshold_deg must be 0-180 deg, got {self.turn_threshold_deg}")
         return self
 
 

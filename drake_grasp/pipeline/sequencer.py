@@ -2,10 +2,14 @@
 
 Phases (:data:`PHASES`) and their switches (:func:`sequencer_step`, pure):
 
+* ``turn`` (only when the config has a ``turn_duration``: a joint-space move planned
+  before the simulation, :mod:`drake_grasp.pipeline.turn`): the run starts here, logged as a
+  switch ``reach → turn`` at t = 0 with the planner's reason; after ``turn_duration`` +
+  ``turn_settle`` → ``reach`` (the field does the rest).
 * ``reach``: the reach field and diff IK drive the palm to the pre-grasp stand-off. When
   the measured palm point has been within ``position_tol`` and ``angle_tol`` of the
-  pre-grasp pose for ``arrive_dwell`` s → ``approach``; after ``reach_timeout`` →
-  ``failed`` (unreachable).
+  pre-grasp pose for ``arrive_dwell`` s → ``approach``; ``reach_timeout`` after the
+  reach began → ``failed`` (unreachable).
 * ``approach``: the palm moves along its normal to the grasp pose (``timing.approach``),
   then stays still ``approach_settle`` s; once the measured palm point is within
   ``position_tol`` of the grasp pose → ``enclose`` (not within 1 s more → ``failed``: the
@@ -37,20 +41,27 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_grasp.errors import InvalidInputError
 from drake_grasp.pipeline.scenario import PipelineTiming
 
-PHASES = ("reach", "approach", "enclose", "grip", "lift", "hold", "done", "failed")
-REACH, APPROACH, ENCLOSE, GRIP, LIFT, HOLD, DONE, FAILED = range(len(PHASES))
+PHASES = ("turn", "reach", "approach", "enclose", "grip", "lift", "hold", "done", "failed")
+TURN, REACH, APPROACH, ENCLOSE, GRIP, LIFT, HOLD, DONE, FAILED = range(len(PHASES))
 SUPERVISOR_HOLD = 2  # Supervisor phase index of "hold" (and above: adapt, gait, safe_hold)
 
 
 @dc.dataclass(frozen=True)
 class SequencerConfig:
-    """Constants of :func:`sequencer_step` (s, m, rad)."""
+    """Constants of :func:`sequencer_step` (s, m, rad).
+
+    ``turn_duration`` (s) is the planned joint-space move's (None: no ``turn`` phase) and
+    ``turn_reason`` why it was chosen (logged).
+    """
 
     timing: PipelineTiming = dc.field(default_factory=PipelineTiming)
     position_tol: float = 0.01
     angle_tol: float = 0.05
     lift_height: float = 0.10
     drop_height: float = 0.5
+    turn_duration: float | None = None
+    turn_reason: str = ""
+    turn_settle: float = 0.1
 
 
 @dc.dataclass
@@ -86,7 +97,12 @@ def sequencer_step(s: SequencerState, cfg: SequencerConfig, t: float, *, palm_er
     """
     s = copy.deepcopy(s)
     tm, dt = cfg.timing, t - s.phase_start
-    if s.phase == REACH:
+    if s.phase == TURN:
+        if cfg.turn_duration is None or dt >= cfg.turn_duration + cfg.turn_settle - 1e-9:
+            dp, da = palm_error
+            _switch(s, t, REACH, f"joint-space move done ({1e3 * dp:.0f} mm, {np.degrees(da):.1f} deg from the "
+                                 "pre-grasp); the field takes over")
+    elif s.phase == REACH:
         dp, da = palm_error
         if dp <= cfg.position_tol and da <= cfg.angle_tol:
             s.inside_since = min(s.inside_since, t)
@@ -94,7 +110,7 @@ def sequencer_step(s: SequencerState, cfg: SequencerConfig, t: float, *, palm_er
                 _switch(s, t, APPROACH, f"pre-grasp reached ({1e3 * dp:.1f} mm, {np.degrees(da):.1f} deg)")
         else:
             s.inside_since = np.inf
-        if s.phase == REACH and t >= tm.reach_timeout - 1e-9:
+        if s.phase == REACH and dt >= tm.reach_timeout - 1e-9:
             _switch(s, t, FAILED, f"unreachable: pre-grasp not reached in {tm.reach_timeout:g} s "
                                   f"({1e3 * dp:.0f} mm, {np.degrees(da):.1f} deg off)")
     elif s.phase == APPROACH:
@@ -176,7 +192,10 @@ class PhaseSequencer(LeafSystem):
         if not np.isfinite(z):
             raise InvalidInputError("PhaseSequencer input 'object_state' holds NaN")
         state.get_mutable_discrete_state(int(self._z0)).SetFromVector([z])
-        state.get_mutable_abstract_state(int(self._state)).set_value(SequencerState(phase_start=context.get_time()))
+        s = SequencerState(phase_start=context.get_time())
+        if self.config.turn_duration is not None:
+            _switch(s, context.get_time(), TURN, self.config.turn_reason or "joint-space move")
+        state.get_mutable_abstract_state(int(self._state)).set_value(s)
 
     def _update(self, context, state) -> None:
         s = self.state(context)

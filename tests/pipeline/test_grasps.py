@@ -21,10 +21,11 @@ def station_and_kin():
     return scenario, station, RobotKinematics(station.scenario.models)
 
 
-def _check_poses(g, scenario):
+def _check_poses(g, scenario, standoff=None):
     R = g.X_grasp.rotation().matrix()
+    standoff = scenario.scene.standoff if standoff is None else standoff
     assert np.allclose(g.X_pre.rotation().matrix(), R) and np.allclose(g.X_lift.rotation().matrix(), R)
-    assert np.allclose(g.X_grasp.translation() - g.X_pre.translation(), scenario.scene.standoff * R[:, 0])
+    assert np.allclose(g.X_grasp.translation() - g.X_pre.translation(), standoff * R[:, 0])
     assert np.allclose(g.X_lift.translation() - g.X_grasp.translation(), [0, 0, scenario.lift_height])
 
 
@@ -51,7 +52,8 @@ def test_hfts_choice(station_and_kin):
     scenario = dataclasses.replace(scenario, grasp="hfts")
     g = choose_grasp(scenario, station, kin)
     assert g.kind == "hfts" and g.record["candidates"] >= 1
-    _check_poses(g, scenario)
+    assert g.record["standoff_m"] in (0.12, 0.1, 0.08)  # 12 cm, shortened when an obstacle blocks the pre-grasp
+    _check_poses(g, scenario, g.record["standoff_m"])
     assert set(g.timed) == {"middle", "thumb"}
     # the master contact is the index tip past its contact configuration, toward the close
     tip = allegro_finger("index").point(g.q_closed[0:4])

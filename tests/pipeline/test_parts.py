@@ -144,6 +144,8 @@ def test_scenario_checks():
         s.validate()
     with pytest.raises(InvalidInputError, match="does not exist"):
         load_pipeline_scenario(scene="missing.yaml")
+    with pytest.raises(InvalidInputError, match="turn_threshold_deg"):
+        PipelineScenario(turn_threshold_deg=200.0).validate()
     assert load_pipeline_scenario(object_name="jug").scene.target.name == "jug"
 
 
@@ -152,6 +154,7 @@ def test_scenario_checks():
     (["pipeline", "--scene", "missing.yaml"], "does not exist"),
     (["pipeline", "--hold", "-1"], "--hold"),
     (["pipeline", "--replay", "out/x.txt"], ".html"),
+    (["pipeline", "--model", "missing_model.npz"], "stability model missing_model.npz does not exist"),
 ])
 def test_cli_bad_input_exits_2(argv, message, capsys):
     assert main(argv) == 2
