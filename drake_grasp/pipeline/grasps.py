@@ -29,6 +29,8 @@ import numpy as np
 from drake_grasp.enclose.allegro_kinematics import allegro_finger
 from drake_grasp.enclose.hand_plan import FINGER_SLICES
 from drake_grasp.errors import PlanningError, UnknownNameError, UnreachableTargetError
+from drake_grasp.pipeline.grasp_paths import (STANDOFF_FRACTIONS, check_ik, clear_turn, grasp_poses,
+                                              obstacle_clearance, obstacle_margin_fn, path_clearance)
 
 GRASPS = ("fingertip", "hfts")
 
@@ -64,38 +66,6 @@ class GraspChoice:
     record: dict = dc.field(default_factory=dict)
 
 
-def _poses(X_grasp, standoff: float, lift_height: float):
-    from pydrake.math import RigidTransform
-
-    R = X_grasp.rotation()
-    X_pre = RigidTransform(R, X_grasp.translation() - standoff * R.col(0))
-    X_lift = RigidTransform(R, X_grasp.translation() + [0.0, 0.0, lift_height])
-    return X_pre, X_lift
-
-
-def _check_ik(kin, poses, q0, hand_q, seed) -> list[np.ndarray]:
-    q, out = np.asarray(q0, float), []
-    for X in poses:
-        q = kin.palm_ik(X, q, hand_q, restarts=8, seed=seed)
-        out.append(q)
-    return out
-
-
-def _path_clearance(kin, clearance, poses, q0, hand_q, seed, samples: int = 4) -> float:
-    """Smallest arm-to-obstacle distance (m) at IK solutions along ``poses`` (straight lines
-    between consecutive poses, ``samples`` per segment), from ``q0``; UnreachableTargetError
-    if a pose has no IK solution."""
-    from pydrake.math import RigidTransform
-
-    q, worst = np.asarray(q0, float), np.inf
-    for X0, X1 in zip(poses[:-1], poses[1:]):
-        for u in np.linspace(0.0, 1.0, samples + 1)[(0 if X0 is poses[0] else 1):]:
-            X = RigidTransform(X0.rotation(), (1 - u) * X0.translation() + u * X1.translation())
-            q = kin.palm_ik(X, q, hand_q, restarts=8, seed=seed)
-            worst = min(worst, float(np.min(clearance.distances(q))) if clearance is not None else np.inf)
-    return worst
-
-
 def fingertip_choice(scenario, station, kin, *, seed: int = 0, margin: float = 0.002) -> GraspChoice:
     """The scripted fingertip grasp at the scene's target, approached along the horizontal
     from the arm base to the object.
@@ -108,7 +78,7 @@ def fingertip_choice(scenario, station, kin, *, seed: int = 0, margin: float = 0
 
     When that distance is below the obstacles' safety distance (+ ``margin``), the grasp is
     turned about the target's vertical axis and/or its stand-off shortened
-    (:func:`_clear_turn`): at the grasp pose the iiwa's wrist (links 5-7) is fixed by the
+    (:func:`clear_turn`): at the grasp pose the iiwa's wrist (links 5-7) is fixed by the
     palm pose, so no elbow motion (the diff IK's null space) can move it off an obstacle;
     only a different palm pose can. The first candidate (smallest turn, longest stand-off)
     whose IK paths grasp → pre-grasp and grasp → lift, started at the clearest IK solution
@@ -128,17 +98,17 @@ def fingertip_choice(scenario, station, kin, *, seed: int = 0, margin: float = 0
                               influence_distance=0.2, safety_distance=c.safety_distance)
                  if station.extra_bodies else None)
     X_grasp = fingertip_grasp_frame(station.scenario, station.grasp_object)
-    X_pre, X_lift = _poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
-    d = _path_clearance(kin, clearance, [X_pre, X_grasp, X_lift], scenario.scene.iiwa_q0, q_open, seed)
+    X_pre, X_lift = grasp_poses(X_grasp, scenario.scene.standoff, scenario.lift_height)
+    d = path_clearance(kin, clearance, [X_pre, X_grasp, X_lift], scenario.scene.iiwa_q0, q_open, seed)
     q_nominal = np.asarray(scenario.scene.iiwa_q0, float)
     record = {"planned_obstacle_clearance_m": round(d, 4) if np.isfinite(d) else None, "turn_deg": 0.0,
               "standoff_m": scenario.scene.standoff}
     if clearance is not None and d < c.safety_distance + margin:
         record["unturned_obstacle_clearance_m"] = record["planned_obstacle_clearance_m"]
-        found = _clear_turn(scenario, kin, clearance, X_grasp, q_open, c.safety_distance + margin, seed)
+        found = clear_turn(scenario, kin, clearance, X_grasp, q_open, c.safety_distance + margin, seed)
         if found is not None:
             turn, standoff, X_grasp, q_nominal, d = found
-            X_pre, X_lift = _poses(X_grasp, standoff, scenario.lift_height)
+            X_pre, X_lift = grasp_poses(X_grasp, standoff, scenario.lift_height)
             record.update(turn_deg=turn, standoff_m=standoff, planned_obstacle_clearance_m=round(d, 4))
     contacts = fingertip_contacts(station.grasp_object, X_grasp.inverse() @ object_pose(scenario.scene.target),
                                   q_open, HAND_CLOSED)
@@ -147,114 +117,12 @@ def fingertip_choice(scenario, station, kin, *, seed: int = 0, margin: float = 0
                        {"thumb": contacts.thumb_q}, q_nominal, record)
 
 
-TURNS_DEG = (0.0, 10.0, -10.0, 20.0, -20.0, 30.0, -30.0)  # about the target's vertical axis
-STANDOFF_FRACTIONS = (1.0, 5 / 6, 2 / 3)  # of the scene's stand-off (0.12 m: 12, 10, 8 cm)
-
-
-def _pose_ik(kin, X, q_seed, hand_q, joint3=None):
-    """Arm IK at X near q_seed (joint 3 fixed when given), or None; one solver start."""
-    try:
-        return kin.palm_ik(X, q_seed, hand_q, fixed=None if joint3 is None else {2: joint3})
-    except UnreachableTargetError:
-        return None
-
-
-def _clearest_ik(kin, clearance, X, q0, hand_q, seed, starts: int = 3):
-    """Of IK solutions at X over a grid of joint 3 (the iiwa's self-motion, roughly), the one with
-    the largest obstacle clearance (ties: nearest ``q0``); (q, clearance) or (None, -inf)."""
-    rng = np.random.default_rng(seed)
-    seeds = [np.asarray(q0, float)] + [rng.uniform(0.9 * kin.lower[:7], 0.9 * kin.upper[:7]) for _ in range(starts)]
-    best, best_score, best_d = None, -np.inf, -np.inf
-    for joint3 in np.arange(-2.8, 2.81, 0.2):
-        for s in seeds:
-            s = s.copy()
-            s[2] = joint3
-            q = _pose_ik(kin, X, s, hand_q, joint3)
-            if q is None:
-                continue
-            d = float(np.min(clearance.distances(q)))
-            score = d - 1e-3 * float(np.linalg.norm(q - q0))
-            if score > best_score:
-                best, best_score, best_d = q, score, d
-    return best, best_d
-
-
-def _ik_path_clearance(kin, clearance, q_from, X0, X1, hand_q, samples: int = 12) -> float:
-    """Smallest obstacle clearance (m) along IK solutions seeded one from the other on the straight
-    line X0 → X1 (orientation of X0); -inf if a step fails or jumps (> 0.5 rad in a joint)."""
-    from pydrake.math import RigidTransform
-
-    q, worst = np.asarray(q_from, float), np.inf
-    for u in np.linspace(0.0, 1.0, samples + 1):
-        X = RigidTransform(X0.rotation(), (1 - u) * X0.translation() + u * X1.translation())
-        q_next = _pose_ik(kin, X, q, hand_q)
-        if q_next is None or np.max(np.abs(q_next - q)) > 0.5:
-            return -np.inf
-        q = q_next
-        worst = min(worst, float(np.min(clearance.distances(q))))
-    return worst
-
-
-def _clear_turn(scenario, kin, clearance, X_grasp, hand_q, required: float, seed: int):
-    """The first (turn, stand-off) of TURNS_DEG x STANDOFF_FRACTIONS whose approach and lift keep
-    ``required`` m from the obstacles: (turn (deg), stand-off (m), X_grasp, q at the grasp, clearance)
-    or None. Turns are about the target's vertical axis through its origin."""
-    from pydrake.math import RigidTransform, RotationMatrix
-
-    hand_q = kin.clamp_hand(hand_q)
-    axis = np.r_[np.asarray(scenario.scene.target.position, float)[:2], 0.0]
-    q0 = np.asarray(scenario.scene.iiwa_q0, float)
-    for turn in TURNS_DEG:
-        T = RigidTransform(axis) @ RigidTransform(RotationMatrix.MakeZRotation(np.radians(turn)), np.zeros(3)) \
-            @ RigidTransform(-axis)
-        X_g = T @ X_grasp
-        q_g, d_g = _clearest_ik(kin, clearance, X_g, q0, hand_q, seed)
-        if q_g is None or d_g < required:
-            continue
-        _, X_lift = _poses(X_g, scenario.scene.standoff, scenario.lift_height)
-        d_lift = _ik_path_clearance(kin, clearance, q_g, X_g, X_lift, hand_q)
-        if d_lift < required:
-            continue
-        for fraction in STANDOFF_FRACTIONS:
-            standoff = round(fraction * scenario.scene.standoff, 4)
-            X_pre, _ = _poses(X_g, standoff, scenario.lift_height)
-            d_app = _ik_path_clearance(kin, clearance, q_g, X_g, X_pre, hand_q)
-            if d_app >= required:
-                return turn, standoff, X_g, q_g, min(d_g, d_lift, d_app)
-    return None
-
-
 def _squeezed(name, q_contact, q_close, depth: float):
     """The finger's joints ``depth`` (m, tip travel) from contact toward its closing target."""
     f, sl = allegro_finger(name), FINGER_SLICES[name]
     a, b = q_contact[sl], q_close[sl]
     travel = float(np.linalg.norm(f.point(b) - f.point(a)))
     return a + min(1.0, depth / travel) * (b - a) if travel > 1e-9 else a.copy()
-
-
-def _obstacle_margin_fn(scenario, station, hand_q):
-    """q → smallest (robot distance − safety distance) (m) to the obstacles (not the target or the
-    table), or None without obstacles or dampers."""
-    from drake_grasp.pipeline.turn import scene_margin_fn
-
-    if not station.extra_bodies or not scenario.scene.arm_clearance.enabled:
-        return None
-    return scene_margin_fn(scenario.scene, station, hand_q, target=False, table=False)
-
-
-def _obstacle_clearance(margin, kin, poses, q_ref, hand_q) -> float:
-    """Over ``poses``, the worst of (the best ``margin`` over the arm's IK solutions at the pose (a
-    joint-3 grid of the self-motion)); +inf when ``margin`` is None. The iiwa's wrist is fixed by the
-    palm pose, so a pose whose every solution is too close is blocked whatever the diff IK does."""
-    from drake_grasp.pipeline.turn import ik_solutions
-
-    if margin is None:
-        return np.inf
-    worst = np.inf
-    for X in poses:
-        solutions = ik_solutions(kin, X, q_ref, hand_q)
-        worst = min(worst, max((margin(q) for q in solutions), default=-np.inf))
-    return worst
 
 
 def _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable: list, blocked: list):
@@ -270,22 +138,22 @@ def _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable: li
     for turn, _, g in sorted(batch, key=lambda c: (c[0], c[1])):
         X_grasp = X_WO @ RigidTransform(RotationMatrix(g.R_OH), g.p_OH)
         q_open = kin.clamp_hand(g.hand_q_open)
-        margin = _obstacle_margin_fn(scenario, station, q_open)  # ~0.1 s: the hand's shape is the candidate's
+        margin = obstacle_margin_fn(scenario, station, q_open)  # ~0.1 s: the hand's shape is the candidate's
         q_ref = g.arm_q if g.arm_q is not None else scenario.scene.iiwa_q0
         for fraction in STANDOFF_FRACTIONS:
             standoff = round(fraction * scenario.scene.standoff, 4)
-            X_pre, X_lift = _poses(X_grasp, standoff, scenario.lift_height)
+            X_pre, X_lift = grasp_poses(X_grasp, standoff, scenario.lift_height)
             try:
-                q_pre = _check_ik(kin, (X_pre, X_grasp, X_lift), q_ref, q_open, seed)[0]
+                q_pre = check_ik(kin, (X_pre, X_grasp, X_lift), q_ref, q_open, seed)[0]
             except UnreachableTargetError as e:
                 unreachable.append(str(e))
                 break
             if fraction == STANDOFF_FRACTIONS[0]:
-                clear = _obstacle_clearance(margin, kin, (X_grasp, X_lift), q_pre, q_open)
+                clear = obstacle_clearance(margin, kin, (X_grasp, X_lift), q_pre, q_open)
                 if clear < 0.0:
                     blocked.append(round(clear, 4))
                     break
-            if _obstacle_clearance(margin, kin, (X_pre,), q_pre, q_open) >= 0.0:
+            if obstacle_clearance(margin, kin, (X_pre,), q_pre, q_open) >= 0.0:
                 chosen = (turn, g, X_pre, X_grasp, X_lift, q_open, q_pre, standoff)
                 break
         else:
