@@ -13,7 +13,9 @@ the first stable grasp (runs repeated until one succeeds, median over
 ``max(5, runs / 5)`` attempts) for HFTS and for the uniform random contact sampler with
 the same objective, screens, realisation and arm check
 (:mod:`drake_grasp.synthesis.random_planner`). Node values are not kept across runs
-(``PlannerSettings.keep_node_values = False``), so every run pays for its own evaluations.
+(``PlannerSettings.keep_node_values = False``), so every run pays for its own evaluations
+(except the per-object offline ones: the start level and the children of the kept starts,
+:meth:`~drake_grasp.synthesis.hfts_planner.HFTSPlanner.start_nodes`, counted in "offline").
 
 The arm check is ``--arm-ik numpy`` (default: :meth:`ArmReach.check`, the batched numpy
 iiwa IK at the grasp, pre-grasp and lift poses, seeded from the arm map and verified

@@ -117,10 +117,9 @@ class HandCollisionChecker:
         for part in parts:
             self._box_lo = np.minimum(self._box_lo, np.asarray(part.vertices).min(axis=0) - tolerance)
             self._box_hi = np.maximum(self._box_hi, np.asarray(part.vertices).max(axis=0) + tolerance)
-        if self._planes:
-            self._plane_normals = np.concatenate([n for n, _ in self._planes])
-            self._plane_offsets = np.concatenate([o for _, o in self._planes])
-            self._plane_starts = np.cumsum([0] + [len(n) for n, _ in self._planes[:-1]])
+        # per part: its bounding box grown by the tolerance (a probe outside it is outside the part)
+        self._part_lo = np.array([np.asarray(part.vertices).min(axis=0) - tolerance for part in parts]).reshape(-1, 3)
+        self._part_hi = np.array([np.asarray(part.vertices).max(axis=0) + tolerance for part in parts]).reshape(-1, 3)
 
     def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
               contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
@@ -135,10 +134,17 @@ class HandCollisionChecker:
             ``lowest`` (m, the lowest hand point above the table).
         """
         boxes = hand_boxes(hand_q) if boxes is None else boxes
+        tips = np.array(list(boxes.tips.values()))
+        verts_H = boxes.centres[:, None, :] + np.einsum("kij,kcj->kci", boxes.rotations,
+                                                        _CORNERS[None] * boxes.half[:, None, :])
         # Coordinates first, samples last: numpy's inner loops then run over the samples
         # (an inner axis of length 3 made this ~30x slower).
         pts_H = R_OH.T @ (self._surface_T - p_OH[:, None])  # (3, n) object samples in H
-        tips = np.array(list(boxes.tips.values()))
+        # Only samples in the bounding box of all boxes and tip spheres can be inside one
+        # (same result, ~half the samples at a grasp pose).
+        lo = np.minimum(verts_H.min(axis=(0, 1)), tips.min(axis=0) - TIP_RADIUS)[:, None]
+        hi = np.maximum(verts_H.max(axis=(0, 1)), tips.max(axis=0) + TIP_RADIUS)[:, None]
+        pts_H = pts_H[:, np.all((pts_H >= lo) & (pts_H <= hi), axis=0)]
         tip_names = list(boxes.tips)
         diff = pts_H[None] - tips[:, :, None]
         tip_dist = np.sqrt(diff[:, 0] ** 2 + diff[:, 1] ** 2 + diff[:, 2] ** 2)  # (4, n)
@@ -156,17 +162,21 @@ class HandCollisionChecker:
             if np.any(sphere_depth > self.tolerance):
                 worst = max(worst, float(sphere_depth.max()))
         # Box vertices and centres inside a convex part.
-        verts_H = boxes.centres[:, None, :] + np.einsum("kij,kcj->kci", boxes.rotations,
-                                                        _CORNERS[None] * boxes.half[:, None, :])
         probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])
         probe_O = probe_H @ R_OH.T + p_OH
         near = np.all((probe_O > self._box_lo) & (probe_O < self._box_hi), axis=1)  # within the parts' bounds
         if self._planes and np.any(near):
-            # Per part, a probe's depth is -max over its faces of the signed distance.
-            signed = probe_O[near] @ self._plane_normals.T - self._plane_offsets  # (probes, faces of all parts)
-            depth = -np.maximum.reduceat(signed, self._plane_starts, axis=1)
-            if np.any(depth > self.tolerance):
-                worst = max(worst, float(depth.max()))
+            # Per part, a probe's depth is -max over its faces of the signed distance; only the
+            # probes within the part's bounding box can be inside it.
+            probes = probe_O[near]
+            member = np.all((probes[:, None] > self._part_lo) & (probes[:, None] < self._part_hi), axis=2)
+            deepest = 0.0
+            for k in np.flatnonzero(member.any(axis=0)):
+                normals, offsets = self._planes[k]
+                signed = probes[member[:, k]] @ normals.T - offsets  # (probes, faces)
+                deepest = max(deepest, -float(signed.max(axis=1).min()))
+            if deepest > self.tolerance:
+                worst = max(worst, deepest)
         spheres_O = tips @ R_OH.T + p_OH
         lowest = float(min(probe_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
         return {"object_clear": worst == 0.0, "table_clear": lowest >= self.table_clearance,

@@ -5,9 +5,11 @@ Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
 1. Start at a random node of the level below the root (the root level has one node, so
    Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the 20
    partitions). All ~20³ triples of that level are evaluated once per object
-   (:meth:`HFTSPlanner.start_nodes`, offline like the hierarchy itself) and the start is
-   drawn uniformly from those with θ > 0, or from the ``min_starts`` best by w θ when
-   fewer are feasible (thin objects, e.g. the spray can, have none at that level).
+   (:meth:`HFTSPlanner.start_nodes`, offline like the hierarchy itself, with the
+   children of the best ``min_starts``) and the start is drawn uniformly from those with
+   θ > 0, or, when fewer are feasible (every object here), from the ``start_window``
+   best of the ``min_starts`` best (screen-passing first, then by w θ) not yet used in
+   this run: a run does not begin two descents at one start (``start_without_replacement``).
 2. On every level, ``max_iter`` iterations of stochastic hill climbing: propose
    ``proposals`` random same-level neighbours (Eq. 8, drawn in one batch), evaluate them
    in one batched call, take the best by w θ and switch to it with the probability of
@@ -25,7 +27,8 @@ Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
 3. Descend (line 5): the children (all of them when there are at most
    ``child_samples``, else that many random ones) are evaluated in one batch and the
    best is taken (the paper takes one random child). A descent whose climb ends on an
-   infeasible node is abandoned (``abandon``): the run restarts from another start node
+   infeasible node is abandoned (``abandon``), and so is one whose node on a level <=
+   ``abandon_unstable_below`` (2) is not force closure: the run restarts from another start node
    (optionally after ``backtracks`` resumptions at the best unused feasible child; off by
    default, it did not pay).
 4. Realise (:mod:`drake_grasp.synthesis.realise`): the level-0 nodes visited are ranked by
@@ -275,6 +278,7 @@ class HFTSPlanner:
         iterations = evaluations = 0
         best_theta = -math.inf
         realiser = self.realiser(arm_check)
+        self._used_starts = set()  # start nodes of this run's descents (drawn without replacement)
         for _ in range(1 + s.restarts):
             bottom, its, evs = self._search(rng)
             iterations, evaluations = iterations + its, evaluations + evs
@@ -296,7 +300,11 @@ class HFTSPlanner:
         then starts from a uniformly random one of the feasible triples instead of any
         triple (most triples have the thumb and fingers on one side, or need the palm
         below the table). With fewer than ``min_starts`` feasible, the ``min_starts``
-        best by w θ. Empty only when the level has fewer than 3 nodes.
+        best: those passing the screens first, each group by w θ (then A); descents draw
+        from the ``start_window`` best unused ones (:meth:`_draw_start`). The children of
+        the (first ``min_starts``) starts are evaluated here too, when a descent would
+        evaluate all of them (the same values as in a run). Empty only when the level has
+        fewer than 3 nodes.
         """
         if self._starts is None:
             first = max(self.graph.num_levels - 2, 0)
@@ -304,14 +312,26 @@ class HFTSPlanner:
             combos = [c for c in itertools.permutations(range(size), 3)] if size >= 3 else []
             nodes = [HFTSNode(first, c) for c in combos]
             vals = self.evaluate(nodes) if nodes else np.zeros((0, 6))
-            best = np.lexsort((vals[:, 2], vals[:, 1]))[::-1]
+            # best first: feasible (θ > 0), then passing the screens (θ > −1), each by (w θ, A)
+            best = np.lexsort((vals[:, 2], vals[:, 1], vals[:, 0] > -1.0, vals[:, 0] > 0))[::-1]
             feasible = [nodes[k] for k in best if vals[k, 0] > 0]
-            # Few feasible triples (a small object, T_p = 40): also the best of the rest, so
-            # that restarts do not all begin at the same node.
+            # Few feasible triples (every object here at T_p = 10 and 40): also the best of
+            # the rest, so that restarts do not all begin at the same node.
             self._starts = feasible if len(feasible) >= self.settings.min_starts else [
                 nodes[k] for k in best[:self.settings.min_starts]]
-            self._offline_values = {nd: self._cache[nd] for nd in nodes}
-            self._offline_quality = {nd: q for nd, q in self.graph._quality.items() if nd.level == first}
+            self._starts_ranked = len(feasible) < self.settings.min_starts
+            # The children of the (first min_starts) starts too, when a descent evaluates all of
+            # them (<= child_samples): the values a run's first descent step would compute, one
+            # batch per start as in the run; the runs' results are unchanged, only cheaper.
+            kids = []
+            for nd in self._starts[:self.settings.min_starts] if first > 0 else []:
+                if math.prod(len(self.hierarchy.children(first, j)) for j in nd.nodes) <= self.settings.child_samples:
+                    batch = list(self.graph.children(nd))  # = child_batch(nd, ...): all of them, in order
+                    self.evaluate(batch)
+                    kids += batch
+            self._offline_values = {nd: self._cache[nd] for nd in nodes + kids}
+            quality = self.graph._quality
+            self._offline_quality = {nd: quality[nd] for nd in nodes + kids if nd in quality}
         return self._starts
 
     def _search(self, rng: np.random.Generator) -> tuple[dict, int, int]:
@@ -319,8 +339,9 @@ class HFTSPlanner:
         s = self.settings
         graph = self.graph
         first = max(graph.num_levels - 2, 0)
-        starts = self.start_nodes()
-        g = starts[int(rng.integers(len(starts)))] if starts else graph.random_node(first, rng)
+        g = self._draw_start(rng)
+        if g is None:
+            g = graph.random_node(first, rng)
         iterations = evaluations = 0
         bottom: dict[HFTSNode, np.ndarray] = {}
         alternatives: dict[int, list[HFTSNode]] = {}  # per level: the feasible children not taken yet
@@ -381,6 +402,26 @@ class HFTSPlanner:
                 break  # failed: hill climbing ended on a screened-out node; the caller restarts
             level, descend = level - 1, True
         return bottom, iterations, evaluations
+
+    def _draw_start(self, rng: np.random.Generator) -> HFTSNode | None:
+        """The start node of a descent: uniform among the unused starts of this run, or (when
+        the starts are the ``min_starts`` best, not all feasible) among the ``start_window``
+        best unused ones; all used: begin again. None when there are no start nodes."""
+        starts = self.start_nodes()
+        if not starts:
+            return None
+        used = self.__dict__.setdefault("_used_starts", set())
+        fresh = [nd for nd in starts if nd not in used] if used else list(starts)
+        if not fresh:
+            used.clear()
+            fresh = list(starts)
+        window = self.settings.start_window
+        if self._starts_ranked and window > 0:
+            fresh = fresh[:window]
+        g = fresh[int(rng.integers(len(fresh)))]
+        if self.settings.start_without_replacement:
+            used.add(g)
+        return g
 
     def _single_child_fraction(self, level: int) -> float:
         """Fraction of the hierarchy nodes of ``level`` with exactly one child (cached)."""

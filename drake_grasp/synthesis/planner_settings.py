@@ -37,11 +37,17 @@ class PlannerSettings:
     # Start nodes kept at least: the best by w θ when fewer are feasible (e.g. 16 for objects with 1–2
     # feasible top triples, so that restarts do not all begin at one node). 0: feasible ones only (benchmarked).
     min_starts: int = 16
+    # When the starts are the min_starts best (fewer feasible; every object here): each descent starts
+    # uniformly at one of the start_window best not yet used in the run (<= 0: any of them). The
+    # start's rank predicts its descents' success (rivella T_p = 10: 14 of 19 descents from the best
+    # start realised a grasp, 0 of 9 from the 12th; docs/synthesis.md).
+    start_window: int = 4
+    start_without_replacement: bool = True  # a run does not begin two descents at one start node
     restarts: int = 12  # further descents from new top-level nodes when a descent realises nothing
     abandon: bool = True  # end a descent whose climb on a screened level ends infeasible (then restart)
-    # ... or ends not force closure on a level <= this (-1: never); on the finest levels the climb
-    # rarely recovers closure below (a level-1 node has mostly one child).
-    abandon_unstable_below: int = -1
+    # ... or ends not force closure on a level <= this (-1: never): below level 2 the climb almost
+    # never recovers closure (rivella T_p = 10: 0 of 76 such descents found a level-0 candidate).
+    abandon_unstable_below: int = 2
     # Before abandoning, this many times per descent: resume at the best feasible child not yet
     # taken on the failed level (or the nearest coarser level with one), reusing the values computed.
     backtracks: int = 0  # measured: 0 was as reliable and faster (milk, bottle2, spray)
@@ -60,7 +66,10 @@ class PlannerSettings:
     link_clearance: float = 0.008  # m, finger-link centre lines keep this off the object (half a link section)
     lookup_eps: float = 1.0  # approximate KD search in the hill climbing (exact for realisation)
     lookup_k: int = 8  # nearest table entries in the climb's lookup (the most adaptable near-equal one is taken)
-    table_alternatives: int = 2  # table configurations tried per triple
+    table_alternatives: int = 2  # table configurations per triple that may fail realisation
+    # Configurations of a triple that realise but fail the arm check, beyond which no further one is
+    # tried (jug T_p = 10: after an arm failure the third configuration passed in 14 of 15 cases).
+    arm_alternatives: int = 2
     max_finger_overlap: float = 0.001  # m, deepest finger-vs-finger penetration accepted (with a finger check)
     approach_distance: float = 0.08  # m, pre-grasp stand-off along the palm normal x_H
     open_distance: float = 0.025  # m, fingertips retreat along n in the opened hand
@@ -80,6 +89,8 @@ class PlannerSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"planner setting {name} must be finite and > 0; got {value}")
+        if int(self.arm_alternatives) != self.arm_alternatives or self.arm_alternatives < 0:
+            raise InvalidInputError(f"planner setting arm_alternatives must be an integer >= 0; got {self.arm_alternatives}")
         if int(self.restarts) != self.restarts or self.restarts < 0:
             raise InvalidInputError(f"planner setting restarts must be an integer >= 0; got {self.restarts}")
         for name in ("max_iter", "proposals", "realize_attempts"):

@@ -22,7 +22,8 @@ are tried in lookup order (:meth:`Realiser.realise_with`):
    of object and table;
 6. an optional ``arm_check`` supplied by the caller (the iiwa IK:
    :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check` or
-   :func:`drake_grasp.tasks.synthesize.arm_checker`).
+   :func:`drake_grasp.tasks.synthesize.arm_checker`); when it fails, the triple's next
+   table configurations are tried too (up to ``arm_alternatives`` arm failures).
 
 Every rejection has a reason (the text before " (" is the key counted in the planner's
 ``rejections``); the last one is the run's failure reason.
@@ -122,25 +123,41 @@ class Realiser:
                 self._reject(why, why.split(" (")[0], pts)
                 continue
             self.any_clear = True
-            if self.arm_check is not None:
-                arm_q = self.arm_check(cand)
-                if arm_q is None:
-                    self._reject(f"{ARM_REASON} (iiwa IK failed)", ARM_REASON, pts)
-                    continue
-                cand.arm_q = np.asarray(arm_q, float)
             return cand
         return None
 
     def realise(self, pts: np.ndarray, nrm: np.ndarray, quality: float) -> tuple[GraspCandidate | None, str]:
-        """Try the triple's best table configurations in lookup order; the first that works wins."""
-        indices, residuals = self.table.alternatives(pts, nrm, self.settings.table_alternatives)
+        """Try the triple's table configurations in lookup order; the first that passes every
+        check, the arm check included, wins (with ``arm_q`` set).
+
+        At most ``table_alternatives`` configurations may fail realisation; one that is
+        realised but fails the arm check does not count against that, up to
+        ``arm_alternatives`` of them (another configuration puts the palm elsewhere).
+        """
+        s = self.settings
+        indices, residuals = self.table.alternatives(pts, nrm, s.table_alternatives + s.arm_alternatives)
         why = "no table configuration within max_residual"
+        misses = arm_misses = 0
         for idx, res in zip(indices, residuals):
-            if res > self.settings.max_residual:
+            if res > s.max_residual:
                 break
             cand, why = self.realise_with(pts, nrm, int(idx), float(res), quality)
-            if cand is not None:
+            if cand is None:
+                misses += 1
+                if misses >= s.table_alternatives:
+                    break
+                continue
+            self.any_clear = True
+            if self.arm_check is None:
                 return cand, why
+            arm_q = self.arm_check(cand)
+            if arm_q is not None:
+                cand.arm_q = np.asarray(arm_q, float)
+                return cand, why
+            why = f"{ARM_REASON} (iiwa IK failed)"
+            arm_misses += 1
+            if arm_misses > s.arm_alternatives:
+                break
         return None, why
 
     def realise_with(self, pts: np.ndarray, nrm: np.ndarray, idx: int, residual: float,

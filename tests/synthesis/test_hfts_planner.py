@@ -115,6 +115,28 @@ def test_start_nodes_are_feasible_and_cached(small_table):
     assert len(wide.start_nodes()) >= 16
 
 
+def test_starts_are_ranked_and_drawn_without_replacement_in_a_run(small_table):
+    """Ranked starts (fewer feasible than min_starts): screen-passing ones before screened-out
+    ones; a run's descents take the start_window best unused starts, never one start twice
+    until all were used."""
+    planner = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500,
+                          settings=PlannerSettings(min_starts=64, start_window=3))
+    starts = planner.start_nodes()
+    theta = planner.evaluate(starts)[:, 0]
+    passing = theta > -1.0
+    assert not np.any(passing[np.argmin(passing):])  # no passing start after a screened-out one
+    if not planner._starts_ranked:
+        return  # >= min_starts feasible: uniform over them
+    rng = np.random.default_rng(0)
+    planner._used_starts = set()
+    drawn = [planner._draw_start(rng) for _ in range(len(starts))]
+    assert len(set(drawn)) == len(starts)  # without replacement
+    for k, g in enumerate(drawn):  # always among the 3 best not drawn before
+        fresh = [nd for nd in starts if nd not in drawn[:k]]
+        assert g in fresh[:3]
+    assert planner._draw_start(rng) in starts  # all used: begins again
+
+
 def test_screen_rejects_a_palm_inside_the_object(small_table):
     """The depth-grid probe agrees with the exact checker on a grossly colliding hand pose."""
     planner = HFTSPlanner(get_object("box"), small_table, num_samples=1500)

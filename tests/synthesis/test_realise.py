@@ -46,12 +46,46 @@ def test_best_of_skips_infeasible_counts_reasons_and_stops_at_the_attempt_limit(
     assert rz.reason == "hand below the table (x)"
 
 
+class _Table:
+    """Table stand-in: ``alternatives`` gives ``count`` configurations, all within max_residual."""
+
+    def alternatives(self, pts, nrm, count):
+        return np.arange(count), np.zeros(count)
+
+
+def _stub_configurations(outcomes, **kw):
+    """A Realiser whose per-configuration realisation (realise_with) returns the queued outcomes."""
+    rz = realise.Realiser(_Table(), None, PlannerSettings(realize_attempts=3, diversity=0.01), **kw)
+    queue = list(outcomes)
+    rz.realise_with = lambda pts, nrm, idx, res, quality: queue.pop(0)
+    return rz
+
+
 def test_best_of_skips_triples_next_to_a_failed_one_and_reports_the_arm():
-    rz = _stub_realiser([(object.__new__(realise.GraspCandidate), "ok")], arm_check=lambda cand: None)
+    def cand():
+        return object.__new__(realise.GraspCandidate)
+
+    # every configuration realises, the arm never reaches: 1 + arm_alternatives configurations tried
+    calls = []
+    rz = _stub_configurations([(cand(), "ok")] * 4, arm_check=lambda c: calls.append(c))
     ranked = [(HFTSNode(0, (5, 1, 2)), _row(0.1, 0.001)), (HFTSNode(1, (5, 1, 2)), _row(0.1, 0.001))]
     assert rz.best_of(ranked, _contacts) is None  # arm fails; the second triple is at the same contacts
+    assert len(calls) == 1 + rz.settings.arm_alternatives
     assert rz.reason == "the arm cannot reach the palm pose (iiwa IK failed)"
     assert rz.rejections == {realise.ARM_REASON: 1} and rz.any_clear and len(rz.tried) == 1
+
+
+def test_an_arm_failure_moves_on_to_the_next_table_configuration():
+    first, third = object.__new__(realise.GraspCandidate), object.__new__(realise.GraspCandidate)
+    third.arm_q = None
+    rz = _stub_configurations([(first, "ok"), (None, "hand below the table (-3 mm)"), (third, "ok")],
+                              arm_check=lambda c: np.ones(7) if c is third else None)
+    got = rz.best_of([(HFTSNode(0, (5, 1, 2)), _row(0.1, 0.001))], _contacts)
+    assert got is third and np.array_equal(got.arm_q, np.ones(7)) and rz.rejections == {}
+    # without an arm failure the realisation failures alone end the triple after table_alternatives
+    rz = _stub_configurations([(None, "hand below the table (-3 mm)"), (None, "hand collides with the object (2 mm)")])
+    assert rz.best_of([(HFTSNode(0, (5, 1, 2)), _row(0.1, 0.001))], _contacts) is None
+    assert rz.rejections == {"hand collides with the object": 1} and not rz.any_clear
 
 
 def test_cross3_is_np_cross_bit_for_bit():
