@@ -234,6 +234,9 @@ class CrossValidation:
     difference_ci: tuple | None  # (new − baseline), same bootstrap draws
     threshold_tpr: float
     threshold_fpr: float
+    # name -> {auc_mean, auc_sd, auc_ci, baseline_mean, difference_ci, per_split}: the same
+    # held-out scores restricted to a subset of the grasps (e.g. one training design)
+    subsets: dict = dataclasses.field(default_factory=dict)
 
     def to_json(self) -> dict:
         out = dataclasses.asdict(self)
@@ -244,7 +247,8 @@ class CrossValidation:
 
 def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, seed: int = 0,
                    baseline: StabilityModel | None = None, n_boot: int = 500, false_alarm: float | None = None,
-                   progress: bool = False) -> CrossValidation:
+                   progress: bool = False, subsets: dict | None = None,
+                   train_within: np.ndarray | None = None) -> CrossValidation:
     """Nested cross-validation of "select a config, fit Θ on stable grasps, score by −log p".
 
     Outer: ``repeats`` × ``folds`` splits by grasp (:func:`grasp_folds`); in each, the
@@ -256,6 +260,12 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
     grasp brings all its samples), the models held fixed: it covers which grasps happen
     to be tested, not the refitting. ``baseline`` (e.g. the shipped model) is scored on
     the same held-out grasps and the same resamplings, so the difference is paired.
+    ``subsets`` (name → boolean mask over the samples, constant within a grasp) reports
+    the same held-out scores restricted to those grasps too (models and folds unchanged),
+    e.g. the old designs' grasps alone when new-design grasps were added to the data.
+    ``train_within`` (boolean mask over the samples) fits and selects on the training
+    grasps inside it only, with the folds of the whole data: the procedure without the
+    other grasps, tested on the same held-out grasps.
     """
     from tqdm import tqdm
 
@@ -266,7 +276,7 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
     base_score = _scores(baseline, data) if baseline is not None else None
     rows, scores, tp, fp, npos, nneg = [], [], 0, 0, 0, 0
     for i, test in enumerate(tqdm(masks, desc="splits", disable=not progress)):
-        train_mask = ~test
+        train_mask = ~test if train_within is None else ~test & np.asarray(train_within, bool)
         cfg = candidates[0] if len(candidates) == 1 else select_config(data, train_mask, candidates, seed=seed)[0]
         model = fit_config(data, train_mask, cfg, seed)
         sc = _scores(model, data)
@@ -294,6 +304,25 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
     def ci(a):
         return (float(np.nanpercentile(a, 2.5)), float(np.nanpercentile(a, 97.5)))
 
+    sub_out = {}
+    for name, sub in (subsets or {}).items():
+        sub = np.asarray(sub, bool)
+        per = [_auc(y[t & sub], s[t & sub]) for t, s in zip(masks, scores)]
+        per_base = [_auc(y[t & sub], base_score[t & sub]) for t in masks] if base_score is not None else None
+        b, bb = [], []
+        for _ in range(n_boot):
+            w = np.bincount(rng.integers(0, len(grasps), len(grasps)), minlength=len(grasps))[index].astype(float)
+            b.append(np.nanmean([_auc(y[t & sub], s[t & sub], w[t & sub]) for t, s in zip(masks, scores)]))
+            if base_score is not None:
+                bb.append(np.nanmean([_auc(y[t & sub], base_score[t & sub], w[t & sub]) for t in masks]))
+        b, bb = np.array(b), np.array(bb)
+        sub_out[name] = {"grasps": int(len(np.unique(ep[sub]))), "dropping_grasps": int(len(np.unique(ep[sub & (y == 1)]))),
+                         "auc_mean": float(np.nanmean(per)), "auc_sd": float(np.nanstd(per)), "auc_ci": ci(b),
+                         "baseline_mean": float(np.nanmean(per_base)) if per_base is not None else None,
+                         "difference_ci": ci(b - bb) if base_score is not None else None,
+                         "per_split": [float(a) for a in per],
+                         "baseline_per_split": [float(a) for a in per_base] if per_base is not None else None}
+
     aucs = np.array([r["auc"] for r in rows])
     base = np.array(boot_base) if boot_base else None
     return CrossValidation(
@@ -301,7 +330,7 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
         baseline_mean=(float(np.nanmean([r["baseline_auc"] for r in rows])) if base is not None else None),
         baseline_ci=ci(base) if base is not None else None,
         difference_ci=ci(boot - base) if base is not None else None,
-        threshold_tpr=tp / max(npos, 1), threshold_fpr=fp / max(nneg, 1))
+        threshold_tpr=tp / max(npos, 1), threshold_fpr=fp / max(nneg, 1), subsets=sub_out)
 
 
 DEFAULT_COMPONENTS = (1, 2, 3, 4, 6)

@@ -21,6 +21,17 @@ adaptation (fixed K) for ``HOLD_TIME`` s of hold or until the object is lost
 (``episodes/ep_00012.npz``), so an interrupted run resumes where it stopped; a folder
 holds one seed, hold time and design.
 
+**Design 4** (``--design 4``; the v6 cache): the states the estimator meets in use. Each
+episode is a weight-experiment run (``experiments.weight_controller``: force adaptation
+escalating K to a bound, with gaiting in ``DESIGN4_GAIT_SHARE`` of them) with the v5 model
+(``data/stability_model_v5.npz``, fixed so the cache stays reproducible) in the loop and
+no stop rule, for ``DESIGN4_HOLD_TIME`` = 8 s of hold: K0 the package default (half of
+the episodes) or K_x log-uniform 150–500 N/m, the bound U(600, 1200) N/m, the escalation
+rate log-uniform 600–3000 N/m/s after U(0.05, 0.3) s, an added mass U(0, 0.4) kg and a
+filling of U(0.04, 0.16) kg/s (the experiment: 0.1), the object moved by ±5 mm and
+±0.1 rad on the table as the experiment's seeds do, no push. The K recorded is the K the
+controller applied (bounded at the episode's bound); labels as below.
+
 **The K recorded is the K applied.** The impedance controller clips every component of
 K at ``ImpedanceParams.max_stiffness`` (600 N/m by default), while an episode records
 the supervisor's command. Design 3 runs with the controller's bound raised to
@@ -52,7 +63,7 @@ __all__ = ["DESIGN", "HOLD_TIME", "HORIZON", "LAGS", "SAMPLE_PERIOD", "TRAINING_
 
 TRAINING_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug", "box", "cylinder")
 DESIGN = 3  # version of the random draw below; a cache folder holds one design
-DESIGNS = (2, 3)
+DESIGNS = (2, 3, 4)
 HOLD_TIME = 6.0  # s
 HORIZON = 2.0  # s: "a drop within 2 s"
 SETTLE = 0.5  # s after the hold began
@@ -70,6 +81,14 @@ STIFFNESS_RANGE = {2: (150.0, 800.0), 3: (300.0, 1200.0)}  # N/m, K_x log-unifor
 TRAINING_MAX_STIFFNESS = 1200.0  # N/m, ImpedanceParams.max_stiffness during design-3 runs
 DESIGN2_MAX_STIFFNESS = 600.0  # N/m, the controller bound design-2 episodes ran with
 LOAD_EXPONENT = 0.6  # design 3: load bounds x (K_x / 240 N/m)^0.6 (a firmer grasp carries more)
+# Design 4: the states the estimator meets in use. The weight experiment's controller
+# (experiments.weight_controller: force adaptation escalating to a bound, optionally
+# gaiting) runs with the v5 estimator in the loop while the object fills; bound, escalation
+# rate, K0, fill rate and placement are randomised (episode_parameters). No stop rule: the
+# labels are what happened next, exactly as for designs 2 and 3.
+DESIGN4_MODEL = "stability_model_v5.npz"  # the estimator in the loop (adaptation/data), fixed for reproducibility
+DESIGN4_HOLD_TIME = 8.0  # s
+DESIGN4_GAIT_SHARE = 0.3  # of the episodes run with force adaptation plus gaiting (the rest force only)
 
 
 def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
@@ -77,6 +96,8 @@ def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
     if design not in DESIGNS:
         raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
     rng = np.random.default_rng([seed, index])
+    if design == 4:
+        return _design4_parameters(rng)
     lo, hi = STIFFNESS_RANGE[design]
     kx = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
     ratio = rng.uniform(0.7, 1.3, 2)
@@ -101,6 +122,35 @@ def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
     return params
 
 
+def _design4_parameters(rng) -> dict:
+    """Design 4: a weight-experiment run (force adaptation, sometimes gaiting) with random settings."""
+    from drake_grasp.adaptation.supervisor import DEFAULT_STIFFNESS
+
+    if rng.random() < 0.5:
+        k0 = [float(k) for k in DEFAULT_STIFFNESS]  # the weight experiment's and the pipeline's K0
+    else:
+        kx = float(np.exp(rng.uniform(np.log(150.0), np.log(500.0))))
+        ratio = rng.uniform(0.7, 1.3, 2)
+        k0 = [kx, kx * ratio[0] / 6, kx * ratio[1] / 6]
+    return {
+        "design": 4,
+        "object": str(rng.choice(TRAINING_OBJECTS)),
+        "friction": float(rng.uniform(0.7, 1.0)),
+        "stiffness": k0,
+        "max_stiffness": float(rng.uniform(600.0, 1200.0)),  # force adaptation's bound (supervisor and controller)
+        "stiffness_rate": float(np.exp(rng.uniform(np.log(600.0), np.log(3000.0)))),  # N/m/s
+        "escalate_after": float(rng.uniform(0.05, 0.3)),  # s
+        "adaptation": "gait" if rng.random() < DESIGN4_GAIT_SHARE else "force",
+        "added_mass": float(rng.uniform(0.0, 0.4)),  # kg before the lift
+        "mass_rate": float(rng.uniform(0.04, 0.16)),  # kg/s during the hold (weight experiment: 0.1)
+        "offset": [float(v) for v in rng.uniform(-0.005, 0.005, 2)],  # m, object placement (as the weight experiment)
+        "yaw": float(rng.uniform(-0.1, 0.1)),  # rad
+        "push": None,
+        "tactile_noise": TACTILE_NOISE,
+        "model": DESIGN4_MODEL,
+    }
+
+
 def _run_one(args) -> tuple[int, dict]:
     index, seed, folder, hold_time, design = args
     import logging
@@ -115,7 +165,22 @@ def _run_one(args) -> tuple[int, dict]:
     logging.getLogger("drake").setLevel(logging.WARNING)
     p = episode_parameters(seed, index, design)
     impedance = ImpedanceParams(max_stiffness=p.get("max_stiffness", DESIGN2_MAX_STIFFNESS))
-    scenario = apply_overrides(Scenario(), {"object.name": p["object"], "plant.friction": p["friction"]})
+    overrides = {"object.name": p["object"], "plant.friction": p["friction"]}
+    extra: dict = {}
+    if design == 4:
+        from drake_grasp.adaptation.experiments import weight_controller
+        from drake_grasp.adaptation.gaiting import gaiting_planner_for
+        from drake_grasp.adaptation.stability import StabilityModel
+
+        base = Scenario()
+        overrides["object.position"] = list(np.asarray(base.object.position) + np.r_[p["offset"], 0.0])
+        overrides["object.yaw"] = p["yaw"]
+        impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
+                                                                     "escalate_after": p["escalate_after"]})
+        extra = {"model": StabilityModel.load(Path(__file__).parent / "data" / p["model"]),
+                 "adaptation": p["adaptation"], "supervisor": settings,
+                 "planner_factory": gaiting_planner_for if p["adaptation"] == "gait" else None}
+    scenario = apply_overrides(Scenario(), overrides)
     m0 = get_object(p["object"]).mass
 
     def mass(t):
@@ -124,20 +189,21 @@ def _run_one(args) -> tuple[int, dict]:
     push = None if p["push"] is None else (p["push"][0], p["push"][1], np.array(p["push"][2]))
     noise = TactileNoise(noise=p.get("tactile_noise", 0.0), seed=int(seed) * 1_000_003 + int(index))
     rec = run_episode(scenario, duration=hold_time, stiffness=p["stiffness"], mass_schedule=mass, push=push,
-                      record_period=SAMPLE_PERIOD, tactile_noise=noise, impedance=impedance)
+                      record_period=SAMPLE_PERIOD, tactile_noise=noise, impedance=impedance, **extra)
     path = Path(folder) / f"ep_{index:05d}.npz"
     tmp = path.with_suffix(".tmp.npz")
     # K: what the controller applied (the supervisor's command, clipped by the controller's bound).
     np.savez_compressed(tmp, t=rec.t, K=impedance.applied_stiffness(rec.stiffness), K_commanded=rec.stiffness,
                         L=rec.rest_length, S=rec.tactile, mass=rec.mass,
                         hold_start=rec.hold_start, drop_time=rec.drop_time, finite=rec.finite,
-                        displacement=rec.displacement, contacts=rec.contacts, params=json.dumps(p))
+                        displacement=rec.displacement, contacts=rec.contacts, params=json.dumps(p),
+                        stability=rec.stability, phase=rec.phase)
     os.replace(tmp, path)  # atomic: a killed run leaves no half-written episode
     return index, {"dropped": rec.dropped, "wall": rec.wall_time_s}
 
 
 def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: bool = True,
-            hold_time: float = HOLD_TIME, design: int = DESIGN) -> Path:
+            hold_time: float | None = None, design: int = DESIGN) -> Path:
     """Simulates the missing episodes ``0..grasps-1`` into ``out_dir/episodes``.
 
     Returns the episode folder. Existing episode files are kept (resume); a folder holds
@@ -152,6 +218,8 @@ def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: 
     meta = folder / "seed.json"
     if design not in DESIGNS:
         raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
+    if hold_time is None:
+        hold_time = DESIGN4_HOLD_TIME if design == 4 else HOLD_TIME
     settings = {"seed": seed, "hold_time": hold_time, "design": design}
     if meta.exists():
         stored = json.loads(meta.read_text())
@@ -193,11 +261,12 @@ def labelled_samples(folder, grasps: int | None = None) -> dict:
     Returns a dict of K (N, 3: the stiffness the controller applied), L (N, 3), S (N, 57),
     K_lag / L_lag / S_lag (N, len(LAGS), ·: the same ``LAGS`` samples earlier, for rate
     features), L0 (N, 3: L at the first sample of the hold), y (N,: 1 = lost within 2 s),
-    episode (N,), time_to_loss (N, s; inf if never lost), object (N, name), and the
-    episode count.
+    episode (N,), time_to_loss (N, s; inf if never lost), object (N, name), design (N,:
+    the episode's random design, 2 for caches written before designs were recorded), and
+    the episode count.
     """
     folders = [folder] if isinstance(folder, (str, Path)) else list(folder)
-    keys = ("K", "L", "S", "K_lag", "L_lag", "S_lag", "L0", "y", "episode", "time_to_loss", "object")
+    keys = ("K", "L", "S", "K_lag", "L_lag", "S_lag", "L0", "y", "episode", "time_to_loss", "object", "design")
     out = {k: [] for k in keys}
     n_files = 0
     for fi, fold in enumerate(folders):
@@ -249,3 +318,4 @@ def _episode_samples(f: Path, episode: int, out: dict) -> None:
         out["episode"].append(np.full(len(idx), episode))
         out["time_to_loss"].append((drop - t)[idx])  # inf: never lost
         out["object"].append(np.full(len(idx), str(params.get("object", ""))))
+        out["design"].append(np.full(len(idx), int(params.get("design", 2))))

@@ -48,7 +48,8 @@ def add_arguments(p) -> None:
                    help="another training folder whose cached episodes are used too (only read; e.g. the "
                         "design-2 cache out/stability_v4); repeatable")
     p.add_argument("--design", type=int, default=None,
-                   help="random design of new grasps (2 or 3; default the latest, 3)")
+                   help="random design of new grasps (2, 3 or 4; default 3; 4 = weight-experiment "
+                        "controller runs with the v5 estimator in the loop)")
     p.add_argument("--folds", type=int, default=4, help="cross-validation folds over grasps (default 4: 25%% held out)")
     p.add_argument("--repeats", type=int, default=3, help="repetitions of the folds with new shuffles (default 3)")
     p.add_argument("--false-alarm", type=float, default=0.1,
@@ -86,8 +87,16 @@ def run(args) -> int:
     data = labelled_samples([folder] + [extra / "episodes" for extra in args.include], args.grasps)
     candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
                               history=h) for h in histories for c in components]
+    import numpy as np
+
+    designs = sorted({int(d) for d in np.unique(data["design"])})
+    # Several designs: also the held-out AUC on each design's grasps alone (same models and folds).
+    subsets = {f"design {d}": data["design"] == d for d in designs} if len(designs) > 1 else None
+    if subsets and max(designs) >= 4:
+        subsets["designs 2-3"] = data["design"] < 4
     cv = cross_validate(data, candidates, folds=args.folds, repeats=args.repeats, seed=args.seed,
-                        baseline=baseline, false_alarm=false_alarm, progress=not args.no_progress)
+                        baseline=baseline, false_alarm=false_alarm, progress=not args.no_progress,
+                        subsets=subsets)
     model, selection = train_selected(data, candidates, seed=args.seed, false_alarm=false_alarm)
     y = data["y"]
     report = {"episodes": int(len(set(data["episode"].tolist()))), "samples": int(len(y)),
@@ -100,7 +109,7 @@ def run(args) -> int:
               "config": model.info["config"], "selection": [{"config": r["config"].label(), "inner_auc": r["inner_auc"]}
                                                               for r in selection],
               "splits": cv.to_json()["splits"], "seed": args.seed,
-              "include": [str(e) for e in args.include]}
+              "include": [str(e) for e in args.include], "by_design": cv.subsets}
     model.info.update({k: report[k] for k in ("episodes", "samples", "auc_heldout", "auc_sd", "auc_ci95",
                                               "baseline_auc", "heldout_tpr", "heldout_fpr")})
     path = model.save(Path(args.out) / "stability_model.npz")

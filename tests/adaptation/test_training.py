@@ -212,3 +212,48 @@ def test_train_stability_refuses_bad_history_or_include(argv, message, tmp_path,
 
     assert main(["train-stability", "--out", str(tmp_path)] + argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_design_4_draws_weight_experiment_runs_with_the_estimator_in_the_loop():
+    from drake_grasp.adaptation.training_data import DESIGN4_MODEL
+
+    draws = [episode_parameters(13, i, design=4) for i in range(200)]
+    assert draws[5] == episode_parameters(13, 5, design=4)
+    assert all(p["design"] == 4 and p["model"] == DESIGN4_MODEL and p["push"] is None for p in draws)
+    bound = np.array([p["max_stiffness"] for p in draws])
+    k0 = np.array([p["stiffness"][0] for p in draws])
+    assert bound.min() >= 600 and bound.max() <= 1200 and np.all(k0 < bound)
+    assert np.mean(k0 == 240.0) == pytest.approx(0.5, abs=0.1)  # half start at the package K0
+    modes = [p["adaptation"] for p in draws]
+    assert set(modes) == {"force", "gait"} and 0.15 < modes.count("gait") / 200 < 0.45
+    rate = np.array([p["mass_rate"] for p in draws])
+    assert rate.min() >= 0.04 and rate.max() <= 0.16  # around the weight experiment's 0.1 kg/s
+    from pathlib import Path
+
+    import drake_grasp.adaptation.training_data as td
+
+    assert (Path(td.__file__).parent / "data" / DESIGN4_MODEL).is_file()
+
+
+def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path, fake_episode):
+    rng = np.random.default_rng(11)
+    for i in range(12):
+        fake_episode(tmp_path, i, rng, drop=i % 2 == 0)
+        path = tmp_path / f"ep_{i:05d}.npz"
+        with np.load(path) as f:
+            d = dict(f)
+        d["params"] = json.dumps({"design": 4})
+        np.savez(path, **d)
+    both = labelled_samples([tmp_path, fake_folder])
+    assert set(np.unique(both["design"]).tolist()) == {2, 4}
+    old = both["design"] == 2
+    cfg = [ModelConfig(n_components=1, n_tactile=2)]
+    cv = cross_validate(both, cfg, folds=3, repeats=1, seed=0, n_boot=20, subsets={"old": old, "new": ~old})
+    sub = cv.subsets["old"]
+    assert sub["grasps"] == 24 and len(sub["per_split"]) == 3 and sub["auc_ci"][0] <= sub["auc_ci"][1]
+    assert cv.subsets["new"]["grasps"] == 12
+    json.dumps(cv.to_json())
+    # training restricted to the old grasps: same folds, other models
+    within = cross_validate(both, cfg, folds=3, repeats=1, seed=0, n_boot=20, subsets={"old": old},
+                            train_within=old)
+    assert [r["grasps"] for r in within.splits] == [r["grasps"] for r in cv.splits]
