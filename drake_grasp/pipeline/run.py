@@ -56,7 +56,7 @@ class PipelineResult:
 
 def stability_summary(times, data, t_hold: float, threshold: float | None) -> dict:
     """The estimator's (log p, m_d, nearest, decision) samples from the hold's start on: log p at
-    the first sample, its min and median, the threshold, and the fraction of samples that were
+    the first sample with data (None if none has), its min and median, the threshold, and the fraction of samples that were
     not "stable" (decision 1 adapt or 2 gait; 3 no_data left out)."""
     if threshold is None or not np.isfinite(t_hold) or data.size == 0:
         return {}
@@ -64,11 +64,14 @@ def stability_summary(times, data, t_hold: float, threshold: float | None) -> di
     if not np.any(at):
         return {}
     ll, md, decision = data[0, at], data[1, at], data[3, at]
-    valid = decision != 3
-    return {"threshold": round(threshold, 3), "log_p_first": round(float(ll[0]), 3),
+    valid = (decision != 3) & np.isfinite(ll)
+    first = int(np.argmax(valid)) if valid.any() else None  # the first sample with data
+    return {"threshold": round(threshold, 3),
+            "log_p_first": round(float(ll[first]), 3) if first is not None else None,
             "log_p_min": round(float(ll[valid].min()), 3) if valid.any() else None,
             "log_p_median": round(float(np.median(ll[valid])), 3) if valid.any() else None,
-            "mahalanobis_first": round(float(md[0]), 3), "decision_first": int(decision[0]),
+            "mahalanobis_first": round(float(md[first]), 3) if first is not None else None,
+            "decision_first": int(decision[first]) if first is not None else None,
             "unstable_fraction": round(float(np.mean(decision[valid] > 0)), 3) if valid.any() else None,
             "samples": int(at.sum())}
 

@@ -164,6 +164,11 @@ class PhaseSequencer(LeafSystem):
             raise InvalidInputError(f"sequencer period must be > 0 s, got {period}")
         self.config = config or SequencerConfig()
         self.config.timing.validate()
+        td, ts = self.config.turn_duration, self.config.turn_settle
+        if td is not None and not (np.isfinite(td) and td > 0):
+            raise InvalidInputError(f"turn_duration must be None (no turn) or a finite time > 0 s, got {td}")
+        if not (np.isfinite(ts) and ts >= 0):
+            raise InvalidInputError(f"turn_settle must be a finite time >= 0 s, got {ts}")
         self._X_pre, self._p_HC = X_pre, np.asarray(p_HC, float)
         self._p_pre = X_pre.multiply(self._p_HC)
         self._p_grasp = (X_grasp or X_pre).multiply(self._p_HC)

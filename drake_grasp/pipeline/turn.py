@@ -94,10 +94,10 @@ def plan_joint_move(kin, margin_fn, q0, X_goal, hand_q, *, v_max, a_max, follow=
     """The joint move of the module docstring, or None when no IK solution of ``X_goal`` gets a
     clear path.
 
-    Of the IK solutions of ``X_goal`` ranked by straight-move time from ``q0`` (at most
-    ``max_goals`` tried, each clear at its end and with continuous IK along ``follow``, clear of
-    the obstacles if any is), the first whose straight joint path is clear is taken; if none is,
-    an RRT-Connect path (shortcut) to the nearest one is.
+    The IK solutions of ``X_goal``, ranked by straight-move time from ``q0``, are screened in
+    that order until ``max_goals`` pass (clear at the end, continuous IK along ``follow``,
+    clear of the obstacles if any is); of those, the first whose straight joint path is clear
+    is taken; if none is, an RRT-Connect path (shortcut) to the nearest one is.
 
     Args:
         kin: RobotKinematics.
@@ -248,8 +248,8 @@ def plan_turn(scenario, station, kin, grasp, *, seed: int = 0):
         if move is not None and move.record["approach_lift_ik_clear"]:
             fallback = (h, move)
             break
-        if move is not None and fallback is None:  # its descent/approach/lift IK passes an obstacle too close
-            fallback = (h, move)
+        if move is not None:  # its descent/approach/lift IK passes an obstacle too close
+            fallback = fallback or (h, move)
             failed[h] = {"approach_lift_ik_clear": False}
     if fallback is not None:
         h, move = fallback

@@ -417,7 +417,7 @@ class HFTSPlanner:
             fresh = list(starts)
         window = self.settings.start_window
         if self._starts_ranked and window > 0:
-            fresh = fresh[:window]
+            fresh = fresh[:int(window)]
         g = fresh[int(rng.integers(len(fresh)))]
         if self.settings.start_without_replacement:
             used.add(g)

@@ -67,8 +67,9 @@ class PlannerSettings:
     lookup_eps: float = 1.0  # approximate KD search in the hill climbing (exact for realisation)
     lookup_k: int = 8  # nearest table entries in the climb's lookup (the most adaptable near-equal one is taken)
     table_alternatives: int = 2  # table configurations per triple that may fail realisation
-    # Configurations of a triple that realise but fail the arm check, beyond which no further one is
-    # tried (jug T_p = 10: after an arm failure the third configuration passed in 14 of 15 cases).
+    # Arm checks per triple: 1 + arm_alternatives (a configuration that realises but fails the arm
+    # check does not count against table_alternatives; 0: stop at the first arm failure). jug
+    # T_p = 10: after an arm failure the third configuration passed in 14 of 15 cases.
     arm_alternatives: int = 2
     max_finger_overlap: float = 0.001  # m, deepest finger-vs-finger penetration accepted (with a finger check)
     approach_distance: float = 0.08  # m, pre-grasp stand-off along the palm normal x_H
@@ -89,6 +90,12 @@ class PlannerSettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"planner setting {name} must be finite and > 0; got {value}")
+        if int(self.start_window) != self.start_window:
+            raise InvalidInputError(f"planner setting start_window must be an integer (<= 0: any start); "
+                                    f"got {self.start_window}")
+        if int(self.table_alternatives) != self.table_alternatives or self.table_alternatives < 1:
+            raise InvalidInputError(f"planner setting table_alternatives must be an integer >= 1; "
+                                    f"got {self.table_alternatives}")
         if int(self.arm_alternatives) != self.arm_alternatives or self.arm_alternatives < 0:
             raise InvalidInputError(f"planner setting arm_alternatives must be an integer >= 0; got {self.arm_alternatives}")
         if int(self.restarts) != self.restarts or self.restarts < 0:

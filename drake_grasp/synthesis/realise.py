@@ -23,7 +23,7 @@ are tried in lookup order (:meth:`Realiser.realise_with`):
 6. an optional ``arm_check`` supplied by the caller (the iiwa IK:
    :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check` or
    :func:`drake_grasp.tasks.synthesize.arm_checker`); when it fails, the triple's next
-   table configurations are tried too (up to ``arm_alternatives`` arm failures).
+   table configurations are tried too (up to 1 + ``arm_alternatives`` arm checks per triple).
 
 Every rejection has a reason (the text before " (" is the key counted in the planner's
 ``rejections``); the last one is the run's failure reason.
@@ -131,8 +131,9 @@ class Realiser:
         check, the arm check included, wins (with ``arm_q`` set).
 
         At most ``table_alternatives`` configurations may fail realisation; one that is
-        realised but fails the arm check does not count against that, up to
-        ``arm_alternatives`` of them (another configuration puts the palm elsewhere).
+        realised but fails the arm check does not count against that: up to 1 +
+        ``arm_alternatives`` arm checks per triple (another configuration puts the palm
+        elsewhere; 0: the first arm failure ends the triple).
         """
         s = self.settings
         indices, residuals = self.table.alternatives(pts, nrm, s.table_alternatives + s.arm_alternatives)

@@ -235,7 +235,7 @@ def test_design_4_draws_weight_experiment_runs_with_the_estimator_in_the_loop():
     assert (Path(td.__file__).parent / "data" / DESIGN4_MODEL).is_file()
 
 
-def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path, fake_episode):
+def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path, fake_episode, monkeypatch):
     rng = np.random.default_rng(11)
     for i in range(12):
         fake_episode(tmp_path, i, rng, drop=i % 2 == 0)
@@ -254,6 +254,13 @@ def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path
     assert cv.subsets["new"]["grasps"] == 12
     json.dumps(cv.to_json())
     # training restricted to the old grasps: same folds, other models
+    from drake_grasp.adaptation import training
+
+    fitted = []
+    real_fit = training.fit_config
+    monkeypatch.setattr(training, "fit_config", lambda d, mask, c, seed=0: (fitted.append(mask.copy()),
+                                                                           real_fit(d, mask, c, seed))[1])
     within = cross_validate(both, cfg, folds=3, repeats=1, seed=0, n_boot=20, subsets={"old": old},
                             train_within=old)
     assert [r["grasps"] for r in within.splits] == [r["grasps"] for r in cv.splits]
+    assert len(fitted) == 3 and all(m.any() and not (m & ~old).any() for m in fitted)  # old grasps only

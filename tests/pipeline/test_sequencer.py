@@ -124,3 +124,11 @@ def test_system_refuses_nan_pose():
     seq.GetInputPort("palm_pose_measured").FixValue(ctx, bad)
     with pytest.raises((InvalidInputError, RuntimeError), match="NaN"):
         Simulator(seq, ctx).AdvanceTo(0.05)
+
+
+@pytest.mark.parametrize("change", [{"turn_duration": float("nan")}, {"turn_duration": -1.0},
+                                    {"turn_settle": float("inf")}, {"turn_settle": -0.1}])
+def test_a_bad_turn_time_is_refused_not_a_phase_that_never_ends(change):
+    X_pre = RigidTransform([0.5, 0.0, 0.2])
+    with pytest.raises(InvalidInputError, match="turn_"):
+        PhaseSequencer(X_pre, [0.1, 0.0, 0.1], SequencerConfig(timing=TIMING, **change))

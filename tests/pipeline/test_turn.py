@@ -51,7 +51,7 @@ def test_rrt_connect_goes_around_and_shortcut_keeps_the_path_clear():
     assert 3 <= len(short) <= len(path)
     assert all(path_margin(margin, a, b) >= 0 for a, b in zip(short[:-1], short[1:]))
     again = rrt_connect(margin, Q0, goal, lo, hi, np.random.default_rng(0))
-    assert all(np.array_equal(a, b) for a, b in zip(path, again))  # same seed, same path
+    assert len(again) == len(path) and all(np.array_equal(a, b) for a, b in zip(path, again))  # same seed
     assert rrt_connect(lambda q: -1.0, Q0, goal, lo, hi, np.random.default_rng(0), iterations=20) is None
 
 

@@ -124,9 +124,8 @@ def test_starts_are_ranked_and_drawn_without_replacement_in_a_run(small_table):
     starts = planner.start_nodes()
     theta = planner.evaluate(starts)[:, 0]
     passing = theta > -1.0
-    assert not np.any(passing[np.argmin(passing):])  # no passing start after a screened-out one
-    if not planner._starts_ranked:
-        return  # >= min_starts feasible: uniform over them
+    assert np.all(np.diff(passing.astype(int)) <= 0)  # no passing start after a screened-out one
+    assert planner._starts_ranked  # min_starts = 64 > the feasible starts of this small table
     rng = np.random.default_rng(0)
     planner._used_starts = set()
     drawn = [planner._draw_start(rng) for _ in range(len(starts))]

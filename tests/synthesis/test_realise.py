@@ -1,7 +1,9 @@
 """The realisation step's candidate loop (drake_grasp.synthesis.realise), without a table or a mesh."""
 
 import numpy as np
+import pytest
 
+from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis import hfts_planner, realise
 from drake_grasp.synthesis.hfts_graph import HFTSNode
 from drake_grasp.synthesis.planner_settings import PlannerSettings
@@ -98,3 +100,10 @@ def test_cross3_is_np_cross_bit_for_bit():
 def test_node_hash_and_order_are_the_tuples():
     a, b = HFTSNode(1, (2, 3, 4)), HFTSNode(1, (2, 3, 5))
     assert hash(a) == hash((1, (2, 3, 4))) and a < b and {a: 1}[HFTSNode(1, (2, 3, 4))] == 1
+
+
+@pytest.mark.parametrize("change", [{"start_window": 2.5}, {"table_alternatives": 0}, {"arm_alternatives": -1},
+                                    {"arm_alternatives": 1.5}])
+def test_bad_realisation_and_start_settings_are_refused(change):
+    with pytest.raises(InvalidInputError, match=next(iter(change))):
+        PlannerSettings(**change).validate()
