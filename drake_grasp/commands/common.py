@@ -55,3 +55,21 @@ def scenario_from(args):
 
         load_mesh_object(scenario.object.mesh, scenario.object.mass)
     return scenario
+
+
+def strict_json(value) -> str:
+    """``json.dumps`` of ``value`` with every non-finite float (NaN: "no gait in these runs", inf)
+    written as ``null``, so the line is standard JSON that any parser reads."""
+    import json
+    import math
+
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(value), allow_nan=False)

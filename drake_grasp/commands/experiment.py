@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from drake_grasp.commands.common import strict_json
 from drake_grasp.errors import InvalidInputError
 
 NAME = "experiment"
@@ -73,10 +74,10 @@ def run(args) -> int:
             plot(rec)
     table = summarise(runs)
     gaits = gait_summary(runs)  # Fig. 21 from the force + gaiting runs
-    (args.out / "gait_statistics.json").write_text(json.dumps(gaits, indent=2))
+    (args.out / "gait_statistics.json").write_text(json.dumps(json.loads(strict_json(gaits)), indent=2))
     (args.out / "weight_table.md").write_text(report(runs))
     out = {"summary_g": table, "gait_statistics": gaits, "figure": str(figure), "runs": len(runs)}
-    print(json.dumps(out))
+    print(strict_json(out))
     if not args.json:
         for o, cs in table.items():
             cells = ", ".join(f"{c} {m:.0f} ± {s:.0f} g" for c, (m, s, _) in cs.items())
@@ -103,7 +104,7 @@ def _run_shake(args) -> int:
                                 payloads=args.payloads, model=model, out_dir=args.out, profile=profile)
     figure = plot_max_accelerations(runs, args.out / "shake.png")
     table = summarise(runs)
-    print(json.dumps({"summary": table, "figure": str(figure), "runs": len(runs)}))
+    print(strict_json({"summary": table, "figure": str(figure), "runs": len(runs)}))
     if not args.json:
         for axis, objs in table.items():
             for o, cs in objs.items():

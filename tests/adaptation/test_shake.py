@@ -144,13 +144,25 @@ def test_shake_command_bad_input_exits_2(argv, message, capsys, tmp_path):
     assert message in capsys.readouterr().err
 
 
+def _not_json(name):
+    raise ValueError(f"{name} is not standard JSON")
+
+
+def test_strict_json_writes_null_for_non_finite_numbers():
+    from drake_grasp.commands.common import strict_json
+
+    line = strict_json({"a": float("nan"), "b": [1.0, float("inf")], "c": (2, {"d": -float("inf")}), "e": "x"})
+    assert json.loads(line, parse_constant=_not_json) == {"a": None, "b": [1.0, None], "c": [2, {"d": None}], "e": "x"}
+
+
 @pytest.mark.slow
 def test_shake_command_one_run(tmp_path, capsys):
     code = main(["experiment", "shake", "--objects", "rivella", "--conditions", "none", "--seeds", "1",
                  "--cycles", "1", "--out", str(tmp_path), "--json"])
     assert code == 0
-    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1], parse_constant=_not_json)  # standard JSON
     cell = out["summary"]["horizontal"]["rivella"]["none"]
+    assert cell["gait_duration_ms"] is None  # no gait in the run: null, not NaN
     assert cell["n"] == 1 and 0.0 <= cell["max_acc_mean"] <= 8.0
     assert cell["achieved_over_commanded"] == pytest.approx(1.0, abs=0.05)
     assert (tmp_path / "shake.png").is_file()
