@@ -15,11 +15,11 @@ same placement.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
 
+from drake_grasp.adaptation.run_log import RunLog
 from drake_grasp.adaptation.stability import StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.tactile import TactileNoise
@@ -179,15 +179,8 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
     for name in objects:
         get_object(name)  # raises UnknownNameError listing the valid names
     jobs = [(o, c, s) for o in objects for c in conditions for s in seeds]
-    done: dict = {}
-    log = None
-    if out_dir is not None:
-        log = Path(out_dir) / "weight_runs.jsonl"
-        log.parent.mkdir(parents=True, exist_ok=True)
-        if log.exists():
-            for line in log.read_text().splitlines():
-                r = WeightRun(**json.loads(line))
-                done[(r.object, r.condition, r.seed)] = r
+    log = RunLog(out_dir, "weight_runs.jsonl", WeightRun, lambda r: (r.object, r.condition, r.seed))
+    done = log.done()
     keep = set(records or ())
     todo = [(job, job in keep, model, kwargs) for job in jobs if job not in done]
     results = dict(done)
@@ -197,9 +190,7 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
         results[(r.object, r.condition, r.seed)] = r
         if rec is not None and records is not None:
             records[(r.object, r.condition, r.seed)] = rec
-        if log is not None:
-            with log.open("a") as f:
-                f.write(json.dumps(r.to_json()) + "\n")
+        log.append(r)
         bar.update(1)
 
     if workers > 1 and len(todo) > 1:

@@ -36,13 +36,13 @@ sample after the gait, and the number of gaits.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
 from drake_grasp.adaptation.experiments import save_figure
+from drake_grasp.adaptation.run_log import RunLog
 from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.shake_motion import (ACCELERATIONS, AXES, TURN, PalmPath, ShakeProfile,
@@ -334,15 +334,8 @@ def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5)
             raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {p}")
     jobs = [(o, c, s, ax, float(p)) for o in objects for ax in axes for p in payloads for c in conditions
             for s in seeds]
-    done: dict = {}
-    log = None
-    if out_dir is not None:
-        log = Path(out_dir) / "shake_runs.jsonl"
-        log.parent.mkdir(parents=True, exist_ok=True)
-        if log.exists():
-            for line in log.read_text().splitlines():
-                r = ShakeRun(**json.loads(line))
-                done[(r.object, r.condition, r.seed, r.axis, r.payload_kg)] = r
+    log = RunLog(out_dir, "shake_runs.jsonl", ShakeRun, lambda r: (r.object, r.condition, r.seed, r.axis, r.payload_kg))
+    done = log.done()
     runs = []
     for job in tqdm(jobs, desc="shake runs", disable=not progress):
         if job in done:
@@ -351,9 +344,7 @@ def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5)
         o, c, s, ax, p = job
         r = shake_run(o, c, s, axis=ax, payload=p, model=model, **kwargs)
         runs.append(r)
-        if log is not None:
-            with log.open("a") as f:
-                f.write(json.dumps(r.to_json()) + "\n")
+        log.append(r)
     return runs
 
 
