@@ -166,6 +166,8 @@ class HFTSPlanner:
         self.setup_seconds = time.perf_counter() - start
         self._cache: dict[HFTSNode, tuple[float, float, float, int, float, float]] = {}
         self._starts: list[HFTSNode] | None = None
+        self._starts_ranked = False  # the starts are the min_starts best, not all feasible (start_nodes)
+        self._used_starts: set[HFTSNode] = set()  # this run's start nodes (plan() resets it)
         self._offline_values: dict = {}
         self._offline_quality: dict = {}
         self.arm_reach = None
@@ -410,7 +412,7 @@ class HFTSPlanner:
         starts = self.start_nodes()
         if not starts:
             return None
-        used = self.__dict__.setdefault("_used_starts", set())
+        used = self._used_starts
         fresh = [nd for nd in starts if nd not in used] if used else list(starts)
         if not fresh:
             used.clear()
