@@ -173,20 +173,25 @@ def finger_state(name: str, q):
 
 @functools.lru_cache(maxsize=1)
 def _stacked():
-    """The thumb, index and middle chains stacked along a finger axis (for :func:`fingers_state`)."""
+    """The thumb, index and middle chains stacked on a (finger, joint) axis (for :func:`fingers_state`):
+    base rotations (3, 3, 3), base positions (3, 3), link offsets (3, 4, 3, 1), joint axes (3, 4, 3, 1),
+    their cross-product matrices K and K² (3, 4, 3, 3) and the pad directions of the distal links (3, 3, 1)."""
     fs = [allegro_fingers()[f] for f in SYNTHESIS_FINGERS]
-    skew = np.zeros((4, 3, 3, 3))  # joint, finger, 3x3 cross-product matrix of the axis
-    for k in range(4):
-        for i, f in enumerate(fs):
-            a = f.axes[k]
-            skew[k, i] = [[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]]
+    ax = np.stack([f.axes for f in fs])  # (finger, joint, 3)
+    K = np.zeros((3, 4, 3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -ax[..., 2], ax[..., 1], -ax[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = ax[..., 2], -ax[..., 1], ax[..., 0]
     return (np.stack([f.R_base for f in fs]), np.stack([f.p_base for f in fs]),
-            np.stack([f.offsets for f in fs], 1), np.stack([f.axes for f in fs], 1), skew, skew @ skew,
-            np.stack([np.cross(f.axes[3], [0.0, 0.0, 1.0]) for f in fs]))
+            np.stack([f.offsets for f in fs])[..., None], ax[..., None], K, K @ K,
+            np.stack([np.cross(f.axes[3], [0.0, 0.0, 1.0]) for f in fs])[..., None])
 
 
 def fingers_state(q12: np.ndarray):
     """:func:`finger_state` of thumb, index and middle at once, batched over configurations.
+
+    All twelve joint rotations (Rodrigues) in one pass, the four link rotations by four
+    matrix products, the joint origins by one cumulative sum (few numpy calls: this runs
+    inside the realisation's Gauss–Newton loops).
 
     Args:
         q12: (…, 12) rad, thumb/index/middle (4 each), not checked (internal, hot loop).
@@ -198,18 +203,20 @@ def fingers_state(q12: np.ndarray):
     R_base, p_base, offsets, axes0, K, KK, pad_local = _stacked()
     q = np.asarray(q12, float).reshape(q12.shape[:-1] + (3, 4))
     s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
-    R = np.broadcast_to(R_base, q.shape[:-1] + (3, 3))
-    p = np.broadcast_to(p_base, q.shape[:-1] + (3,))
-    origins, axes = [], []
-    for k in range(4):
-        origins.append(p)
-        R = R @ (np.eye(3) + s[..., k, :, :] * K[k] + (1 - c[..., k, :, :]) * KK[k])
-        axes.append(np.einsum("...ij,...j->...i", R, axes0[k]))
-        p = p + np.einsum("...ij,...j->...i", R, offsets[k])
-    axes = np.stack(axes, axis=-2)  # (…, 3, 4, 3)
-    jac = np.swapaxes(cross(axes, p[..., None, :] - np.stack(origins, axis=-2)), -1, -2)
-    pad = np.einsum("...ij,...j->...i", R, pad_local)
-    return p, pad, jac, axes
+    Rj = np.eye(3) + s * K + (1 - c) * KK  # (…, 3, 4, 3, 3): joint k's rotation about its axis
+    R1 = R_base @ Rj[..., 0, :, :]
+    R2 = R1 @ Rj[..., 1, :, :]
+    R3 = R2 @ Rj[..., 2, :, :]
+    R4 = R3 @ Rj[..., 3, :, :]
+    Rs = np.stack([R1, R2, R3, R4], axis=-3)  # (…, 3, 4, 3, 3) link rotations in H
+    axes = (Rs @ axes0)[..., 0]  # (…, 3, 4, 3)
+    links = (Rs @ offsets)[..., 0]
+    start = np.broadcast_to(p_base[:, None, :], links.shape[:-2] + (1, 3))
+    points = np.cumsum(np.concatenate([start, links], axis=-2), axis=-2)  # joint origins, then the tip
+    tip = points[..., 4, :]
+    jac = np.swapaxes(cross(axes, tip[..., None, :] - points[..., :4, :]), -1, -2)
+    pad = (R4 @ pad_local)[..., 0]
+    return tip, pad, jac, axes
 
 
 def hand_q_from_fingers(q_fingers, ring=RING_OPEN) -> np.ndarray:

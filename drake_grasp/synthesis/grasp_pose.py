@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 
 import numpy as np
 
@@ -121,11 +122,18 @@ class GraspFit:
 
 def refine_grasp(q0: np.ndarray, R_OH: np.ndarray, p_OH: np.ndarray, targets_O: np.ndarray,
                  inward_O: np.ndarray, *, iterations: int = 12, polish: int = 8, damping: float = 1e-5,
-                 pad_weight: float = 0.005) -> GraspFit:
+                 pad_weight: float = 0.005, tol: float = 1e-7) -> GraspFit:
     """Palm pose and finger joints together (6 + 12 unknowns): tip centres on the targets,
     pads turned towards −n with weight ``pad_weight`` (m per unit vector), damped Gauss–Newton
-    from the Kabsch pose and the table's configuration, joints kept within limits. The last
-    ``polish`` steps drop the pad term, so the positions (the contacts) come first.
+    from the Kabsch pose and the table's configuration, joints kept within limits. Up to
+    ``iterations`` steps with the pad term, then up to ``polish`` without it, so the
+    positions (the contacts) come first; a stage ends early once a step moves less than ``tol``.
+
+    A joint at a limit whose step would push it further out is held there (its column is
+    removed and the step solved again: an active set), so the other unknowns take up the
+    motion. Clipping the full step instead stalled the solver against the limit with the
+    tips millimetres off (bottle2, T_p = 10: 30 of 78 recorded calls ended 1.7–5.4 mm off;
+    with the active set all 78 reach the contacts, docs/synthesis.md).
 
     Args:
         q0: (12,) thumb/index/middle start angles (rad).
@@ -135,27 +143,35 @@ def refine_grasp(q0: np.ndarray, R_OH: np.ndarray, p_OH: np.ndarray, targets_O: 
     lower, upper = _limits()
     q = np.array(q0, float).copy()
     R, p = np.array(R_OH, float), np.array(p_OH, float)
-    eye3 = np.eye(3)
-    for it in range(iterations + polish):
-        w = pad_weight if it < iterations else 0.0
-        c, d, jq, axes = fingers_state(q)
-        c_rel, d_O = c @ R.T, d @ R.T
-        jac = np.zeros((18, 18))
-        res = np.concatenate([(targets_O - (c_rel + p)).ravel(), (w * (inward_O - d_O)).ravel()])
-        jd = np.swapaxes(cross(axes, d[:, None, :]), -1, -2)  # (3, 3, 4) d(pad)/dq in H
-        for k in range(3):
-            rows_p, rows_d = slice(3 * k, 3 * k + 3), slice(9 + 3 * k, 12 + 3 * k)
-            jac[rows_p, 0:3] = -_skew(c_rel[k])  # d(ω × c)/dω
-            jac[rows_p, 3:6] = eye3
-            jac[rows_p, 6 + 4 * k:10 + 4 * k] = R @ jq[k]
-            jac[rows_d, 0:3] = -w * _skew(d_O[k])
-            jac[rows_d, 6 + 4 * k:10 + 4 * k] = w * (R @ jd[k])
-        step = np.linalg.solve(jac.T @ jac + damping * np.eye(18), jac.T @ res)
-        R = _rotation(step[:3]) @ R
-        p = p + step[3:6]
-        q = np.clip(q + step[6:], lower, upper)
-        if np.linalg.norm(step) < 1e-8 and it >= iterations:
-            break
+    tiled_eye, reg = np.tile(np.eye(3), (3, 1)), damping * np.eye(18)
+    for stage_w, steps in ((pad_weight, iterations), (0.0, polish)):
+        w = stage_w
+        for _ in range(steps):
+            c, d, jq, axes = fingers_state(q)
+            c_rel, d_O = c @ R.T, d @ R.T
+            res = np.concatenate([(targets_O - (c_rel + p)).ravel(), (w * (inward_O - d_O)).ravel()])
+            jd = np.swapaxes(cross(axes, d[:, None, :]), -1, -2)  # (3, 3, 4) d(pad)/dq in H
+            # rows: 3 tip positions, then 3 pad directions; columns: ω, translation, 12 joints
+            jac = np.zeros((18, 18))
+            jac[:9, 0:3] = -_skews(c_rel).reshape(9, 3)  # d(ω × c)/dω
+            jac[:9, 3:6] = tiled_eye
+            jac[9:, 0:3] = -w * _skews(d_O).reshape(9, 3)
+            jac[_JOINT_ROWS, _JOINT_COLS] = R @ jq  # finger k's rows, its own four joint columns
+            jac[_JOINT_ROWS + 9, _JOINT_COLS] = w * (R @ jd)
+            step = np.linalg.solve(jac.T @ jac + reg, jac.T @ res)
+            dq = step[6:]
+            held = ((q <= lower) & (dq < 0)) | ((q >= upper) & (dq > 0))
+            if held.any():  # active set: the joints at a limit that the step pushes outwards stay
+                jac[:, 6:][:, held] = 0.0
+                step = np.linalg.solve(jac.T @ jac + reg, jac.T @ res)
+                step[6:][held] = 0.0
+            q_new = np.clip(q + step[6:], lower, upper)
+            moved = math.sqrt(float(step[:6] @ step[:6]) + float((q_new - q) @ (q_new - q)))
+            R = _rotation(step[:3]) @ R
+            p = p + step[3:6]
+            q = q_new
+            if moved < tol:
+                break
     c, d, _, _ = fingers_state(q)
     centres, pads = c @ R.T + p, d @ R.T
     err = np.linalg.norm(centres - targets_O, axis=1)
@@ -165,6 +181,18 @@ def refine_grasp(q0: np.ndarray, R_OH: np.ndarray, p_OH: np.ndarray, targets_O: 
 
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+_SKEW_SIGN = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])
+_SKEW_INDEX = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])
+# refine_grasp's Jacobian: entry (3 k + i, 6 + 4 k + j) is finger k's coordinate i, joint j
+_JOINT_ROWS = 3 * np.arange(3)[:, None, None] + np.arange(3)[None, :, None] + np.zeros((1, 1, 4), int)
+_JOINT_COLS = 6 + 4 * np.arange(3)[:, None, None] + np.arange(4)[None, None, :] + np.zeros((1, 3, 1), int)
+
+
+def _skews(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices (n, 3, 3) of vectors (n, 3) (:func:`_skew` batched)."""
+    return v[:, _SKEW_INDEX] * _SKEW_SIGN
 
 
 def _rotation(w: np.ndarray) -> np.ndarray:

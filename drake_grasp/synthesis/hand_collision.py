@@ -15,7 +15,10 @@ A hand pose collides when
 
 The contact fingers' tip spheres touch by design, and so do the ends of their distal
 boxes (the box corners stand 4.9 mm out of the 12 mm sphere): surface samples within
-1.5 r of a contact fingertip centre are ignored for that finger's distal box. The table
+1.5 r of a contact fingertip centre are ignored for that finger's distal box, and so are
+the box's own corners within 1.5 r of it in the convex-part test (before, a corner 1.5–1.9 mm
+inside the bottle next to the contact rejected 34 of 37 rivella grasps at T_p = 10 that the
+sample test let through; the rule is now the same for both tests). The table
 is the plane z = 0 of the object frame (objects stand on it): every box vertex and
 sphere must be ``table_clearance`` above it.
 """
@@ -121,6 +124,21 @@ class HandCollisionChecker:
         self._part_lo = np.array([np.asarray(part.vertices).min(axis=0) - tolerance for part in parts]).reshape(-1, 3)
         self._part_hi = np.array([np.asarray(part.vertices).max(axis=0) + tolerance for part in parts]).reshape(-1, 3)
 
+    @staticmethod
+    def _distal_ends(boxes: HandBoxes, contact_fingers) -> tuple[np.ndarray, np.ndarray] | None:
+        """Per probe (8 corners of every box, then every box centre): whether it belongs to a
+        contact finger's distal box, and that finger's tip centre (None: no contact finger)."""
+        distal = [i for i in np.flatnonzero(boxes.distal) if boxes.finger[i] in contact_fingers]
+        if not distal:
+            return None
+        k = len(boxes.half)
+        box_of = np.concatenate([np.repeat(np.arange(k), 8), np.arange(k)])
+        owner = np.isin(box_of, distal)
+        tip = np.zeros((len(box_of), 3))
+        for i in distal:
+            tip[box_of == i] = boxes.tips[boxes.finger[i]]
+        return owner, tip
+
     def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
               contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
         """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
@@ -161,8 +179,13 @@ class HandCollisionChecker:
             sphere_depth = TIP_RADIUS - tip_dist[free]
             if np.any(sphere_depth > self.tolerance):
                 worst = max(worst, float(sphere_depth.max()))
-        # Box vertices and centres inside a convex part.
+        # Box vertices and centres inside a convex part; as for the samples, the end of a
+        # contact finger's distal box (its points within 1.5 r of the tip centre) may touch.
         probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])
+        exempt = self._distal_ends(boxes, contact_fingers)
+        if exempt is not None:
+            owner, tip = exempt
+            probe_H = probe_H[np.linalg.norm(probe_H - tip, axis=1) >= np.where(owner, 1.5 * TIP_RADIUS, -1.0)]
         probe_O = probe_H @ R_OH.T + p_OH
         near = np.all((probe_O > self._box_lo) & (probe_O < self._box_hi), axis=1)  # within the parts' bounds
         if self._planes and np.any(near):
@@ -178,6 +201,7 @@ class HandCollisionChecker:
             if deepest > self.tolerance:
                 worst = max(worst, deepest)
         spheres_O = tips @ R_OH.T + p_OH
-        lowest = float(min(probe_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
+        corners_O = verts_H.reshape(-1, 3) @ R_OH.T + p_OH  # every box corner, for the table
+        lowest = float(min(corners_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
         return {"object_clear": worst == 0.0, "table_clear": lowest >= self.table_clearance,
                 "penetration": worst, "lowest": lowest}

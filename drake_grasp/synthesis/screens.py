@@ -8,7 +8,10 @@ that at the Kabsch palm pose of the looked-up table entry, for a batch:
 
 * ``pair_gap``: the contacts at least 2 r + 2 mm apart (two fingertips on one spot);
 * ``table_or_approach``: palm, mount and wrist box corners ``table_clearance`` above
-  the table plane z = 0, the fingertip spheres at the contacts above it, the palm normal x_H up by at most ``max_approach_up``
+  the table plane z = 0, the fingertip spheres at the contacts above it, both also at the
+  start of the approach (``approach_distance`` back along the palm normal x_H: lower when
+  x_H points up; the exact check's approach rejected 21 of 24 failed milk descents at
+  T_p = 10 for the table), the palm normal x_H up by at most ``max_approach_up``
   (no approach from below) and within ``max_approach_angle`` of ``approach_direction``;
 * with ``fine`` (the finer levels of the hierarchy): ``residual`` R <= ``max_residual``;
   ``pad_angle``: every pad direction of the entry within ``screen_pad_angle`` of −n;
@@ -82,8 +85,11 @@ class HandScreen:
         R, p = kabsch(self.table.centres[idx], contact_targets(pts, nrm))
         # the fingertip spheres (centres p + r n) above the table as the exact check wants them
         tips_low = (pts[..., 2] + TIP_RADIUS * nrm[..., 2]).min(axis=1) - TIP_RADIUS
-        terms["table_or_approach"] = (self._table_excess(R, p)
-                                      + np.clip((self.table_clearance - tips_low) / 0.01, 0.0, None))
+        # With the palm normal x_H pointing up, the approach (from approach_distance back along x_H)
+        # starts this much lower than the grasp pose: the exact approach check's lowest pose.
+        drop = s.approach_distance * np.clip(R[:, 2, 0], 0.0, None)
+        terms["table_or_approach"] = (self._table_excess(R, p, drop)
+                                      + np.clip((self.table_clearance - (tips_low - drop)) / 0.01, 0.0, None))
         if self.arm is not None:
             terms["arm"] = self.arm.screen(R, p)
         if fine:
@@ -101,11 +107,13 @@ class HandScreen:
         # summed over the screens in order (a reduction along axis 0 adds row by row)
         return ok, np.maximum(excess, 0.0).sum(axis=0)
 
-    def _table_excess(self, R: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """(B,) > 0 where the palm pose puts palm/mount/wrist below the table, the palm up, or out of the cone."""
+    def _table_excess(self, R: np.ndarray, p: np.ndarray, drop: np.ndarray) -> np.ndarray:
+        """(B,) > 0 where the palm pose puts palm/mount/wrist below the table (at the grasp pose, or
+        at the start of the approach, ``drop`` lower), the palm up, or out of the cone."""
         s = self.settings
-        heights = np.einsum("bij,kj->bki", R, self.base_corners)[..., 2] + p[:, None, 2]
-        out = np.clip((s.table_clearance - heights.min(axis=1)) / 0.01, 0.0, None)
+        low = (np.einsum("bij,kj->bki", R, self.base_corners)[..., 2] + p[:, None, 2]).min(axis=1)
+        out = np.clip((s.table_clearance - low) / 0.01, 0.0, None)
+        out += np.clip((self.table_clearance - (low - drop)) / 0.01, 0.0, None)
         out += np.clip(R[:, 2, 0] - s.max_approach_up, 0.0, None)
         if s.approach_direction is not None:
             a = np.asarray(s.approach_direction, float)

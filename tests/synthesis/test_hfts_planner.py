@@ -7,8 +7,8 @@ import trimesh
 
 from drake_grasp.objects import GraspObject, get_object
 from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
-from drake_grasp.synthesis.grasp_pose import kabsch, refine_grasp
-from drake_grasp.synthesis.hand_collision import HandCollisionChecker
+from drake_grasp.synthesis.grasp_pose import _limits, kabsch, refine_grasp
+from drake_grasp.synthesis.hand_collision import _CORNERS, HandCollisionChecker, hand_boxes
 from drake_grasp.synthesis.hfts_planner import HFTSPlanner, PlannerSettings
 
 
@@ -34,6 +34,26 @@ def test_refinement_reaches_nearby_contacts(small_table):
     assert np.median(worst) < 2e-4  # m
 
 
+def test_refinement_moves_the_palm_when_a_joint_is_at_its_limit():
+    """A bottle2 realisation (T_p = 10) on which clipping the Gauss-Newton step at the joint
+    limits stalled 4.2 mm off a contact: with the limited joints held (active set) the palm
+    and the other joints take up the motion and every tip reaches its target."""
+    q0 = [1.095617, 0.707135, 1.135731, -0.147851, 0.332796, 0.366758, 0.652295, 0.081388,
+          -0.209521, 0.32108, 1.601939, -0.200659]
+    R = np.array([[0.988323, 0.082881, -0.12786], [0.151517, -0.445763, 0.882235],
+                  [0.016125, -0.891306, -0.453115]])
+    u, _, vt = np.linalg.svd(R)
+    targets = np.array([[0.011823, -0.03486, 0.129986], [-0.025817, 0.030174, 0.026211],
+                        [-0.021186, 0.032206, 0.127987]])
+    inward = np.array([[-0.226708, 0.973963, 0.0], [0.416539, -0.909118, 0.0], [0.320337, -0.947304, 0.0]])
+    inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+    fit = refine_grasp(np.array(q0), u @ vt, np.array([-0.078005, -0.115528, 0.180049]), targets, inward)
+    lower, upper = _limits()
+    assert np.all(fit.q >= lower) and np.all(fit.q <= upper)
+    assert fit.position_error.max() < 1e-6  # m (was 4.2e-3 with the clipped step)
+    assert fit.pad_angle.max() < 0.5  # rad, on the pad
+
+
 def test_collision_checker_sees_a_palm_inside_the_object():
     obj = get_object("box")
     pts, _ = obj.sample_surface(2000, seed=0)
@@ -44,6 +64,31 @@ def test_collision_checker_sees_a_palm_inside_the_object():
     assert not inside["object_clear"]
     low = checker.check(np.eye(3), np.array([0.5, 0.0, -0.05]), np.zeros(16), contact_fingers=())
     assert not low["table_clear"]
+
+
+def test_contact_fingers_distal_box_end_may_touch_but_other_links_may_not():
+    """The rule for the distal box of a contact finger (its end near the tip may touch) holds in
+    both the surface-sample and the convex-part test; a middle link corner inside still collides."""
+    q = hand_q_from_fingers(np.full(12, 0.3))
+    boxes = hand_boxes(q)
+
+    def cube_at(box: int, near) -> HandCollisionChecker:
+        corners = boxes.centres[box] + (_CORNERS * boxes.half[box]) @ boxes.rotations[box].T
+        corner = corners[np.argmin(np.linalg.norm(corners - near, axis=1))]
+        outward = (corner - boxes.centres[box]) / np.linalg.norm(corner - boxes.centres[box])
+        cube = trimesh.creation.box(extents=(0.006, 0.006, 0.006))
+        cube.apply_translation(corner + outward * (0.003 * np.sqrt(3) - 0.0025))  # the corner 2.5 mm inside
+        pts, _ = trimesh.sample.sample_surface_even(cube, 400, seed=0)
+        return HandCollisionChecker(np.asarray(pts), [cube])
+
+    distal = next(i for i in range(len(boxes.half)) if boxes.distal[i] and boxes.finger[i] == "index")
+    tip = boxes.tips["index"]
+    checker = cube_at(distal, tip)
+    assert checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("index",))["object_clear"]
+    assert not checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("middle",))["object_clear"]
+    middle_link = distal - 1  # the index link before the distal one: never exempt
+    checker = cube_at(middle_link, tip)
+    assert not checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("index",))["object_clear"]
 
 
 def test_same_seed_same_grasp(small_table):
@@ -148,7 +193,7 @@ def test_finger_check_rejects_in_the_planner_with_its_own_reason(full_table):
     """A planner whose finger check reports crossed fingers realises nothing and says why;
     the candidates are counted under that reason, not as arm failures."""
     planner = HFTSPlanner(get_object("cylinder"), full_table, num_samples=1500,
-                          settings=PlannerSettings(max_residual=0.03, restarts=1))
+                          settings=PlannerSettings(max_residual=0.03, restarts=3))  # the first two candidates are below the table
     seen = []
 
     def crossed(hand_q):
