@@ -143,6 +143,9 @@ class HandCollisionChecker:
               contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
         """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
 
+        ``p_OH`` may also be (P, 3) palm positions (one orientation, e.g. the poses of a straight
+        approach): then "clear" means clear at every one, tested in one pass.
+
         All boxes are tested against all surface samples in one vectorised pass.
         ``boxes`` (``hand_boxes(hand_q)``) may be passed to reuse them across poses.
 
@@ -157,7 +160,8 @@ class HandCollisionChecker:
                                                         _CORNERS[None] * boxes.half[:, None, :])
         # Coordinates first, samples last: numpy's inner loops then run over the samples
         # (an inner axis of length 3 made this ~30x slower).
-        pts_H = R_OH.T @ (self._surface_T - p_OH[:, None])  # (3, n) object samples in H
+        positions = np.atleast_2d(np.asarray(p_OH, float))  # (P, 3)
+        pts_H = np.concatenate([R_OH.T @ (self._surface_T - p[:, None]) for p in positions], axis=1)  # (3, P n) in H
         # Only samples in the bounding box of all boxes and tip spheres can be inside one
         # (same result, ~half the samples at a grasp pose).
         lo = np.minimum(verts_H.min(axis=(0, 1)), tips.min(axis=0) - TIP_RADIUS)[:, None]
@@ -186,7 +190,7 @@ class HandCollisionChecker:
         if exempt is not None:
             owner, tip = exempt
             probe_H = probe_H[np.linalg.norm(probe_H - tip, axis=1) >= np.where(owner, 1.5 * TIP_RADIUS, -1.0)]
-        probe_O = probe_H @ R_OH.T + p_OH
+        probe_O = (probe_H @ R_OH.T + positions[:, None, :]).reshape(-1, 3)
         near = np.all((probe_O > self._box_lo) & (probe_O < self._box_hi), axis=1)  # within the parts' bounds
         if self._planes and np.any(near):
             # Per part, a probe's depth is -max over its faces of the signed distance; only the
@@ -200,8 +204,8 @@ class HandCollisionChecker:
                 deepest = max(deepest, -float(signed.max(axis=1).min()))
             if deepest > self.tolerance:
                 worst = max(worst, deepest)
-        spheres_O = tips @ R_OH.T + p_OH
-        corners_O = verts_H.reshape(-1, 3) @ R_OH.T + p_OH  # every box corner, for the table
-        lowest = float(min(corners_O[:, 2].min(), (spheres_O[:, 2] - TIP_RADIUS).min()))
+        # the lowest box corner or tip sphere point above the table, over the positions
+        low_H = np.concatenate([verts_H.reshape(-1, 3) @ R_OH[2], tips @ R_OH[2] - TIP_RADIUS])
+        lowest = float(low_H.min() + positions[:, 2].min())
         return {"object_clear": worst == 0.0, "table_clear": lowest >= self.table_clearance,
                 "penetration": worst, "lowest": lowest}

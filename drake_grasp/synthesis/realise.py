@@ -195,12 +195,10 @@ class Realiser:
                 if depth > s.max_finger_overlap:
                     return None, f"fingers cross {label} ({1000 * depth:.1f} mm, {pair})"
         approach = R_OH[:, 0]  # palm normal x_H in O
-        open_boxes = hand_boxes(q_open)
-        for frac in (1.0, 0.5, 0.0):
-            c = self.checker.check(R_OH, p_OH - frac * s.approach_distance * approach, q_open, contact_fingers=(),
-                                   boxes=open_boxes)
-            if not (c["object_clear"] and c["table_clear"]):
-                return None, "the approach with the open hand collides"
+        path = p_OH - np.array([1.0, 0.5, 0.0])[:, None] * s.approach_distance * approach  # one pass for all three
+        c = self.checker.check(R_OH, path, q_open, contact_fingers=(), boxes=hand_boxes(q_open))
+        if not (c["object_clear"] and c["table_clear"]):
+            return None, "the approach with the open hand collides"
         return GraspCandidate(
             contacts=pts, normals=nrm, hand_q=hand_q, hand_q_open=q_open, hand_q_close=hand_q_from_fingers(q_closed),
             R_OH=R_OH, p_OH=p_OH, quality=quality, residual=residual, theta=quality - s.alpha * residual,

@@ -91,6 +91,28 @@ def test_contact_fingers_distal_box_end_may_touch_but_other_links_may_not():
     assert not checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("index",))["object_clear"]
 
 
+def test_checking_several_palm_positions_at_once_is_checking_each():
+    obj = get_object("box")
+    pts, _ = obj.sample_surface(2000, seed=0)
+    checker = HandCollisionChecker(pts, obj.parts)
+    rng = np.random.default_rng(3)
+    verdicts = set()
+    for _ in range(40):
+        R, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        R *= np.sign(np.linalg.det(R))
+        start = rng.uniform([-0.15, -0.15, 0.0], [0.15, 0.15, 0.2])
+        path = start - np.array([1.0, 0.5, 0.0])[:, None] * 0.08 * R[:, 0]
+        q = hand_q_from_fingers(rng.uniform(0.0, 1.0, 12))
+        each = [checker.check(R, p, q, contact_fingers=()) for p in path]
+        both = checker.check(R, path, q, contact_fingers=())
+        assert both["object_clear"] == all(c["object_clear"] for c in each)
+        assert both["table_clear"] == all(c["table_clear"] for c in each)
+        assert np.isclose(both["lowest"], min(c["lowest"] for c in each))
+        assert np.isclose(both["penetration"], max(c["penetration"] for c in each))
+        verdicts.add((both["object_clear"], both["table_clear"]))
+    assert len(verdicts) >= 3  # clear, in the object, under the table all occur
+
+
 def test_same_seed_same_grasp(small_table):
     planner = HFTSPlanner(get_object("cylinder"), small_table, num_samples=1500)
     a = planner.plan(7).to_json()
