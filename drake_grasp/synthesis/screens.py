@@ -8,7 +8,7 @@ that at the Kabsch palm pose of the looked-up table entry, for a batch:
 
 * ``pair_gap``: the contacts at least 2 r + 2 mm apart (two fingertips on one spot);
 * ``table_or_approach``: palm, mount and wrist box corners ``table_clearance`` above
-  the table plane z = 0, the fingertip spheres at the contacts above it, both also at the
+  the table plane z = 0, the fingertip spheres at the contacts above it, also at the
   start of the approach (``approach_distance`` back along the palm normal x_H: lower when
   x_H points up; the exact check's approach rejected 21 of 24 failed milk descents at
   T_p = 10 for the table), the palm normal x_H up by at most ``max_approach_up``
@@ -86,9 +86,11 @@ class HandScreen:
         # the fingertip spheres (centres p + r n) above the table as the exact check wants them
         tips_low = (pts[..., 2] + TIP_RADIUS * nrm[..., 2]).min(axis=1) - TIP_RADIUS
         # With the palm normal x_H pointing up, the approach (from approach_distance back along x_H)
-        # starts this much lower than the grasp pose: the exact approach check's lowest pose.
+        # starts this much lower than the grasp pose: the fingertips must clear the table there too.
+        # (The same for the palm/mount/wrist corners cost bottle1 T_p = 10 first-descent success,
+        # 0.98 -> 0.83, and gained nothing on milk: not screened.)
         drop = s.approach_distance * np.clip(R[:, 2, 0], 0.0, None)
-        terms["table_or_approach"] = (self._table_excess(R, p, drop)
+        terms["table_or_approach"] = (self._table_excess(R, p)
                                       + np.clip((self.table_clearance - (tips_low - drop)) / 0.01, 0.0, None))
         if self.arm is not None:
             terms["arm"] = self.arm.screen(R, p)
@@ -107,13 +109,11 @@ class HandScreen:
         # summed over the screens in order (a reduction along axis 0 adds row by row)
         return ok, np.maximum(excess, 0.0).sum(axis=0)
 
-    def _table_excess(self, R: np.ndarray, p: np.ndarray, drop: np.ndarray) -> np.ndarray:
-        """(B,) > 0 where the palm pose puts palm/mount/wrist below the table (at the grasp pose, or
-        at the start of the approach, ``drop`` lower), the palm up, or out of the cone."""
+    def _table_excess(self, R: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """(B,) > 0 where the palm pose puts palm/mount/wrist below the table, the palm up, or out of the cone."""
         s = self.settings
-        low = (np.einsum("bij,kj->bki", R, self.base_corners)[..., 2] + p[:, None, 2]).min(axis=1)
-        out = np.clip((s.table_clearance - low) / 0.01, 0.0, None)
-        out += np.clip((self.table_clearance - (low - drop)) / 0.01, 0.0, None)
+        heights = np.einsum("bij,kj->bki", R, self.base_corners)[..., 2] + p[:, None, 2]
+        out = np.clip((s.table_clearance - heights.min(axis=1)) / 0.01, 0.0, None)
         out += np.clip(R[:, 2, 0] - s.max_approach_up, 0.0, None)
         if s.approach_direction is not None:
             a = np.asarray(s.approach_direction, float)
