@@ -5,7 +5,8 @@ time (fingertip space, hierarchy, start-level values and the arm map of the obje
 placement); over ``--runs`` runs of Alg. 1 (each run: search + realisation + arm IK) the
 median and mean wall time per run, the median CPU time per run (``time.process_time``;
 robust to other processes on a shared machine), the time per stable grasp (total time /
-successes), the success rate (stable = force closure, fingertips on the contacts, hand
+successes), the descents per run and the share of runs that succeeded with their first
+descent (when that is well above half, the median run is a one-descent run), the success rate (stable = force closure, fingertips on the contacts, hand
 clear of object and table along the approach, no crossed fingers (the planner's finger
 check, :func:`~drake_grasp.tasks.synthesize.make_planner`), arm IK found: every check the
 CLI applies) and the mean θ of the successes; the time to
@@ -159,6 +160,9 @@ def main() -> None:
                    "cpu_per_success_ms_total": round(1000 * sum(cpu_s) / len(ok), 1) if ok else None,
                    "cpu_per_success_ms_median": ms(c for c, r in zip(cpu_s, results) if r.success),
                    "evaluations_mean": round(float(np.mean([r.evaluations for r in results])), 1),
+                   "descents_mean": round(float(np.mean([r.descents for r in results])), 2),
+                   # runs that succeeded with their first descent: above ~half, the median run is a one-descent run
+                   "first_descent_success": round(float(np.mean([r.success and r.descents == 1 for r in results])), 3),
                    "success_rate": round(len(ok) / len(results), 3),
                    "failures": {k: sum(r.reason.split(" (")[0] == k for r in results)
                                 for k in sorted({r.reason.split(" (")[0] for r in results if not r.success})},
@@ -195,16 +199,19 @@ def main() -> None:
                 "sim_runs": args.sim_runs, "seed": args.seed}
     (args.out / "hfts_table.json").write_text(json.dumps({"table": table_info, "settings": settings, "rows": rows},
                                                          indent=1))
-    head = ("| object (#units) | T_p | #Levels | #Nodes | offline (s) | time/run median (ms) | CPU/run median (ms) "
-            "| without arm IK (ms) | per success (ms) | CPU per success (ms) | SR | θ | first stable HFTS (ms) "
-            "| first stable random (ms) | sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
-    lines = [head, "|" + "---|" * 16]
+    head = ("| object (#units) | T_p | #Levels | #Nodes | offline (s) | median per stable grasp (ms) "
+            "| time/run median (ms) | CPU/run median (ms) "
+            "| without arm IK (ms) | per success (ms) | CPU per success (ms) | SR | first descent ok | descents/run "
+            "| θ | first stable HFTS (ms) | first stable random (ms) | sim 2 cm mu=0.6 | sim 2 cm mu=1.0 |")
+    lines = [head, "|" + "---|" * 19]
     for r in rows:
         lines.append(f"| {r['object']} ({r['units']}) | {r['T_p']} | {r['levels']} | {r['nodes']} | {r['offline_s']} | "
+                     f"{r['time_per_success_ms_median']} | "
                      f"{r['time_per_run_ms_median']} | {r['cpu_per_run_ms_median']} | "
                      f"{r['time_per_run_ms_median_without_arm_ik']} | {r['time_per_success_ms_total']} | "
                      f"{r['cpu_per_success_ms_total']} | "
-                     f"{100 * r['success_rate']:.0f}% | {r['theta_mean']} | "
+                     f"{100 * r['success_rate']:.0f}% | {100 * r['first_descent_success']:.0f}% | "
+                     f"{r['descents_mean']} | {r['theta_mean']} | "
                      f"{r['first_stable_ms_median_hfts']} | {r['first_stable_ms_median_random']} | "
                      f"{r.get('sim_mu0.6_2cm', '')} | {r.get('sim_mu1_2cm', '')} |")
     notes = [f"- {r['object']} T_p={r['T_p']}: failed runs {r['failures']}; realisation/arm rejections (candidates) "

@@ -106,11 +106,12 @@ class SynthesisResult:
     evaluations: int
     best_theta: float
     collision_free: bool
+    descents: int = 0  # descents of Alg. 1 made (1 + the restarts used)
 
     def to_json(self) -> dict:
         g = self.grasp
         out = {"success": self.success, "reason": self.reason, "time_s": round(self.time_s, 5),
-               "iterations": self.iterations, "evaluations": self.evaluations,
+               "iterations": self.iterations, "evaluations": self.evaluations, "descents": self.descents,
                "collision_free": self.collision_free}
         if g is None:
             return out | {"contacts": None, "normals": None, "joint_angles": None, "palm_pose": None,
@@ -281,7 +282,7 @@ class HFTSPlanner:
         best_theta = -math.inf
         realiser = self.realiser(arm_check)
         self._used_starts = set()  # start nodes of this run's descents (drawn without replacement)
-        for _ in range(1 + s.restarts):
+        for descent in range(1, 2 + s.restarts):
             bottom, its, evs = self._search(rng)
             iterations, evaluations = iterations + its, evaluations + evs
             ranked = sorted(bottom.items(), key=lambda kv: (kv[1][0], kv[1][2]), reverse=True)
@@ -290,9 +291,9 @@ class HFTSPlanner:
             cand = realiser.best_of(ranked, self.graph.contacts)
             if cand is not None:
                 return SynthesisResult(True, "ok", cand, time.perf_counter() - start, iterations, evaluations,
-                                       best_theta, True)
+                                       best_theta, True, descent)
         return SynthesisResult(False, realiser.reason, None, time.perf_counter() - start, iterations, evaluations,
-                               best_theta, realiser.any_clear)
+                               best_theta, realiser.any_clear, 1 + s.restarts)
 
     def start_nodes(self) -> list[HFTSNode]:
         """The feasible nodes of the first searched level (θ > 0), computed once per object.

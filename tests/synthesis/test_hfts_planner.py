@@ -127,6 +127,9 @@ def test_successful_grasps_are_consistent(full_table):
     results = [planner.plan(s) for s in range(15)]
     ok = [r for r in results if r.success]
     assert ok, [r.reason for r in results]
+    restarts = planner.settings.restarts
+    assert all(1 <= r.descents <= 1 + restarts and r.to_json()["descents"] == r.descents for r in ok)
+    assert all(r.descents == 1 + restarts for r in results if not r.success)
     for r in ok:
         g = r.grasp
         assert g.quality > 0 and g.position_error <= planner.settings.max_position_error
