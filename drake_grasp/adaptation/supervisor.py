@@ -43,8 +43,15 @@ end of the lift: on the table the grasp is not loaded as in the training holds) 
 because the tactile normal force is about K × squeeze depth: over a whole filling at K0
 it stayed within ±15 % of K0 on five of the six paper objects (docs/adaptation.md).
 So when the estimator still reports an unstable grasp ``escalate_after`` s after K has
-reached E[K | L, S], K keeps rising at ``stiffness_rate`` (bounded by
-``max_stiffness``) until the grasp is stable.
+reached E[K | L, S], K keeps rising in proportion (its shape is the model's), the
+largest component at ``stiffness_rate``, until the grasp is stable or that component is
+at ``max_stiffness``.
+
+Two options, off by default, were measured and not kept (docs/adaptation.md, session 5):
+``gait_when_exhausted`` (s): an "adapt" decision counts as a gaiting decision once K is
+at ``gait_when_stiffness`` × the bound and the grasp has stayed unstable this long (the
+gaits then dropped the object); ``gait_switch_finger=False``: a plan for the other
+fingertip does not interrupt a gait (the paper switches).
 * ``safe_hold``: a fingertip's tactile array is invalid (dropout/NaN). K and ℓ freeze,
   no adaptation, no gaiting, until all arrays are valid for ``recover_time`` s.
 
@@ -108,6 +115,8 @@ class SupervisorConfig:
     centre_stiffness: float = 400.0  # N/m per fingertip: the impedance controller's k_c (load estimate)
     escalate: bool = True
     escalate_after: float = 0.3  # s unstable at K ≈ E[K | L, S] before K climbs on
+    gait_switch_finger: bool = True  # a plan for the other fingertip stops this gait and starts that one (§V-A)
+    gait_when_exhausted: float = float("inf")  # s unstable with force exhausted before "adapt" asks for a gait
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -127,6 +136,9 @@ class SupervisorConfig:
                      "escalate_after"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise InvalidInputError(f"supervisor {name} must be >= 0, got {getattr(self, name)}")
+        if not (self.gait_when_exhausted >= 0):  # inf (never) is valid
+            raise InvalidInputError(f"supervisor gait_when_exhausted must be >= 0 (s; inf: never), got "
+                                    f"{self.gait_when_exhausted}")
         return self
 
 
@@ -156,6 +168,7 @@ class SupervisorState:
     at_goal_since: float = np.inf  # unstable with K at E[K | L, S] since
     fallen_since: float = np.inf  # gaiting with the likelihood fallen since
     refused_id: int = -1  # the request whose plan was refused (load too high)
+    exhausted_since: float = np.inf  # unstable with force adaptation exhausted since
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -259,6 +272,15 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         return _gait_step(s, cfg, t, decision=decision, stability=stability, estimate=estimate, plan=plan,
                           tips=tips, rest_length=rest_length)
 
+    force_exhausted = np.max(s.stiffness) >= cfg.gait_when_stiffness * cfg.max_stiffness - 1e-9
+    if decision == ADAPT and cfg.adaptation == "gait" and force_exhausted:
+        # HFTS §V: gait "when stiffness adaptation is not enough" (an upper bound on the
+        # force); within 2σ the regression has nothing more to give once K is at the bound.
+        s.exhausted_since = min(s.exhausted_since, t)
+        if t - s.exhausted_since >= cfg.gait_when_exhausted:
+            decision = GAIT
+    elif decision != GAIT:
+        s.exhausted_since = np.inf
     if decision == STABLE:
         s.stable_since = min(s.stable_since, t)
         s.at_goal_since = np.inf
@@ -275,8 +297,11 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         s.at_goal_since = min(s.at_goal_since, t)
         if cfg.escalate and t - s.at_goal_since >= cfg.escalate_after:
             # in proportion (K's shape is the model's), the largest component at stiffness_rate
-            K_goal = np.minimum(s.stiffness * (1.0 + cfg.stiffness_rate * dt / np.max(s.stiffness)),
-                                cfg.max_stiffness)
+            # and no further than the bound: scaling on and clipping each component at the
+            # bound (as before session 5) drove spray to K = (1000, 1000, 1000) N/m
+            # (docs/adaptation.md, "Session 5").
+            top = np.max(s.stiffness)
+            K_goal = s.stiffness * min(1.0 + cfg.stiffness_rate * dt / top, max(cfg.max_stiffness / top, 1.0))
     else:
         s.at_goal_since = np.inf
     dK = np.clip(K_goal - s.stiffness, -cfg.stiffness_rate * dt, cfg.stiffness_rate * dt)
@@ -339,13 +364,15 @@ def _end_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, tips, rest_le
     s.hold_since = t
     s.gait_end = t
     s.at_goal_since = np.inf
+    s.exhausted_since = np.inf
     _switch(s, t, HOLD, reason)
 
 
 def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision, stability, estimate, plan, tips,
                rest_length) -> SupervisorState:
     f = int(s.gait_plan[0])
-    if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2) and not np.allclose(plan[1:5], s.gait_plan):
+    if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2) and not np.allclose(plan[1:5], s.gait_plan) and (
+            cfg.gait_switch_finger or int(plan[1]) == f):
         if int(plan[1]) != f:  # stop this gait and start one with the other fingertip
             s.log.append((round(t, 4), "gait", "gait", f"switch finger {f} -> {int(plan[1])}"))
             _start_gait(s, cfg, t, plan, tips, stability, rest_length)

@@ -230,3 +230,43 @@ def test_the_weight_experiments_escalation_reaches_the_bound_within_a_third_of_a
         t += 0.01
     assert s.stiffness[0] == pytest.approx(cfg.max_stiffness) and t - 0.4 <= 0.35
     assert same[0] < s.stiffness[0]
+
+
+def test_escalation_keeps_the_shape_of_k_at_the_bound():
+    # Session 5: scaling on and clipping each component drove K_y, K_z to the bound as well
+    # (spray: K = (1000, 1000, 1000) N/m, then stopped by the 2 s rule at ~400 g).
+    s = _in_hold()
+    unstable = np.array([-50.0, 1.0, 0, ADAPT])
+    for k in range(1000):
+        s = step(s, CFG, 0.4 + 0.01 * k, **_inputs(stability=unstable, estimate=np.r_[s.stiffness, 0.05, 0.05, 0.05]))
+    K0 = np.asarray(CFG.stiffness)
+    assert s.stiffness[0] == pytest.approx(CFG.max_stiffness)
+    np.testing.assert_allclose(s.stiffness, K0 * CFG.max_stiffness / K0[0])
+
+
+def test_an_exhausted_force_adaptation_asks_for_a_gait_only_when_told_to():
+    unstable = np.array([-50.0, 1.0, 0, ADAPT])  # within 2σ: force adaptation
+    firm = np.r_[CFG.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    for after, mode, asked in ((np.inf, "gait", False), (0.3, "gait", True), (0.3, "force", False)):
+        cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_when_exhausted=after, adaptation=mode)
+        s = _in_hold(cfg)
+        t = 0.4
+        for _ in range(200):
+            s = step(s, cfg, t, **_inputs(stability=unstable, estimate=firm))
+            t += 0.01
+        assert s.stiffness[0] == pytest.approx(cfg.max_stiffness)
+        assert (s.request_id > 0) == asked, (after, mode)
+    with pytest.raises(Exception, match="gait_when_exhausted"):
+        SupervisorConfig(gait_when_exhausted=-1.0).validate()
+
+
+def test_a_plan_for_the_other_fingertip_switches_the_gait_unless_switching_is_off():
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    for switch, finger in ((True, 2), (False, 1)):
+        cfg = dataclasses.replace(CFG, gait_switch_finger=switch)
+        s, plan = _gaiting(cfg)
+        assert _phase(s) == "gait" and int(s.gait_plan[0]) == 1
+        s = step(s, cfg, 1.0, **_inputs(stability=unstable, plan=plan))  # a new request (cooldown over)
+        other = np.r_[s.request_id, 2, TIPS.reshape(3, 3)[2] + [0, -0.02, 0], 0.01, 2.0, 100]
+        s = step(s, cfg, 1.01, **_inputs(stability=unstable, plan=other))
+        assert _phase(s) == "gait" and int(s.gait_plan[0]) == finger, switch
