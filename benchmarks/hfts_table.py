@@ -155,6 +155,8 @@ def main() -> None:
                    "cpu_per_run_ms_median": ms(cpu_s),
                    "time_per_run_ms_median_without_arm_ik": ms(r.time_s - a for r, a in zip(results, arm_s)),
                    "arm_ik_ms_median": ms(arm_s),
+                   # the target's number: the median, over the stable grasps found, of the wall time of the
+                   # run that found it (failed runs produce no grasp; their time is in time_per_success_ms_total)
                    "time_per_success_ms_median": ms(r.time_s for r in ok),
                    "time_per_success_ms_total": round(1000 * total / len(ok), 1) if ok else None,
                    "cpu_per_success_ms_total": round(1000 * sum(cpu_s) / len(ok), 1) if ok else None,

@@ -47,13 +47,14 @@ reached E[K | L, S], K keeps rising in proportion (its shape is the model's), th
 largest component at ``stiffness_rate``, until the grasp is stable or that component is
 at ``max_stiffness``.
 
+* ``safe_hold``: a fingertip's tactile array is invalid (dropout/NaN). K and ℓ freeze,
+  no adaptation, no gaiting, until all arrays are valid for ``recover_time`` s.
+
 Two options, off by default, were measured and not kept (docs/adaptation.md, session 5):
 ``gait_when_exhausted`` (s): an "adapt" decision counts as a gaiting decision once K is
 at ``gait_when_stiffness`` × the bound and the grasp has stayed unstable this long (the
 gaits then dropped the object); ``gait_switch_finger=False``: a plan for the other
 fingertip does not interrupt a gait (the paper switches).
-* ``safe_hold``: a fingertip's tactile array is invalid (dropout/NaN). K and ℓ freeze,
-  no adaptation, no gaiting, until all arrays are valid for ``recover_time`` s.
 
 ``adaptation`` selects the experiment condition: ``none`` (never leaves ``hold``),
 ``force`` (a gaiting decision adapts the force instead), ``gait`` (both).
@@ -242,6 +243,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
                 s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
             s.gait[:] = (-1, 0, 0, 0)
             s.gait_plan[:] = (-1, 0, 0, 0)
+            s.exhausted_since = np.inf  # unstable time before the dropout does not count afterwards
             _switch(s, t, SAFE_HOLD, "tactile invalid")
         return s
     # The object is rigid, so L only drifts when the grasp itself changes (rolling, creep);

@@ -144,8 +144,7 @@ def refine_grasp(q0: np.ndarray, R_OH: np.ndarray, p_OH: np.ndarray, targets_O: 
     q = np.array(q0, float).copy()
     R, p = np.array(R_OH, float), np.array(p_OH, float)
     tiled_eye, reg = np.tile(np.eye(3), (3, 1)), damping * np.eye(18)
-    for stage_w, steps in ((pad_weight, iterations), (0.0, polish)):
-        w = stage_w
+    for w, steps in ((pad_weight, iterations), (0.0, polish)):
         for _ in range(steps):
             c, d, jq, axes = fingers_state(q)
             c_rel, d_O = c @ R.T, d @ R.T

@@ -250,12 +250,18 @@ def test_an_exhausted_force_adaptation_asks_for_a_gait_only_when_told_to():
     for after, mode, asked in ((np.inf, "gait", False), (0.3, "gait", True), (0.3, "force", False)):
         cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_when_exhausted=after, adaptation=mode)
         s = _in_hold(cfg)
-        t = 0.4
+        t, exhausted, requested = 0.4, None, None
         for _ in range(200):
             s = step(s, cfg, t, **_inputs(stability=unstable, estimate=firm))
+            if exhausted is None and np.max(s.stiffness) >= 0.9 * cfg.max_stiffness - 1e-9:
+                exhausted = t
+            if requested is None and s.request_id > 0:
+                requested = t
             t += 0.01
         assert s.stiffness[0] == pytest.approx(cfg.max_stiffness)
-        assert (s.request_id > 0) == asked, (after, mode)
+        assert (requested is not None) == asked, (after, mode)
+        if asked:  # the unstable time is counted from the exhaustion of force adaptation, not before
+            assert exhausted is not None and 0.3 - 0.015 <= requested - exhausted <= 0.3 + 0.025
     with pytest.raises(Exception, match="gait_when_exhausted"):
         SupervisorConfig(gait_when_exhausted=-1.0).validate()
 

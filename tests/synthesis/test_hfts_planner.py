@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 import trimesh
 
 from drake_grasp.objects import GraspObject, get_object
@@ -71,24 +72,32 @@ def test_contact_fingers_distal_box_end_may_touch_but_other_links_may_not():
     both the surface-sample and the convex-part test; a middle link corner inside still collides."""
     q = hand_q_from_fingers(np.full(12, 0.3))
     boxes = hand_boxes(q)
+    tip = boxes.tips["index"]
 
-    def cube_at(box: int, near) -> HandCollisionChecker:
-        corners = boxes.centres[box] + (_CORNERS * boxes.half[box]) @ boxes.rotations[box].T
-        corner = corners[np.argmin(np.linalg.norm(corners - near, axis=1))]
-        outward = (corner - boxes.centres[box]) / np.linalg.norm(corner - boxes.centres[box])
-        cube = trimesh.creation.box(extents=(0.006, 0.006, 0.006))
-        cube.apply_translation(corner + outward * (0.003 * np.sqrt(3) - 0.0025))  # the corner 2.5 mm inside
-        pts, _ = trimesh.sample.sample_surface_even(cube, 400, seed=0)
-        return HandCollisionChecker(np.asarray(pts), [cube])
+    def cube_at(box: int) -> trimesh.Trimesh:
+        """A 6 mm cube in the box's own frame holding the box corner nearest the tip 2.5 mm deep."""
+        signs = _CORNERS[np.argmin(np.linalg.norm(
+            boxes.centres[box] + (_CORNERS * boxes.half[box]) @ boxes.rotations[box].T - tip, axis=1))]
+        corner = boxes.centres[box] + boxes.rotations[box] @ (signs * boxes.half[box])
+        X = np.eye(4)
+        X[:3, :3], X[:3, 3] = boxes.rotations[box], corner + boxes.rotations[box] @ (signs * 0.0005)
+        return trimesh.creation.box(extents=(0.006, 0.006, 0.006), transform=X)
+
+    def parts_only(cube) -> HandCollisionChecker:  # the convex-part test alone (no surface samples)
+        return HandCollisionChecker(np.zeros((0, 3)), [cube])
 
     distal = next(i for i in range(len(boxes.half)) if boxes.distal[i] and boxes.finger[i] == "index")
-    tip = boxes.tips["index"]
-    checker = cube_at(distal, tip)
-    assert checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("index",))["object_clear"]
-    assert not checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("middle",))["object_clear"]
+    cube = cube_at(distal)
+    pts, _ = trimesh.sample.sample_surface_even(cube, 400, seed=0)
+    with_samples = HandCollisionChecker(np.asarray(pts), [cube])
+    I, O = np.eye(3), np.zeros(3)
+    assert with_samples.check(I, O, q, contact_fingers=("index",))["object_clear"]
+    assert parts_only(cube).check(I, O, q, contact_fingers=("index",))["object_clear"]
+    hit = parts_only(cube).check(I, O, q, contact_fingers=("middle",))
+    assert not hit["object_clear"] and hit["penetration"] == pytest.approx(0.0025, abs=2e-4)
     middle_link = distal - 1  # the index link before the distal one: never exempt
-    checker = cube_at(middle_link, tip)
-    assert not checker.check(np.eye(3), np.zeros(3), q, contact_fingers=("index",))["object_clear"]
+    hit = parts_only(cube_at(middle_link)).check(I, O, q, contact_fingers=("index",))
+    assert not hit["object_clear"] and hit["penetration"] == pytest.approx(0.0025, abs=2e-4)
 
 
 def test_checking_several_palm_positions_at_once_is_checking_each():
@@ -129,7 +138,7 @@ def test_successful_grasps_are_consistent(full_table):
     assert ok, [r.reason for r in results]
     restarts = planner.settings.restarts
     assert all(1 <= r.descents <= 1 + restarts and r.to_json()["descents"] == r.descents for r in ok)
-    assert all(r.descents == 1 + restarts for r in results if not r.success)
+    assert any(r.descents == 1 for r in ok) and all(r.descents == 1 + restarts for r in results if not r.success)
     for r in ok:
         g = r.grasp
         assert g.quality > 0 and g.position_error <= planner.settings.max_position_error
