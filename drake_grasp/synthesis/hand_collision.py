@@ -124,21 +124,6 @@ class HandCollisionChecker:
         self._part_lo = np.array([np.asarray(part.vertices).min(axis=0) - tolerance for part in parts]).reshape(-1, 3)
         self._part_hi = np.array([np.asarray(part.vertices).max(axis=0) + tolerance for part in parts]).reshape(-1, 3)
 
-    @staticmethod
-    def _distal_ends(boxes: HandBoxes, contact_fingers) -> tuple[np.ndarray, np.ndarray] | None:
-        """Per probe (8 corners of every box, then every box centre): whether it belongs to a
-        contact finger's distal box, and that finger's tip centre (None: no contact finger)."""
-        distal = [i for i in np.flatnonzero(boxes.distal) if boxes.finger[i] in contact_fingers]
-        if not distal:
-            return None
-        k = len(boxes.half)
-        box_of = np.concatenate([np.repeat(np.arange(k), 8), np.arange(k)])
-        owner = np.isin(box_of, distal)
-        tip = np.zeros((len(box_of), 3))
-        for i in distal:
-            tip[box_of == i] = boxes.tips[boxes.finger[i]]
-        return owner, tip
-
     def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
               contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
         """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
@@ -185,11 +170,13 @@ class HandCollisionChecker:
                 worst = max(worst, float(sphere_depth.max()))
         # Box vertices and centres inside a convex part; as for the samples, the end of a
         # contact finger's distal box (its points within 1.5 r of the tip centre) may touch.
-        probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])
-        exempt = self._distal_ends(boxes, contact_fingers)
-        if exempt is not None:
-            owner, tip = exempt
-            probe_H = probe_H[np.linalg.norm(probe_H - tip, axis=1) >= np.where(owner, 1.5 * TIP_RADIUS, -1.0)]
+        probe_H = np.concatenate([verts_H.reshape(-1, 3), boxes.centres])  # 8 corners per box, then the centres
+        keep = np.ones(len(probe_H), bool)
+        for i in np.flatnonzero(boxes.distal):
+            if boxes.finger[i] in contact_fingers:
+                rows = np.r_[8 * i:8 * i + 8, 8 * len(boxes.half) + i]
+                keep[rows] = np.linalg.norm(probe_H[rows] - boxes.tips[boxes.finger[i]], axis=1) >= 1.5 * TIP_RADIUS
+        probe_H = probe_H[keep]
         probe_O = (probe_H @ R_OH.T + positions[:, None, :]).reshape(-1, 3)
         near = np.all((probe_O > self._box_lo) & (probe_O < self._box_hi), axis=1)  # within the parts' bounds
         if self._planes and np.any(near):
