@@ -71,7 +71,7 @@ def markdown_tables(summary: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from drake_grasp.adaptation.experiments import _scenario, plot_time_series
+    from drake_grasp.adaptation.experiments import _scenario, plot_time_series, score_label
     from drake_grasp.adaptation.shake import AXES, ShakeProfile, ShakeRun, plot_max_accelerations, shake_run, summarise
     from drake_grasp.adaptation.stability import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
                       profile=profile, station=station, on_start=start, record=records.append, trace=trace)
         rec = records[0]
         plot_time_series(rec, args.out / f"time_{tag}.png", f"{args.object} +{1000 * args.payload:.0f} g, "
-                         f"{args.axis} shake, {condition}", model.threshold)
+                         f"{args.axis} shake, {condition}", model.threshold, score_label(model))
         entry = {k: v for k, v in r.to_json().items() if k not in ("arm",)}
         entry["time_plot"] = str(args.out / f"time_{tag}.png")
         entry["palm_plot"] = str(plot_palm(trace, profile, trace["t0"], trace["direction"],

@@ -17,7 +17,8 @@ import numpy as np
 
 def main(argv=None) -> int:
     from drake_grasp.adaptation.episode import run_episode
-    from drake_grasp.adaptation.experiments import MAX_STIFFNESS, UNSTABLE_STOP, plot_time_series, weight_controller
+    from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, UNSTABLE_STOP, plot_time_series, score_label,
+                                                    weight_controller)
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -64,7 +65,7 @@ def main(argv=None) -> int:
                       on_start=start, impedance=impedance, supervisor=settings, tactile_noise=noise,
                       planner_factory=gaiting_planner_for if args.condition == "gait" else None)
     plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
-                            model.threshold)
+                            model.threshold, score_label(model))
     result = {"object": scenario.object.name, "condition": args.condition, "dropped": rec.dropped,
               "weight_held_kg": float(rec.mass[-1]), "switches": rec.switch_log, "time_plot": str(plot),
               "finite": rec.finite, "max_stiffness_N_per_m": np.max(rec.stiffness, axis=0).tolist()}

@@ -25,7 +25,7 @@ from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError
 
-__all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "plot_time_series", "plot_weights",
+__all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "plot_time_series", "plot_weights", "score_label",
            "report", "run_weight_experiment", "summarise", "weight_controller"]
 
 # N/m. Force adaptation's bound here: with the grasp centre held, a fixed K_x of 240 / 600
@@ -315,9 +315,11 @@ def plot_weights(runs: list[WeightRun], path) -> Path:
     return save_figure(fig, path)
 
 
-def plot_time_series(record, path, title: str = "", threshold: float | None = None) -> Path:
-    """Fig. 18: |K| with gaiting events (red) and the object's mass (green, top) and
-    log-likelihood (bottom, with the threshold) from the start of impedance control; a
+def plot_time_series(record, path, title: str = "", threshold: float | None = None,
+                     score_label: str = "log p(g | Θ)") -> Path:
+    """Fig. 18: |K| with gaiting events (red) and the object's mass (green, top) and the
+    stability score (bottom, with the threshold: Eq. 18's log-likelihood, or its ratio to
+    Θ_u for such a model, see :func:`score_label`) from the start of impedance control; a
     dotted line marks the hold start, a dashed one the drop."""
     import matplotlib
 
@@ -347,11 +349,15 @@ def plot_time_series(record, path, title: str = "", threshold: float | None = No
         b.axhline(threshold, color="gray", ls="--", lw=0.8)
     for ax in (a, b):
         ax.axvline(record.hold_start, color="gray", ls=":", lw=0.8)
-    b.set_ylabel("log p(g | Θ)")
+    b.set_ylabel(score_label)
     b.set_xlabel("t (s)")
     a.set_title(title or "grasp stiffness, gaiting (red) and stability likelihood")
     return save_figure(fig, path)
 
+
+def score_label(model) -> str:
+    """The axis label of a model's stability score."""
+    return "log p(g|Θ) − log p(g|Θ_u)" if getattr(model, "has_unstable", False) else "log p(g | Θ)"
 
 
 def save_figure(fig, path) -> Path:

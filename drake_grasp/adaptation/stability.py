@@ -23,7 +23,17 @@ rates (centroid velocity, reading change over 0.05–1 s) were measured and not 
 units, so its values and threshold are ours, not the paper's -100: the threshold is
 calibrated on labelled simulated grasps (:func:`drake_grasp.adaptation.training.train`).
 
-**Decision** (HFTS §IV): log p >= threshold → stable. Otherwise let m_d be the smallest
+**Stability score, and Θ_u (session 6).** A model may carry a second mixture Θ_u fitted
+on the *unstable* training samples, in the same standardised units. Its score is then
+the log-likelihood ratio log p(z | Θ) − log p(z | Θ_u) (Bayes' rule with two mixtures:
+Eq. 18 against a density of grasps about to be lost) instead of Eq. 18 alone; without Θ_u
+the score is Eq. 18. Θ (the stable grasps) is unchanged and alone drives the rest of
+the decision: the Mahalanobis gating, GMR and L*. Why: a density of stable grasps scores
+how *typical* a grasp is, and a grasp about to be lost is typical in every coordinate
+but a few (docs/stability.md, "Session 6"): on the same features the ratio's held-out
+AUC is 0.90 where Eq. 18 alone reaches 0.80.
+
+**Decision** (HFTS §IV): score >= threshold → stable. Otherwise let m_d be the smallest
 Mahalanobis distance of z to a component. "Within two standard deviations" is read as
 inside that component's 95.45 % probability region (the 1-D 2σ mass) in our d
 dimensions: m_d <= sqrt(χ²_d⁻¹(0.9545)) → force adaptation with
@@ -131,6 +141,10 @@ class StabilityModel:
     log_stiffness: bool = False
     info: dict = dataclasses.field(default_factory=dict)
     history: tuple = ()
+    # Θ_u: a mixture of the unstable training samples (empty: the score is Eq. 18 alone)
+    unstable_weights: np.ndarray | None = None
+    unstable_means: np.ndarray | None = None
+    unstable_covariances: np.ndarray | None = None
 
     def __post_init__(self):
         self.weights = np.asarray(self.weights, float)
@@ -141,6 +155,18 @@ class StabilityModel:
             raise InvalidInputError(f"mixture shapes disagree: weights {self.weights.shape}, means "
                                     f"{self.means.shape}, covariances {self.covariances.shape}")
         self.history = parse_history(self.history)
+        if self.unstable_weights is None or np.size(self.unstable_weights) == 0:
+            self.unstable_weights, self.unstable_means = np.zeros(0), np.zeros((0, d))
+            self.unstable_covariances = np.zeros((0, d, d))
+        else:
+            self.unstable_weights = np.asarray(self.unstable_weights, float)
+            self.unstable_means = np.atleast_2d(np.asarray(self.unstable_means, float))
+            self.unstable_covariances = np.asarray(self.unstable_covariances, float)
+            nu = len(self.unstable_weights)
+            if self.unstable_means.shape != (nu, d) or self.unstable_covariances.shape != (nu, d, d):
+                raise InvalidInputError(f"unstable mixture shapes disagree with d = {d}: weights "
+                                        f"{self.unstable_weights.shape}, means {self.unstable_means.shape}, "
+                                        f"covariances {self.unstable_covariances.shape}")
         if d != 6 + len(self.pca_components) + history_width(self.history):
             raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components "
                                     f"+ {history_width(self.history)} history features")
@@ -186,6 +212,26 @@ class StabilityModel:
         ll = _logsumexp(np.log(self.weights)[None, :] + logn, axis=1)
         return float(ll[0]) if z.ndim == 1 else ll
 
+    @property
+    def has_unstable(self) -> bool:
+        """Whether the model carries Θ_u (the score is then a likelihood ratio)."""
+        return len(self.unstable_weights) > 0
+
+    def unstable_log_likelihood(self, z) -> np.ndarray | float:
+        """log p(z | Θ_u), standardised units (needs Θ_u)."""
+        if not self.has_unstable:
+            raise InvalidInputError("this model has no mixture of unstable grasps (Θ_u)")
+        z = np.asarray(z, float)
+        logn, _ = _log_gaussians(np.atleast_2d(z), self.unstable_means, self.unstable_covariances)
+        ll = _logsumexp(np.log(self.unstable_weights)[None, :] + logn, axis=1)
+        return float(ll[0]) if z.ndim == 1 else ll
+
+    def score(self, z) -> np.ndarray | float:
+        """The stability score compared with ``threshold``: log p(z | Θ) − log p(z | Θ_u)
+        with Θ_u, else log p(z | Θ) (Eq. 18). Higher = more stable."""
+        ll = self.log_likelihood(z)
+        return ll - self.unstable_log_likelihood(z) if self.has_unstable else ll
+
     def mahalanobis(self, z) -> tuple[np.ndarray, np.ndarray]:
         """(distance to every component (N, n), nearest component (N,))."""
         _, m2 = _log_gaussians(np.atleast_2d(np.asarray(z, float)), self.means, self.covariances)
@@ -203,23 +249,25 @@ class StabilityModel:
         return self.means[component, 3:6] * self.feature_scale[3:6] + self.feature_mean[3:6]
 
     def assess(self, K, L, S, history: dict | None = None) -> dict:
-        """The decision for one grasp: log_likelihood, m_d, nearest, decision, K_adapted, L_target.
+        """The decision for one grasp: log_likelihood (Eq. 18), score (see :meth:`score`), m_d,
+        nearest, decision, K_adapted, L_target.
         ``history`` (lag s → L then) for a model with history features; None treats L as
         unchanged over every lag (a grasp at rest)."""
         if self.history and history is None:
             history = {lag: L for lag in self.history_lags}
         z = self.encode(K, L, S, history)
         ll = self.log_likelihood(z)
+        score = ll - self.unstable_log_likelihood(z) if self.has_unstable else ll
         m, nearest = self.mahalanobis(z)
         j = int(nearest[0])
         md = float(m[0, j])
-        if ll >= self.threshold:
+        if score >= self.threshold:
             decision = STABLE
         elif md <= self.adapt_radius:
             decision = ADAPT
         else:
             decision = GAIT
-        return {"log_likelihood": ll, "mahalanobis": md, "nearest": j, "decision": decision,
+        return {"log_likelihood": ll, "score": score, "mahalanobis": md, "nearest": j, "decision": decision,
                 "stiffness": self.adapted_stiffness(z), "rest_length_target": self.target_rest_length(j)}
 
     # ------------------------------------------------------------------ files
@@ -233,7 +281,8 @@ class StabilityModel:
                             threshold=self.threshold, adapt_radius=self.adapt_radius,
                             tactile_kind=self.tactile_kind, log_stiffness=self.log_stiffness,
                             history=",".join(f"{k}:{lag:g}" for k, lag in self.history),
-                            info=json.dumps(self.info))
+                            unstable_weights=self.unstable_weights, unstable_means=self.unstable_means,
+                            unstable_covariances=self.unstable_covariances, info=json.dumps(self.info))
         return path
 
     @classmethod
@@ -250,7 +299,9 @@ class StabilityModel:
                        threshold=float(f["threshold"]), adapt_radius=float(f["adapt_radius"]),
                        tactile_kind=str(f["tactile_kind"]), log_stiffness=bool(f["log_stiffness"]),
                        info=json.loads(str(f["info"])),
-                       history=str(f["history"]) if "history" in f.files else ())
+                       history=str(f["history"]) if "history" in f.files else (),
+                       **{k: f[k] for k in ("unstable_weights", "unstable_means", "unstable_covariances")
+                          if k in f.files})
 
     @classmethod
     def fit(cls, K, L, S, *, n_components: int = 4, n_tactile: int = 4, seed: int = 0,
@@ -297,6 +348,25 @@ class StabilityModel:
                    history=spec, info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
 
 
+    def with_unstable(self, K, L, S, *, n_components: int = 4, seed: int = 0,
+                      history: dict | None = None) -> "StabilityModel":
+        """A copy with Θ_u: a mixture (full covariances, scikit-learn) fitted on the given
+        *unstable* samples, encoded with this model's PCA and standardisation (so Θ and Θ_u
+        share the units z). The copy's score is the log-likelihood ratio (:meth:`score`);
+        its threshold is left as it was (recalibrate it on the new score)."""
+        from sklearn.mixture import GaussianMixture
+
+        z = np.atleast_2d(self.encode(K, L, S, history))
+        if len(z) < max(2 * n_components, self.dim + 1):
+            raise InvalidInputError(f"{len(z)} unstable samples are too few for {n_components} components "
+                                    f"in {self.dim} dimensions")
+        gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
+                             random_state=seed, n_init=2).fit(z)
+        info = dict(self.info, n_unstable=int(len(z)))
+        return dataclasses.replace(self, unstable_weights=gm.weights_, unstable_means=gm.means_,
+                                   unstable_covariances=gm.covariances_, info=info)
+
+
 class GmmStabilityEstimator(LeafSystem):
     """Monitors g = (K, L, S) with a :class:`StabilityModel`, sampled at ``period`` (s).
 
@@ -310,7 +380,8 @@ class GmmStabilityEstimator(LeafSystem):
         input ``rest_length`` (3, m): the measured L.
         input ``tactile`` (57, N): the readings S.
         input ``tactile_valid`` (3, 0/1): per fingertip; any 0 → decision ``no_data``.
-        output ``stability`` (4): log-likelihood (Eq. 18), m_d, nearest component,
+        output ``stability`` (4): the score compared with the threshold (Eq. 18's
+            log-likelihood, or its ratio to Θ_u: :meth:`StabilityModel.score`), m_d, nearest component,
             decision (0 stable, 1 adapt, 2 gait, 3 no_data).
         output ``stiffness_adapted`` (3, N/m): E[K | L, S] (the input K when no_data).
         output ``rest_length_target`` (3, m): L* of the nearest component.
@@ -364,6 +435,6 @@ class GmmStabilityEstimator(LeafSystem):
             x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
         else:
             a = self.model.assess(K, L, S, history)
-            x = np.r_[a["log_likelihood"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
+            x = np.r_[a["score"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
                       a["rest_length_target"]]
         discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[x, count, ring.ravel()])

@@ -117,11 +117,15 @@ class ModelConfig:
     log_stiffness: bool = True
     standardise_tactile: bool = False
     history: str = ""  # history features of L (stability.parse_history), e.g. "ndL:0.1,dL:1"
+    unstable_components: int = 0  # > 0: also Θ_u on the unstable samples; the score is the ratio
+    held_grasps_only: bool = False  # Θ from the grasps never lost (not every sample labelled stable)
 
     def label(self) -> str:
         return (f"{self.n_components}c/{self.tactile_kind}{'-std' if self.standardise_tactile else ''}"
                 f"-{self.n_tactile}{'/logK' if self.log_stiffness else ''}"
-                f"{'/' + self.history if self.history else ''}")
+                f"{'/' + self.history if self.history else ''}"
+                f"{f'/u{self.unstable_components}' if self.unstable_components else ''}"
+                f"{'/held' if self.held_grasps_only else ''}")
 
 
 def history_of(data: dict, mask: np.ndarray | None = None, lags=None) -> dict:
@@ -138,23 +142,39 @@ def history_of(data: dict, mask: np.ndarray | None = None, lags=None) -> dict:
 
 
 def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0) -> StabilityModel:
-    """Θ fitted on the stable samples of ``mask`` (Eq. 18 is a model of stable grasps)."""
+    """Θ fitted on the stable samples of ``mask`` (Eq. 18 is a model of stable grasps);
+    with ``config.unstable_components`` > 0 also Θ_u on its unstable samples
+    (:meth:`StabilityModel.with_unstable`). ``config.held_grasps_only``: Θ from the samples
+    of grasps that are never lost (a stable *grasp*), leaving out the early samples of
+    grasps lost later (labelled stable: still held 2 s on)."""
     from drake_grasp.adaptation.stability import parse_history
 
     stable = mask & (data["y"] == 0)
+    if config.held_grasps_only:
+        stable &= ~np.isfinite(data["time_to_loss"])
+        if not stable.any():
+            raise InvalidInputError("no grasp in the training data is held to the end; cannot fit Θ on held grasps")
     spec = parse_history(config.history)
-    history = history_of(data, stable, [lag for _, lag in spec]) if spec else None
-    return StabilityModel.fit(data["K"][stable], data["L"][stable], data["S"][stable],
-                              n_components=config.n_components, n_tactile=config.n_tactile, seed=seed,
-                              tactile_kind=config.tactile_kind, log_stiffness=config.log_stiffness,
-                              standardise_tactile=config.standardise_tactile, history_spec=spec,
-                              history=history)
+    lags = [lag for _, lag in spec]
+    history = history_of(data, stable, lags) if spec else None
+    model = StabilityModel.fit(data["K"][stable], data["L"][stable], data["S"][stable],
+                               n_components=config.n_components, n_tactile=config.n_tactile, seed=seed,
+                               tactile_kind=config.tactile_kind, log_stiffness=config.log_stiffness,
+                               standardise_tactile=config.standardise_tactile, history_spec=spec,
+                               history=history)
+    if config.unstable_components > 0:
+        unstable = mask & (data["y"] == 1)
+        model = model.with_unstable(data["K"][unstable], data["L"][unstable], data["S"][unstable],
+                                    n_components=config.unstable_components, seed=seed,
+                                    history=history_of(data, unstable, lags) if spec else None)
+    return model
 
 
 def _scores(model: StabilityModel, data: dict) -> np.ndarray:
-    """−log p (Eq. 18) of every sample: higher = more likely to drop."""
+    """−score of every sample (−log p of Eq. 18, or minus the ratio to Θ_u): higher = more
+    likely to drop."""
     history = history_of(data, lags=model.history_lags) if model.history else None
-    return -model.log_likelihood(model.encode(data["K"], data["L"], data["S"], history))
+    return -model.score(model.encode(data["K"], data["L"], data["S"], history))
 
 
 def _auc(y, score, weight=None) -> float:
@@ -353,5 +373,6 @@ def train_selected(data: dict, candidates=DEFAULT_CANDIDATES, *, seed: int = 0,
     model.info.update({"threshold_rule": "youden" if false_alarm is None else f"false alarm {false_alarm:g}",
                        "config": cfg.label(), "n_components": cfg.n_components, "n_tactile": cfg.n_tactile,
                        "tactile_kind": cfg.tactile_kind, "log_stiffness": cfg.log_stiffness,
-                       "history": cfg.history})
+                       "history": cfg.history, "unstable_components": cfg.unstable_components,
+                       "held_grasps_only": cfg.held_grasps_only})
     return model, rows

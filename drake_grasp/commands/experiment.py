@@ -41,7 +41,8 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.adaptation.experiments import check_runs, plot_time_series, plot_weights, run_weight_experiment
+    from drake_grasp.adaptation.experiments import (check_runs, plot_time_series, plot_weights, run_weight_experiment,
+                                                   score_label)
     from drake_grasp.adaptation.experiments import gait_summary, report, summarise, weight_run
     from drake_grasp.adaptation.stability import StabilityModel
 
@@ -67,7 +68,7 @@ def run(args) -> int:
     figure = plot_weights(runs, args.out / "weight.png")
     for (name, condition, seed), rec in records.items():  # seed 0 of the first object
         def plot(rec, c=condition):
-            plot_time_series(rec, args.out / f"time_{name}_{c}.png", f"{name}, {c}", model.threshold)
+            plot_time_series(rec, args.out / f"time_{name}_{c}.png", f"{name}, {c}", model.threshold, score_label(model))
         if rec is None:  # done in an earlier, resumed run: simulate it again
             weight_run(name, condition, seed, model=model, rate=args.rate, max_time=args.max_time, record=plot)
         else:

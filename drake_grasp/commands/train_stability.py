@@ -12,16 +12,19 @@ from drake_grasp.errors import InvalidInputError
 NAME = "train-stability"
 DEFAULT_TACTILE = "centroid"
 DEFAULT_HISTORY = "absdL:0.1,dL:1"
+DEFAULT_UNSTABLE = "4,8"
+DEFAULT_COMPONENTS = "6,8"
+DEFAULT_TACTILE_COMPONENTS = 12
 HELP = "simulate randomised grasps, label drops within 2 s, train the GMM stability model, report ROC AUC"
 
 
-def _int_list(text: str) -> list[int]:
+def _int_list(text: str, option: str = "--components", minimum: int = 1) -> list[int]:
     try:
         values = [int(v) for v in str(text).split(",") if v.strip()]
     except ValueError:
-        raise InvalidInputError(f"--components takes integers separated by commas, got {text!r}") from None
-    if not values or min(values) < 1:
-        raise InvalidInputError(f"--components must be >= 1, got {text!r}")
+        raise InvalidInputError(f"{option} takes integers separated by commas, got {text!r}") from None
+    if not values or min(values) < minimum:
+        raise InvalidInputError(f"{option} must be >= {minimum}, got {text!r}")
     return values
 
 
@@ -32,11 +35,19 @@ def add_arguments(p) -> None:
     p.add_argument("--out", type=Path, default=Path("out/stability"),
                    help="folder for the episode cache, model and report (default out/stability); "
                         "a rerun resumes the cached episodes")
-    p.add_argument("--components", default="1,2,3,4,6",
-                   help="Gaussian components: one number, or candidates separated by commas chosen by "
-                        "cross-validation on the training grasps (default 1,2,3,4,6)")
-    p.add_argument("--tactile-components", type=int, default=4,
-                   help="principal components kept of the tactile features (default 4)")
+    p.add_argument("--components", default=DEFAULT_COMPONENTS,
+                   help="Gaussian components of Θ: one number, or candidates separated by commas chosen by "
+                        f"cross-validation on the training grasps (default {DEFAULT_COMPONENTS})")
+    p.add_argument("--unstable-components", default=DEFAULT_UNSTABLE,
+                   help="components of Θ_u, the mixture of the unstable samples whose likelihood the score "
+                        "is divided by (0: Eq. 18 alone); candidates separated by commas are chosen by "
+                        f"cross-validation with --components (default {DEFAULT_UNSTABLE})")
+    p.add_argument("--all-stable-samples", action="store_true",
+                   help="fit Θ on every sample labelled stable (also the early samples of grasps lost later), "
+                        "not only on the grasps held to the end (the default; v6 and earlier used all)")
+    p.add_argument("--tactile-components", type=int, default=DEFAULT_TACTILE_COMPONENTS,
+                   help="principal components kept of the tactile features (default "
+                        f"{DEFAULT_TACTILE_COMPONENTS}: all 12 centroid coordinates; v6 and earlier used 4)")
     p.add_argument("--tactile-features", choices=["pca", "moments", "centroid"], default=DEFAULT_TACTILE,
                    help=f"what the PCA reduces: the raw readings or 12 per-fingertip moments (default {DEFAULT_TACTILE})")
     p.add_argument("--history", default=DEFAULT_HISTORY,
@@ -72,6 +83,7 @@ def run(args) -> int:
     if args.folds < 2:
         raise InvalidInputError(f"--folds must be >= 2, got {args.folds}")
     components = _int_list(args.components)
+    unstable = _int_list(args.unstable_components, "--unstable-components", 0)
     if not 0.0 <= args.false_alarm < 1.0:
         raise InvalidInputError(f"--false-alarm must be in [0, 1), got {args.false_alarm}")
     false_alarm = args.false_alarm or None
@@ -86,7 +98,8 @@ def run(args) -> int:
                      progress=not args.no_progress, design=args.design or DESIGN)
     data = labelled_samples([folder] + [extra / "episodes" for extra in args.include], args.grasps)
     candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
-                              history=h) for h in histories for c in components]
+                              history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples)
+                  for h in histories for c in components for u in unstable]
     import numpy as np
 
     designs = sorted({int(d) for d in np.unique(data["design"])})
@@ -121,6 +134,6 @@ def run(args) -> int:
         print(f"held-out ROC AUC {cv.auc_mean:.3f} ± {cv.auc_sd:.3f} over {len(cv.splits)} grasp splits, "
               f"95% CI {cv.auc_ci[0]:.3f}-{cv.auc_ci[1]:.3f} ({target} the 0.9 target); baseline "
               f"{cv.baseline_mean:.3f}; {report['samples']} samples of {report['episodes']} grasps; "
-              f"config {model.info['config']}, log-likelihood threshold {model.threshold:.2f}; model: {path}",
+              f"config {model.info['config']}, score threshold {model.threshold:.2f}; model: {path}",
               file=sys.stderr)
     return 0

@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from scipy.stats import multivariate_normal
 
+from drake_grasp.errors import InvalidInputError
+
 from drake_grasp.adaptation.stability import (
     ADAPT,
     GAIT,
@@ -190,3 +192,56 @@ def test_estimator_keeps_the_rest_lengths_history_it_needs():
     moved = est.GetOutputPort("stability").Eval(ctx)[0]
     expected = m.assess(K[0], L[0] + 0.004, S[0], {0.04: L[0], 0.1: L[0]})["log_likelihood"]
     assert moved == pytest.approx(expected) and moved < rest - 5
+
+
+def _with_unstable(m):
+    """``_model`` plus a one-component Θ_u at z = (1.5, ..., 1.5), unit covariance."""
+    d = m.dim
+    return StabilityModel(**{**{f: getattr(m, f) for f in ("weights", "means", "covariances", "feature_mean",
+                                                           "feature_scale", "pca_mean", "pca_components")},
+                             "threshold": 0.0, "unstable_weights": [1.0], "unstable_means": np.full((1, d), 1.5),
+                             "unstable_covariances": np.eye(d)[None]})
+
+
+def test_the_score_with_an_unstable_mixture_is_the_likelihood_ratio(tmp_path):
+    m = _model()
+    assert not m.has_unstable and m.score(np.zeros(m.dim)) == m.log_likelihood(np.zeros(m.dim))
+    r = _with_unstable(m)
+    z = np.linspace(-1, 2, r.dim)
+    expected = m.log_likelihood(z) - multivariate_normal(np.full(r.dim, 1.5), np.eye(r.dim)).logpdf(z)
+    assert r.score(z) == pytest.approx(expected, rel=1e-10)
+    # Θ alone still drives the gating: the same m_d and nearest component as without Θ_u.
+    a, b = r.assess(np.full(3, 1.2), np.full(3, 1.2), np.zeros(57)), m.assess(np.full(3, 1.2), np.full(3, 1.2),
+                                                                             np.zeros(57))
+    assert a["mahalanobis"] == pytest.approx(b["mahalanobis"]) and a["log_likelihood"] == pytest.approx(
+        b["log_likelihood"])
+    # A grasp at Θ_u's mean is more likely unstable than stable: below the ratio threshold 0.
+    at_u = r.assess(np.full(3, 1.5), np.full(3, 1.5), np.zeros(57))
+    assert at_u["score"] < 0 and at_u["decision"] != STABLE
+    assert r.assess(np.zeros(3), np.zeros(3), np.zeros(57))["decision"] == STABLE
+    loaded = StabilityModel.load(r.save(tmp_path / "r.npz"))
+    assert loaded.has_unstable and loaded.score(z) == pytest.approx(r.score(z))
+    # Files written before Θ_u existed still load (an Eq. 18 model).
+    assert not StabilityModel.load(m.save(tmp_path / "m.npz")).has_unstable
+
+
+def test_the_estimator_reports_the_score_and_an_unstable_mixture_must_fit_its_units():
+    r = _with_unstable(_model())
+    est = GmmStabilityEstimator(r)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("stiffness").FixValue(ctx, np.full(3, 1.5))
+    est.GetInputPort("rest_length").FixValue(ctx, np.full(3, 1.5))
+    est.GetInputPort("tactile").FixValue(ctx, np.zeros(57))
+    est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+    est.ExecuteForcedEvents(ctx)
+    out = est.GetOutputPort("stability").Eval(ctx)
+    assert out[0] == pytest.approx(r.assess(np.full(3, 1.5), np.full(3, 1.5), np.zeros(57))["score"])
+    with pytest.raises(InvalidInputError, match="unstable mixture"):
+        StabilityModel(**{**{f: getattr(r, f) for f in ("weights", "means", "covariances", "feature_mean",
+                                                        "feature_scale", "pca_mean", "pca_components",
+                                                        "threshold", "unstable_weights")},
+                          "unstable_means": np.zeros((1, r.dim + 1)), "unstable_covariances": np.eye(r.dim)[None]})
+    with pytest.raises(InvalidInputError, match="too few"):
+        _model().with_unstable(np.ones((3, 3)), np.ones((3, 3)), np.ones((3, 57)), n_components=2)
+    with pytest.raises(InvalidInputError, match="no mixture of unstable"):
+        _model().unstable_log_likelihood(np.zeros(8))

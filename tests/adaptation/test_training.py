@@ -264,3 +264,37 @@ def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path
                             train_within=old)
     assert [r["grasps"] for r in within.splits] == [r["grasps"] for r in cv.splits]
     assert len(fitted) == 3 and all(m.any() and not (m & ~old).any() for m in fitted)  # old grasps only
+
+
+def test_a_mixture_of_unstable_samples_makes_the_score_a_likelihood_ratio(fake_folder, tmp_path):
+    d = labelled_samples(fake_folder)
+    cfg = ModelConfig(n_components=2, n_tactile=2, unstable_components=1)
+    assert cfg.label().endswith("/u1")
+    model, _ = train_selected(d, [cfg], false_alarm=0.2)
+    assert model.has_unstable and model.info["unstable_components"] == 1
+    assert model.info["n_unstable"] == int(d["y"].sum())
+    z = model.encode(d["K"], d["L"], d["S"])
+    score = model.score(z)
+    np.testing.assert_allclose(score, model.log_likelihood(z) - model.unstable_log_likelihood(z))
+    # The threshold is calibrated on the score, not on Eq. 18.
+    assert np.mean(score[~d["y"]] < model.threshold) == pytest.approx(0.2, abs=0.01)
+    loaded = StabilityModel.load(model.save(tmp_path / "m.npz"))
+    np.testing.assert_allclose(loaded.score(loaded.encode(d["K"], d["L"], d["S"])), score)
+
+
+def test_train_stability_refuses_negative_unstable_components(tmp_path, capsys):
+    from drake_grasp.cli import main
+
+    assert main(["train-stability", "--out", str(tmp_path), "--unstable-components", "-1"]) == 2
+    assert "--unstable-components must be >= 0" in capsys.readouterr().err
+
+
+def test_held_grasps_only_fits_theta_on_the_grasps_never_lost(fake_folder):
+    d = labelled_samples(fake_folder)
+    held = ~np.isfinite(d["time_to_loss"])
+    assert 0 < held.sum() < int((~d["y"]).sum())  # lost grasps have early samples labelled stable
+    model, _ = train_selected(d, [ModelConfig(n_components=1, n_tactile=2, held_grasps_only=True)])
+    assert model.info["n_stable"] == int(held.sum()) and model.info["config"].endswith("/held")
+    never_held = {k: (v[~held] if isinstance(v, np.ndarray) else v) for k, v in d.items()}
+    with pytest.raises(InvalidInputError, match="held to the end"):
+        train_selected(never_held, [ModelConfig(n_components=1, n_tactile=2, held_grasps_only=True)])
