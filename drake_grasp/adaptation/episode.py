@@ -41,7 +41,7 @@ class EpisodeRecord:
     tactile: np.ndarray  # (n, 57) N
     tactile_valid: np.ndarray  # (n, 3)
     phase: np.ndarray  # (n,)
-    stability: np.ndarray  # (n, 4): log-likelihood, m_d, nearest, decision
+    stability: np.ndarray  # (n, 4): score (StabilityModel.score), m_d, nearest, decision
     mass: np.ndarray  # (n,) kg
     displacement: np.ndarray  # (n,) m, object in hand since the hold began
     contacts: np.ndarray  # (n,) fingertips touching

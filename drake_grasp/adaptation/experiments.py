@@ -340,10 +340,14 @@ def plot_time_series(record, path, title: str = "", threshold: float | None = No
         a.axvline(record.drop_time, color="k", ls="--", lw=0.8)
     gripping = record.phase >= 2  # hold, adapt, gait, safe_hold
     ll = np.where((record.stability[:, 3] < 3) & gripping, record.stability[:, 0], np.nan)
-    if np.any(np.isfinite(ll)):  # a drop sends log p to -1e3: keep the scale of the hold
+    if np.any(np.isfinite(ll)):  # a drop sends the score to -1e3 or below: keep the scale of the hold
         lo = (threshold - 30.0) if threshold is not None else float(np.nanpercentile(ll, 2))
         ll = np.maximum(ll, lo)
-        b.set_ylim(lo - 1.0, float(np.nanmax(ll)) + 2.0)
+        # The top: the hold's values, not the spike of the first samples on the table (at K0
+        # exactly, where a mixture with a near-constant log K coordinate is very narrow).
+        hi = float(np.nanpercentile(ll[t >= record.hold_start], 99)) if np.any(
+            np.isfinite(ll[t >= record.hold_start])) else float(np.nanmax(ll))
+        b.set_ylim(lo - 1.0, max(hi, threshold if threshold is not None else hi) + 5.0)
     b.plot(t, ll, color="b")
     if threshold is not None:
         b.axhline(threshold, color="gray", ls="--", lw=0.8)

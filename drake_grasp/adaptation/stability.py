@@ -31,7 +31,10 @@ the score is Eq. 18. Θ (the stable grasps) is unchanged and alone drives the re
 the decision: the Mahalanobis gating, GMR and L*. Why: a density of stable grasps scores
 how *typical* a grasp is, and a grasp about to be lost is typical in every coordinate
 but a few (docs/stability.md, "Session 6"): on the same features the ratio's held-out
-AUC is 0.90 where Eq. 18 alone reaches 0.80.
+AUC is 0.90 where Eq. 18 alone reaches 0.80. Θ_u ends with a broad background component
+(:data:`BACKGROUND`, :meth:`StabilityModel.with_unstable`) so that a grasp far from every
+training grasp scores "unstable", as it does under Eq. 18 alone, instead of letting the
+ratio of two quadratic forms run to +∞.
 
 **Decision** (HFTS §IV): score >= threshold → stable. Otherwise let m_d be the smallest
 Mahalanobis distance of z to a component. "Within two standard deviations" is read as
@@ -58,8 +61,15 @@ __all__ = ["STABLE", "ADAPT", "GAIT", "NO_DATA", "HISTORY_KINDS", "TACTILE_FEATU
            "StabilityModel", "gmr", "history_features", "history_width", "parse_history", "tactile_features"]
 
 STABLE, ADAPT, GAIT, NO_DATA = 0, 1, 2, 3
+BACKGROUND = (1e-3, 3.0)
+"""Θ_u's broad component (weight, scale in standardised units): see :meth:`StabilityModel.with_unstable`."""
 DECISIONS = ("stable", "adapt", "gait", "no_data")
 TWO_SIGMA_MASS = 0.9545
+
+
+def _check_weights(w: np.ndarray, what: str) -> None:
+    if not (np.all(np.isfinite(w)) and np.all(w > 0) and abs(float(np.sum(w)) - 1.0) < 1e-6):
+        raise InvalidInputError(f"{what} weights must be finite, > 0 and sum to 1; got {np.round(w, 6).tolist()}")
 
 
 def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,13 +129,16 @@ class StabilityModel:
         feature_mean, feature_scale: z = (g - feature_mean) / feature_scale, (d,).
         pca_mean, pca_components (m, ·): T ↦ (T - pca_mean) @ pca_components.T, T the tactile
             features of S.
-        threshold: log-likelihood below which a grasp is unstable.
+        threshold: score (:meth:`score`: Eq. 18's log-likelihood, or its ratio to Θ_u) below
+            which a grasp is unstable.
         adapt_radius: m_d bound for force adaptation (default: the 2σ region of d dims).
         tactile_kind: ``pca`` or ``moments`` (:func:`tactile_features`), reduced by the PCA.
         log_stiffness: the K coordinates are log K (K is drawn log-uniformly in training).
         history: features of L's recent past after the tactile block (:func:`parse_history`;
             empty for the models before v5): ``assess`` then needs L at those lags.
         info: training metadata (counts, AUC, seed...).
+        unstable_weights, unstable_means, unstable_covariances: Θ_u, a mixture of unstable
+            samples in the same z (empty: the score is Eq. 18 alone; v1–v6 files).
     """
 
     weights: np.ndarray
@@ -155,18 +168,25 @@ class StabilityModel:
             raise InvalidInputError(f"mixture shapes disagree: weights {self.weights.shape}, means "
                                     f"{self.means.shape}, covariances {self.covariances.shape}")
         self.history = parse_history(self.history)
-        if self.unstable_weights is None or np.size(self.unstable_weights) == 0:
+        _check_weights(self.weights, "mixture")
+        parts = (self.unstable_weights, self.unstable_means, self.unstable_covariances)
+        given = [p is not None and np.size(p) > 0 for p in parts]
+        if not any(given):
             self.unstable_weights, self.unstable_means = np.zeros(0), np.zeros((0, d))
             self.unstable_covariances = np.zeros((0, d, d))
+        elif not all(given):
+            raise InvalidInputError("the unstable mixture needs its weights, means and covariances together")
         else:
             self.unstable_weights = np.asarray(self.unstable_weights, float)
             self.unstable_means = np.atleast_2d(np.asarray(self.unstable_means, float))
             self.unstable_covariances = np.asarray(self.unstable_covariances, float)
             nu = len(self.unstable_weights)
-            if self.unstable_means.shape != (nu, d) or self.unstable_covariances.shape != (nu, d, d):
+            if (self.unstable_weights.shape != (nu,) or self.unstable_means.shape != (nu, d)
+                    or self.unstable_covariances.shape != (nu, d, d)):
                 raise InvalidInputError(f"unstable mixture shapes disagree with d = {d}: weights "
                                         f"{self.unstable_weights.shape}, means {self.unstable_means.shape}, "
                                         f"covariances {self.unstable_covariances.shape}")
+            _check_weights(self.unstable_weights, "unstable mixture")
         if d != 6 + len(self.pca_components) + history_width(self.history):
             raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components "
                                     f"+ {history_width(self.history)} history features")
@@ -349,11 +369,20 @@ class StabilityModel:
 
 
     def with_unstable(self, K, L, S, *, n_components: int = 4, seed: int = 0,
-                      history: dict | None = None) -> "StabilityModel":
+                      history: dict | None = None, background: tuple[float, float] | None = BACKGROUND
+                      ) -> "StabilityModel":
         """A copy with Θ_u: a mixture (full covariances, scikit-learn) fitted on the given
         *unstable* samples, encoded with this model's PCA and standardisation (so Θ and Θ_u
         share the units z). The copy's score is the log-likelihood ratio (:meth:`score`);
-        its threshold is left as it was (recalibrate it on the new score)."""
+        its threshold is left as it was (recalibrate it on the new score).
+
+        ``background`` (weight ε, scale σ): one more component of Θ_u, N(0, σ² I) with
+        weight ε (the fitted ones share 1 − ε). Without it the ratio of two Gaussian
+        mixtures grows without bound wherever Θ is wider than Θ_u, so a grasp far from
+        *every* training grasp could score "stable"; the broad component makes Θ_u the
+        likelier of the two far out (an unfamiliar grasp is not a stable one), while inside
+        the data it is negligible (log ε N ≈ −55 at z = 0 in 24 dimensions, against
+        log p of −15…+30). None: no background."""
         from sklearn.mixture import GaussianMixture
 
         z = np.atleast_2d(self.encode(K, L, S, history))
@@ -362,9 +391,18 @@ class StabilityModel:
                                     f"in {self.dim} dimensions")
         gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
                              random_state=seed, n_init=2).fit(z)
+        weights, means, covs = gm.weights_, gm.means_, gm.covariances_
         info = dict(self.info, n_unstable=int(len(z)))
-        return dataclasses.replace(self, unstable_weights=gm.weights_, unstable_means=gm.means_,
-                                   unstable_covariances=gm.covariances_, info=info)
+        if background is not None:
+            eps, sigma = (float(v) for v in background)
+            if not (0.0 < eps < 1.0 and np.isfinite(sigma) and sigma > 0):
+                raise InvalidInputError(f"background needs a weight in (0, 1) and a scale > 0, got {background}")
+            weights = np.r_[(1.0 - eps) * weights, eps]
+            means = np.vstack([means, np.zeros(self.dim)])
+            covs = np.concatenate([covs, (sigma ** 2 * np.eye(self.dim))[None]])
+            info["unstable_background"] = [eps, sigma]
+        return dataclasses.replace(self, unstable_weights=weights, unstable_means=means,
+                                   unstable_covariances=covs, info=info)
 
 
 class GmmStabilityEstimator(LeafSystem):
@@ -435,6 +473,9 @@ class GmmStabilityEstimator(LeafSystem):
             x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
         else:
             a = self.model.assess(K, L, S, history)
+            if not (np.isfinite(a["score"]) and np.isfinite(a["mahalanobis"])):
+                a = {**a, "score": -1e9, "mahalanobis": 1e9, "nearest": -1, "decision": NO_DATA,
+                     "stiffness": np.asarray(K, float), "rest_length_target": np.asarray(L, float)}
             x = np.r_[a["score"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
                       a["rest_length_target"]]
         discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[x, count, ring.ravel()])

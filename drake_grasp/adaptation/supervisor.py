@@ -19,7 +19,9 @@ Phases (``PHASES``) and their switches:
   fingertips squeeze ``gait_extra_squeeze`` deeper (the paper raises their grip before
   the gaiting finger lets go), then the virtual spring toward p̂, until the fingertip is
   within ``gait_tolerance`` of p̂, the grasp is stable again, ``gait_timeout``, or the
-  log-likelihood has stayed ``gait_abort_drop`` below its value when the gait began for
+  stability score (Eq. 18's log-likelihood; for a v7 model its ratio to Θ_u — the constant
+  was set on the log-likelihood and kept, the ratio's 0.15 s changes are ~1.4x wider) has
+  stayed ``gait_abort_drop`` below its value when the gait began for
   ``gait_abort_time`` s (abort); then ℓ is re-measured → ``hold``. While a fingertip gaits, the grasp-centre
   reference moves with a third of its displacement: the centre spring holds the object,
   not the centroid, and would otherwise pull all three fingertips back against the gait
@@ -108,7 +110,7 @@ class SupervisorConfig:
     monitor_start: float = 0.0  # s (absolute): decisions before it are ignored
     gait_pregrip: float = 0.2  # s of deeper squeeze on the two other fingertips before a gait moves
     gait_extra_squeeze: float = 0.003  # m, added to their squeeze depth during a gait
-    gait_abort_drop: float = 10.0  # log-likelihood fall (standardised units) that aborts a gait...
+    gait_abort_drop: float = 10.0  # fall of the stability score (log p, or the ratio) that aborts a gait...
     gait_abort_time: float = 0.15  # s ...when it lasts this long (one finger unloading dips it briefly)
     gait_refractory: float = 1.0  # s after a gait before another may start
     gait_when_stiffness: float = 0.9  # gait only once max(K) >= this x max_stiffness (force first)

@@ -23,9 +23,20 @@ def _int_list(text: str, option: str = "--components", minimum: int = 1) -> list
         values = [int(v) for v in str(text).split(",") if v.strip()]
     except ValueError:
         raise InvalidInputError(f"{option} takes integers separated by commas, got {text!r}") from None
-    if not values or min(values) < minimum:
+    if not values:
+        raise InvalidInputError(f"{option} needs at least one integer, got {text!r}")
+    if min(values) < minimum:
         raise InvalidInputError(f"{option} must be >= {minimum}, got {text!r}")
-    return values
+    return sorted(set(values))
+
+
+def candidates_of(args, histories, components, unstable) -> list:
+    """The model configurations the command chooses among (every history × Θ size × Θ_u size)."""
+    from drake_grasp.adaptation.training import ModelConfig
+
+    return [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
+                        history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples)
+            for h in histories for c in components for u in unstable]
 
 
 def add_arguments(p) -> None:
@@ -40,7 +51,8 @@ def add_arguments(p) -> None:
                         f"cross-validation on the training grasps (default {DEFAULT_COMPONENTS})")
     p.add_argument("--unstable-components", default=DEFAULT_UNSTABLE,
                    help="components of Θ_u, the mixture of the unstable samples whose likelihood the score "
-                        "is divided by (0: Eq. 18 alone); candidates separated by commas are chosen by "
+                        "is divided by (0: Eq. 18 alone; with --all-stable-samples --tactile-components 4 that is "
+                        "v6's procedure); candidates separated by commas are chosen by "
                         f"cross-validation with --components (default {DEFAULT_UNSTABLE})")
     p.add_argument("--all-stable-samples", action="store_true",
                    help="fit Θ on every sample labelled stable (also the early samples of grasps lost later), "
@@ -64,7 +76,7 @@ def add_arguments(p) -> None:
     p.add_argument("--folds", type=int, default=4, help="cross-validation folds over grasps (default 4: 25%% held out)")
     p.add_argument("--repeats", type=int, default=3, help="repetitions of the folds with new shuffles (default 3)")
     p.add_argument("--false-alarm", type=float, default=0.1,
-                   help="threshold: the log-likelihood that flags this fraction of the stable training "
+                   help="threshold: the score that flags this fraction of the stable training "
                         "samples as unstable (default 0.1); 0 chooses Youden's J instead")
     p.add_argument("--baseline", type=Path, default=None,
                    help="a model file scored on the same held-out grasps (default: the shipped model)")
@@ -74,7 +86,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from drake_grasp.adaptation.stability import StabilityModel, parse_history
-    from drake_grasp.adaptation.training import (DESIGN, ModelConfig, collect, cross_validate, labelled_samples,
+    from drake_grasp.adaptation.training import (DESIGN, collect, cross_validate, labelled_samples,
                                                  train_selected)
 
     for name in ("grasps", "workers", "tactile_components", "repeats"):
@@ -97,9 +109,7 @@ def run(args) -> int:
     folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
                      progress=not args.no_progress, design=args.design or DESIGN)
     data = labelled_samples([folder] + [extra / "episodes" for extra in args.include], args.grasps)
-    candidates = [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
-                              history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples)
-                  for h in histories for c in components for u in unstable]
+    candidates = candidates_of(args, histories, components, unstable)
     import numpy as np
 
     designs = sorted({int(d) for d in np.unique(data["design"])})

@@ -59,7 +59,7 @@ class PipelineDiagram:
     grasp: object  # GraspChoice
     iiwa_q0: np.ndarray
     move: object | None = None  # JointMove of the turn phase, or None
-    stability_log: object | None = None  # VectorLogSink of the estimator's (log p, m_d, nearest, decision)
+    stability_log: object | None = None  # VectorLogSink of the estimator's (score, m_d, nearest, decision)
     stability_threshold: float | None = None
 
 

@@ -55,9 +55,11 @@ class PipelineResult:
 
 
 def stability_summary(times, data, t_hold: float, threshold: float | None) -> dict:
-    """The estimator's (log p, m_d, nearest, decision) samples from the hold's start on: log p at
-    the first sample with data (None if none has), its min and median, the threshold, and the fraction of samples that were
-    not "stable" (decision 1 adapt or 2 gait; 3 no_data left out)."""
+    """The estimator's (score, m_d, nearest, decision) samples from the hold's start on: the
+    score (:meth:`~drake_grasp.adaptation.stability.StabilityModel.score`: Eq. 18's log p, or
+    its ratio to Θ_u for v7 on) at the first sample with data (None if none has), its min and
+    median, the threshold, and the fraction of samples that were not "stable" (decision 1
+    adapt or 2 gait; 3 no_data left out)."""
     if threshold is None or not np.isfinite(t_hold) or data.size == 0:
         return {}
     at = times >= t_hold - 1e-9
@@ -67,9 +69,9 @@ def stability_summary(times, data, t_hold: float, threshold: float | None) -> di
     valid = (decision != 3) & np.isfinite(ll)
     first = int(np.argmax(valid)) if valid.any() else None  # the first sample with data
     return {"threshold": round(threshold, 3),
-            "log_p_first": round(float(ll[first]), 3) if first is not None else None,
-            "log_p_min": round(float(ll[valid].min()), 3) if valid.any() else None,
-            "log_p_median": round(float(np.median(ll[valid])), 3) if valid.any() else None,
+            "score_first": round(float(ll[first]), 3) if first is not None else None,
+            "score_min": round(float(ll[valid].min()), 3) if valid.any() else None,
+            "score_median": round(float(np.median(ll[valid])), 3) if valid.any() else None,
             "mahalanobis_first": round(float(md[first]), 3) if first is not None else None,
             "decision_first": int(decision[first]) if first is not None else None,
             "unstable_fraction": round(float(np.mean(decision[valid] > 0)), 3) if valid.any() else None,

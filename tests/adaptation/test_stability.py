@@ -221,8 +221,40 @@ def test_the_score_with_an_unstable_mixture_is_the_likelihood_ratio(tmp_path):
     assert r.assess(np.zeros(3), np.zeros(3), np.zeros(57))["decision"] == STABLE
     loaded = StabilityModel.load(r.save(tmp_path / "r.npz"))
     assert loaded.has_unstable and loaded.score(z) == pytest.approx(r.score(z))
-    # Files written before Θ_u existed still load (an Eq. 18 model).
-    assert not StabilityModel.load(m.save(tmp_path / "m.npz")).has_unstable
+    # Files written before Θ_u existed (no unstable_* keys) load as Eq. 18 models.
+    from pathlib import Path
+
+    import drake_grasp.adaptation.stability as st
+
+    v6_file = Path(st.__file__).parent / "data" / "stability_model_v6.npz"
+    with np.load(v6_file) as f:
+        assert not any(k.startswith("unstable") for k in f.files)
+    v6 = StabilityModel.load(v6_file)
+    z6 = np.linspace(-1, 1, v6.dim)
+    assert not v6.has_unstable and v6.score(z6) == v6.log_likelihood(z6)
+
+
+def test_a_grasp_far_from_every_training_grasp_is_never_stable():
+    """The ratio of two mixtures grows without bound where Θ is wider than Θ_u; Θ_u's broad
+    background component (BACKGROUND) keeps an unfamiliar grasp from scoring "stable"."""
+    rng = np.random.default_rng(4)
+    n = 400
+    K = np.exp(rng.normal(5.5, 0.3, (n, 3)))
+    L = 0.04 + 0.004 * rng.normal(size=(n, 3))
+    S = rng.gamma(2.0, 0.3, (n, 57))
+    m = StabilityModel.fit(K, L, S, n_components=2, n_tactile=2, tactile_kind="centroid", log_stiffness=True)
+    # Θ_u: tight, on a shifted cloud (the unstable grasps), so Θ is the wider mixture.
+    Ku, Lu, Su = K[:200] * 0.8, L[:200] - 0.002, S[:200] * 0.7
+    bare = m.with_unstable(Ku, Lu, Su, n_components=1, background=None)
+    safe = m.with_unstable(Ku, Lu, Su, n_components=1)
+    assert len(safe.unstable_weights) == 2 and safe.unstable_weights[-1] == pytest.approx(1e-3)
+    z_in = m.encode(K, L, S)
+    thr = float(np.quantile(safe.score(z_in), 0.1))
+    far = m.encode(K[:50], L[:50] + 0.03, S[:50])  # every fingertip 3 cm out
+    assert np.mean(bare.score(far) >= thr) > 0.5  # without the background: "stable"
+    assert np.all(safe.score(far) < thr)
+    # Inside the data the background hardly moves the score (only in Θ_u's far tail).
+    assert np.median(np.abs(safe.score(z_in) - bare.score(z_in))) < 0.01
 
 
 def test_the_estimator_reports_the_score_and_an_unstable_mixture_must_fit_its_units():

@@ -298,3 +298,22 @@ def test_held_grasps_only_fits_theta_on_the_grasps_never_lost(fake_folder):
     never_held = {k: (v[~held] if isinstance(v, np.ndarray) else v) for k, v in d.items()}
     with pytest.raises(InvalidInputError, match="held to the end"):
         train_selected(never_held, [ModelConfig(n_components=1, n_tactile=2, held_grasps_only=True)])
+
+
+def test_train_stability_defaults_choose_among_ratio_models_fitted_on_held_grasps():
+    import argparse
+
+    from drake_grasp.commands import train_stability as ts
+
+    p = argparse.ArgumentParser()
+    ts.add_arguments(p)
+    args = p.parse_args([])
+    cands = ts.candidates_of(args, ["absdL:0.1,dL:1"], ts._int_list(args.components),
+                             ts._int_list(args.unstable_components, "--unstable-components", 0))
+    assert {(c.n_components, c.unstable_components) for c in cands} == {(6, 4), (6, 8), (8, 4), (8, 8)}
+    assert all(c.held_grasps_only and c.n_tactile == 12 for c in cands)
+    old = p.parse_args(["--all-stable-samples", "--tactile-components", "4"])
+    (c,) = ts.candidates_of(old, [""], [8], ts._int_list("0,0", "--unstable-components", 0))
+    assert not c.held_grasps_only and c.unstable_components == 0 and c.n_tactile == 4
+    with pytest.raises(InvalidInputError, match="at least one integer"):
+        ts._int_list(" , ", "--unstable-components", 0)
