@@ -72,6 +72,14 @@ def _check_weights(w: np.ndarray, what: str) -> None:
         raise InvalidInputError(f"{what} weights must be finite, > 0 and sum to 1; got {np.round(w, 6).tolist()}")
 
 
+def _mixture_log_likelihood(z, weights, means, covariances) -> np.ndarray | float:
+    """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
+    z = np.asarray(z, float)
+    logn, _ = _log_gaussians(np.atleast_2d(z), means, covariances)
+    ll = _logsumexp(np.log(weights)[None, :] + logn, axis=1)
+    return float(ll[0]) if z.ndim == 1 else ll
+
+
 def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
     z = np.atleast_2d(z)
@@ -227,10 +235,7 @@ class StabilityModel:
 
     def log_likelihood(self, z) -> np.ndarray | float:
         """log p(z | Θ) (Eq. 18), standardised units."""
-        z = np.asarray(z, float)
-        logn, _ = _log_gaussians(np.atleast_2d(z), self.means, self.covariances)
-        ll = _logsumexp(np.log(self.weights)[None, :] + logn, axis=1)
-        return float(ll[0]) if z.ndim == 1 else ll
+        return _mixture_log_likelihood(z, self.weights, self.means, self.covariances)
 
     @property
     def has_unstable(self) -> bool:
@@ -241,10 +246,7 @@ class StabilityModel:
         """log p(z | Θ_u), standardised units (needs Θ_u)."""
         if not self.has_unstable:
             raise InvalidInputError("this model has no mixture of unstable grasps (Θ_u)")
-        z = np.asarray(z, float)
-        logn, _ = _log_gaussians(np.atleast_2d(z), self.unstable_means, self.unstable_covariances)
-        ll = _logsumexp(np.log(self.unstable_weights)[None, :] + logn, axis=1)
-        return float(ll[0]) if z.ndim == 1 else ll
+        return _mixture_log_likelihood(z, self.unstable_weights, self.unstable_means, self.unstable_covariances)
 
     def score(self, z) -> np.ndarray | float:
         """The stability score compared with ``threshold``: log p(z | Θ) − log p(z | Θ_u)
@@ -367,7 +369,6 @@ class StabilityModel:
                    threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
                    history=spec, info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
 
-
     def with_unstable(self, K, L, S, *, n_components: int = 4, seed: int = 0,
                       history: dict | None = None, background: tuple[float, float] | None = BACKGROUND
                       ) -> "StabilityModel":
@@ -468,14 +469,15 @@ class GmmStabilityEstimator(LeafSystem):
                 count = min(count + 1, self._depth)
             history = {lag: ring[min(n, max(count - 1, 0))] for lag, n in self._steps.items()}
         finite = np.all(np.isfinite(K)) and np.all(np.isfinite(L)) and np.all(np.isfinite(S))
-        if not finite or np.any(valid < 0.5) or (self._depth and count == 0):
+        a = None
+        if finite and not np.any(valid < 0.5) and not (self._depth and count == 0):
+            a = self.model.assess(K, L, S, history)
+            if not (np.isfinite(a["score"]) and np.isfinite(a["mahalanobis"])):
+                a = None  # a non-finite score counts as no data
+        if a is None:
             # Finite sentinels (no NaN leaves this system): very unlikely, far, no component.
             x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
         else:
-            a = self.model.assess(K, L, S, history)
-            if not (np.isfinite(a["score"]) and np.isfinite(a["mahalanobis"])):
-                a = {**a, "score": -1e9, "mahalanobis": 1e9, "nearest": -1, "decision": NO_DATA,
-                     "stiffness": np.asarray(K, float), "rest_length_target": np.asarray(L, float)}
             x = np.r_[a["score"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
                       a["rest_length_target"]]
         discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[x, count, ring.ravel()])
