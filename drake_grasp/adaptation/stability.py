@@ -72,6 +72,23 @@ def _check_weights(w: np.ndarray, what: str) -> None:
         raise InvalidInputError(f"{what} weights must be finite, > 0 and sum to 1; got {np.round(w, 6).tolist()}")
 
 
+def _fit_mixture(z: np.ndarray, n_components: int, seed: int, n_fits: int = 1):
+    """(weights, means, covariances) of a full-covariance Gaussian mixture fitted on z
+    (scikit-learn, ``reg_covar`` 1e-3, 2 initialisations). ``n_fits`` > 1 pools that many
+    fits with seeds seed … seed + n_fits − 1 into one mixture of n_fits × n_components
+    components, each fit's weights divided by n_fits (seed-bagging: the average of the
+    fits' densities, itself a mixture, so Eq. 18, the Mahalanobis gating and GMR keep their
+    form; measured on new grasps in docs/stability.md, "Session 6")."""
+    from sklearn.mixture import GaussianMixture
+
+    if int(n_fits) != n_fits or n_fits < 1:
+        raise InvalidInputError(f"n_fits must be a whole number >= 1, got {n_fits}")
+    fits = [GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
+                            random_state=seed + i, n_init=2).fit(z) for i in range(int(n_fits))]
+    return (np.concatenate([g.weights_ for g in fits]) / len(fits), np.vstack([g.means_ for g in fits]),
+            np.concatenate([g.covariances_ for g in fits]))
+
+
 def _mixture_log_likelihood(z, weights, means, covariances) -> np.ndarray | float:
     """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
     z = np.asarray(z, float)
@@ -328,18 +345,19 @@ class StabilityModel:
     @classmethod
     def fit(cls, K, L, S, *, n_components: int = 4, n_tactile: int = 4, seed: int = 0,
             threshold: float = 0.0, tactile_kind: str = "pca", log_stiffness: bool = False,
-            standardise_tactile: bool = False, history_spec=(), history: dict | None = None
-            ) -> "StabilityModel":
+            standardise_tactile: bool = False, history_spec=(), history: dict | None = None,
+            n_fits: int = 1) -> "StabilityModel":
         """Fits PCA, the standardisation and Θ (scikit-learn, full covariances) on stable grasps.
 
         ``standardise_tactile``: the PCA acts on the tactile features divided by their
         standard deviation (so a feature with large units does not take every principal
         component); the scale is folded into ``pca_components``, the file format is the same.
         ``history_spec`` (:func:`parse_history`) adds features of the rest lengths' past,
-        ``history`` (lag s → L that long before each sample) supplies them.
+        ``history`` (lag s → L that long before each sample) supplies them. ``n_fits`` > 1:
+        Θ is that many mixtures fitted with seeds ``seed``, ``seed + 1``, ... on the same z and
+        pooled into one (each fit's weights / n_fits; see :func:`_fit_mixture`).
         """
         from sklearn.decomposition import PCA
-        from sklearn.mixture import GaussianMixture
 
         K, L, S = (np.atleast_2d(np.asarray(a, float)) for a in (K, L, S))
         if not (len(K) == len(L) == len(S)) or K.shape[1] != 3 or L.shape[1] != 3 or S.shape[1] != 57:
@@ -362,16 +380,16 @@ class StabilityModel:
         mean, scale = g.mean(axis=0), g.std(axis=0)
         scale = np.where(scale > 1e-9, scale, 1.0)
         z = (g - mean) / scale
-        gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
-                             random_state=seed, n_init=2).fit(z)
-        return cls(weights=gm.weights_, means=gm.means_, covariances=gm.covariances_, feature_mean=mean,
+        weights, means, covs = _fit_mixture(z, n_components, seed, n_fits)
+        return cls(weights=weights, means=means, covariances=covs, feature_mean=mean,
                    feature_scale=scale, pca_mean=pca_mean, pca_components=components,
                    threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
-                   history=spec, info={"n_stable": int(len(K)), "seed": int(seed), "standardise_tactile": bool(standardise_tactile)})
+                   history=spec, info={"n_stable": int(len(K)), "seed": int(seed), "n_fits": int(n_fits),
+                                       "standardise_tactile": bool(standardise_tactile)})
 
     def with_unstable(self, K, L, S, *, n_components: int = 4, seed: int = 0,
-                      history: dict | None = None, background: tuple[float, float] | None = BACKGROUND
-                      ) -> "StabilityModel":
+                      history: dict | None = None, background: tuple[float, float] | None = BACKGROUND,
+                      n_fits: int = 1) -> "StabilityModel":
         """A copy with Θ_u: a mixture (full covariances, scikit-learn) fitted on the given
         *unstable* samples, encoded with this model's PCA and standardisation (so Θ and Θ_u
         share the units z). The copy's score is the log-likelihood ratio (:meth:`score`);
@@ -383,16 +401,13 @@ class StabilityModel:
         *every* training grasp could score "stable"; the broad component makes Θ_u the
         likelier of the two far out (an unfamiliar grasp is not a stable one), while inside
         the data it is negligible (log ε N ≈ −55 at z = 0 in 24 dimensions, against
-        log p of −15…+30). None: no background."""
-        from sklearn.mixture import GaussianMixture
+        log p of −15…+30). None: no background. ``n_fits``: pooled fits as in :meth:`fit`."""
 
         z = np.atleast_2d(self.encode(K, L, S, history))
         if len(z) < max(2 * n_components, self.dim + 1):
             raise InvalidInputError(f"{len(z)} unstable samples are too few for {n_components} components "
                                     f"in {self.dim} dimensions")
-        gm = GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
-                             random_state=seed, n_init=2).fit(z)
-        weights, means, covs = gm.weights_, gm.means_, gm.covariances_
+        weights, means, covs = _fit_mixture(z, n_components, seed, n_fits)
         info = dict(self.info, n_unstable=int(len(z)))
         if background is not None:
             eps, sigma = (float(v) for v in background)

@@ -119,13 +119,15 @@ class ModelConfig:
     history: str = ""  # history features of L (stability.parse_history), e.g. "ndL:0.1,dL:1"
     unstable_components: int = 0  # > 0: also Θ_u on the unstable samples; the score is the ratio
     held_grasps_only: bool = False  # Θ from the grasps never lost (not every sample labelled stable)
+    fits: int = 1  # > 1: Θ and Θ_u each pooled from that many seeded fits (stability._fit_mixture)
 
     def label(self) -> str:
         return (f"{self.n_components}c/{self.tactile_kind}{'-std' if self.standardise_tactile else ''}"
                 f"-{self.n_tactile}{'/logK' if self.log_stiffness else ''}"
                 f"{'/' + self.history if self.history else ''}"
                 f"{f'/u{self.unstable_components}' if self.unstable_components else ''}"
-                f"{'/held' if self.held_grasps_only else ''}")
+                f"{'/held' if self.held_grasps_only else ''}"
+                f"{f'/x{self.fits}' if self.fits > 1 else ''}")
 
 
 def history_of(data: dict, mask: np.ndarray | None = None, lags=None) -> dict:
@@ -161,12 +163,13 @@ def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0)
                                n_components=config.n_components, n_tactile=config.n_tactile, seed=seed,
                                tactile_kind=config.tactile_kind, log_stiffness=config.log_stiffness,
                                standardise_tactile=config.standardise_tactile, history_spec=spec,
-                               history=history)
+                               history=history, n_fits=config.fits)
     if config.unstable_components > 0:
         unstable = mask & (data["y"] == 1)
         model = model.with_unstable(data["K"][unstable], data["L"][unstable], data["S"][unstable],
                                     n_components=config.unstable_components, seed=seed,
-                                    history=history_of(data, unstable, lags) if spec else None)
+                                    history=history_of(data, unstable, lags) if spec else None,
+                                    n_fits=config.fits)
     return model
 
 
@@ -374,5 +377,5 @@ def train_selected(data: dict, candidates=DEFAULT_CANDIDATES, *, seed: int = 0,
                        "config": cfg.label(), "n_components": cfg.n_components, "n_tactile": cfg.n_tactile,
                        "tactile_kind": cfg.tactile_kind, "log_stiffness": cfg.log_stiffness,
                        "history": cfg.history, "unstable_components": cfg.unstable_components,
-                       "held_grasps_only": cfg.held_grasps_only})
+                       "held_grasps_only": cfg.held_grasps_only, "fits": cfg.fits})
     return model, rows

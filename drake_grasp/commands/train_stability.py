@@ -35,7 +35,8 @@ def candidates_of(args, histories, components, unstable) -> list:
     from drake_grasp.adaptation.training import ModelConfig
 
     return [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
-                        history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples)
+                        history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples,
+                        fits=args.fits)
             for h in histories for c in components for u in unstable]
 
 
@@ -54,6 +55,9 @@ def add_arguments(p) -> None:
                         "is divided by (0: Eq. 18 alone; with --all-stable-samples --tactile-components 4 that is "
                         "v6's procedure); candidates separated by commas are chosen by "
                         f"cross-validation with --components (default {DEFAULT_UNSTABLE})")
+    p.add_argument("--fits", type=int, default=1,
+                   help="fit Θ and Θ_u this many times with consecutive seeds and pool the fits into one "
+                        "mixture each (seed-bagging; the cross-validation costs this many times more; default 1)")
     p.add_argument("--all-stable-samples", action="store_true",
                    help="fit Θ on every sample labelled stable (also the early samples of grasps lost later), "
                         "not only on the grasps held to the end (the default; v6 and earlier used all)")
@@ -89,7 +93,7 @@ def run(args) -> int:
     from drake_grasp.adaptation.training import (DESIGN, collect, cross_validate, labelled_samples,
                                                  train_selected)
 
-    for name in ("grasps", "workers", "tactile_components", "repeats"):
+    for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
         if getattr(args, name) < 1:
             raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if args.folds < 2:

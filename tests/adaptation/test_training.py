@@ -18,6 +18,7 @@ from drake_grasp.adaptation.training import (
     collect,
     cross_validate,
     episode_parameters,
+    fit_config,
     grasp_folds,
     labelled_samples,
     select_config,
@@ -317,3 +318,29 @@ def test_train_stability_defaults_choose_among_ratio_models_fitted_on_held_grasp
     assert not c.held_grasps_only and c.unstable_components == 0 and c.n_tactile == 4
     with pytest.raises(InvalidInputError, match="at least one integer"):
         ts._int_list(" , ", "--unstable-components", 0)
+
+
+def test_pooled_fits_make_one_mixture_of_every_seeded_fit(fake_folder):
+    from drake_grasp.adaptation.stability import _fit_mixture
+
+    d = labelled_samples(fake_folder)
+    one = fit_config(d, np.ones(len(d["y"]), bool), ModelConfig(n_components=2, n_tactile=2, unstable_components=1))
+    cfg = ModelConfig(n_components=2, n_tactile=2, unstable_components=1, fits=3)
+    assert cfg.label().endswith("/u1/x3")
+    pooled = fit_config(d, np.ones(len(d["y"]), bool), cfg)
+    assert len(pooled.weights) == 6 and pooled.weights.sum() == pytest.approx(1.0)
+    assert len(pooled.unstable_weights) == 3 + 1  # three fits + the background component
+    # The first fit is the single fit (same seed, same z), at a third of the weight.
+    np.testing.assert_allclose(pooled.means[:2], one.means)
+    np.testing.assert_allclose(pooled.weights[:2], one.weights / 3)
+    z = pooled.encode(d["K"], d["L"], d["S"])
+    dens = [np.exp(StabilityModel(**{**{f: getattr(pooled, f) for f in ("feature_mean", "feature_scale",
+                                                                         "pca_mean", "pca_components", "threshold")},
+                                     "weights": pooled.weights[2 * i:2 * i + 2] * 3,
+                                     "means": pooled.means[2 * i:2 * i + 2],
+                                     "covariances": pooled.covariances[2 * i:2 * i + 2]}).log_likelihood(z))
+            for i in range(3)]
+    np.testing.assert_allclose(np.exp(pooled.log_likelihood(z)), np.mean(dens, axis=0), rtol=1e-9)
+    np.testing.assert_allclose(pooled.score(z), fit_config(d, np.ones(len(d["y"]), bool), cfg).score(z))  # seeded
+    with pytest.raises(InvalidInputError, match="n_fits"):
+        _fit_mixture(z, 1, 0, 0)
