@@ -29,7 +29,8 @@ from drake_grasp.errors import InvalidInputError
 
 __all__ = ["DESIGN", "DESIGN2_MAX_STIFFNESS", "DESIGNS", "HOLD_TIME", "HORIZON", "SETTLE", "STIFFNESS_RANGE",
            "TRAINING_MAX_STIFFNESS", "TRAINING_OBJECTS", "CrossValidation", "ModelConfig", "collect", "cross_validate",
-           "episode_parameters", "fit_config", "grasp_folds", "history_of", "labelled_samples", "select_config", "train", "train_selected"]
+           "episode_parameters", "fit_config", "grasp_folds", "history_of", "labelled_samples", "score_on", "select_config",
+           "train", "train_selected"]
 
 
 def _calibrated_threshold(scores_unstable: np.ndarray, y: np.ndarray, false_alarm: float | None) -> float:
@@ -354,6 +355,46 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
         baseline_ci=ci(base) if base is not None else None,
         difference_ci=ci(boot - base) if base is not None else None,
         threshold_tpr=tp / max(npos, 1), threshold_fpr=fp / max(nneg, 1), subsets=sub_out)
+
+
+def score_on(model: StabilityModel, data: dict, *, baseline: StabilityModel | None = None, n_boot: int = 1000,
+             seed: int = 0) -> dict:
+    """ROC AUC of ``model`` for "lost within 2 s" on labelled samples it was not trained on
+    (e.g. grasps simulated afterwards with a new seed), with a 95 % CI from ``n_boot``
+    resamplings of the grasps, the TPR / FPR at the model's own threshold, the same per
+    design, and (with ``baseline``) the baseline's AUC and the paired difference's CI."""
+    y = data["y"].astype(int)
+    if len(np.unique(y)) < 2:
+        raise InvalidInputError("the test grasps need both stable and unstable samples to score an AUC")
+    ep = data["episode"]
+    grasps, index = np.unique(ep, return_inverse=True)
+    rng = np.random.default_rng([seed, 7])
+    weights = [np.bincount(rng.integers(0, len(grasps), len(grasps)), minlength=len(grasps))[index].astype(float)
+               for _ in range(n_boot)]
+    sc = _scores(model, data)
+    base = _scores(baseline, data) if baseline is not None else None
+
+    def ci(a):
+        return [float(np.nanpercentile(a, 2.5)), float(np.nanpercentile(a, 97.5))]
+
+    def block(mask):
+        flag = sc[mask] > -model.threshold  # _scores is −score
+        row = {"grasps": int(len(np.unique(ep[mask]))), "dropping_grasps": int(len(np.unique(ep[mask & (y == 1)]))),
+               "samples": int(mask.sum()), "auc": _auc(y[mask], sc[mask]),
+               "auc_ci95": ci([_auc(y[mask], sc[mask], w[mask]) for w in weights]),
+               "tpr": float(flag[y[mask] == 1].mean()) if np.any(y[mask] == 1) else None,
+               "fpr": float(flag[y[mask] == 0].mean()) if np.any(y[mask] == 0) else None}
+        if base is not None:
+            row["baseline_auc"] = _auc(y[mask], base[mask])
+            row["difference_ci95"] = ci([_auc(y[mask], sc[mask], w[mask]) - _auc(y[mask], base[mask], w[mask])
+                                         for w in weights])
+        return row
+
+    out = block(np.ones(len(y), bool))
+    designs = np.unique(data["design"])
+    if len(designs) > 1:
+        out["by_design"] = {f"design {int(d)}": block(data["design"] == d) for d in designs}
+    return out
 
 
 DEFAULT_COMPONENTS = (1, 2, 3, 4, 6)

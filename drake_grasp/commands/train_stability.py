@@ -82,6 +82,10 @@ def add_arguments(p) -> None:
     p.add_argument("--false-alarm", type=float, default=0.1,
                    help="threshold: the score that flags this fraction of the stable training "
                         "samples as unstable (default 0.1); 0 chooses Youden's J instead")
+    p.add_argument("--test", type=Path, action="append", default=[],
+                   help="a folder of episodes (with episodes/) never used for training or selection, e.g. grasps "
+                        "simulated afterwards with another seed: the final model (and the baseline) is scored "
+                        "on it, AUC with a 95%% CI over its grasps; repeatable")
     p.add_argument("--baseline", type=Path, default=None,
                    help="a model file scored on the same held-out grasps (default: the shipped model)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -90,7 +94,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from drake_grasp.adaptation.stability import StabilityModel, parse_history
-    from drake_grasp.adaptation.training import (DESIGN, collect, cross_validate, labelled_samples,
+    from drake_grasp.adaptation.training import (DESIGN, collect, cross_validate, labelled_samples, score_on,
                                                  train_selected)
 
     for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
@@ -109,6 +113,12 @@ def run(args) -> int:
     for extra in args.include:
         if not (extra / "episodes").is_dir():
             raise InvalidInputError(f"--include {extra}: no episodes/ folder there")
+    used = {Path(args.out).resolve()} | {e.resolve() for e in args.include}
+    for t in args.test:
+        if not (t / "episodes").is_dir():
+            raise InvalidInputError(f"--test {t}: no episodes/ folder there")
+        if t.resolve() in used:
+            raise InvalidInputError(f"--test {t} is also a training folder (--out or --include); a test set must be new")
     baseline = StabilityModel.load(args.baseline)  # None: the shipped model
     folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
                      progress=not args.no_progress, design=args.design or DESIGN)
@@ -137,8 +147,14 @@ def run(args) -> int:
                                                               for r in selection],
               "splits": cv.to_json()["splits"], "seed": args.seed,
               "include": [str(e) for e in args.include], "by_design": cv.subsets}
+    if args.test:
+        test_data = labelled_samples([t / "episodes" for t in args.test])
+        report["test"] = score_on(model, test_data, baseline=baseline, seed=args.seed) | {
+            "folders": [str(t) for t in args.test]}
     model.info.update({k: report[k] for k in ("episodes", "samples", "auc_heldout", "auc_sd", "auc_ci95",
                                               "baseline_auc", "heldout_tpr", "heldout_fpr")})
+    if args.test:
+        model.info["auc_test"] = report["test"]["auc"]
     path = model.save(Path(args.out) / "stability_model.npz")
     out = report | {"model": str(path)}
     (Path(args.out) / "report.json").write_text(json.dumps(out, indent=2))
@@ -150,4 +166,9 @@ def run(args) -> int:
               f"{cv.baseline_mean:.3f}; {report['samples']} samples of {report['episodes']} grasps; "
               f"config {model.info['config']}, score threshold {model.threshold:.2f}; model: {path}",
               file=sys.stderr)
+        if args.test:
+            t = report["test"]
+            print(f"on the {t['grasps']} test grasps ({t['dropping_grasps']} dropping): ROC AUC {t['auc']:.3f}, "
+                  f"95% CI {t['auc_ci95'][0]:.3f}-{t['auc_ci95'][1]:.3f}; baseline {t['baseline_auc']:.3f}",
+                  file=sys.stderr)
     return 0

@@ -25,6 +25,32 @@ def test_train_stability_on_a_cached_dataset(tmp_path, capsys, fake_episode):
     assert (tmp_path / "stability_model.npz").is_file() and (tmp_path / "report.json").is_file()
 
 
+def test_train_stability_scores_the_model_on_new_test_grasps(tmp_path, capsys, fake_episode):
+    rng = np.random.default_rng(0)
+    folders = {}
+    for name, n in (("train", 16), ("new", 8)):
+        folder = tmp_path / name / "episodes"
+        folder.mkdir(parents=True)
+        for i in range(n):
+            fake_episode(folder, i, rng, drop=i % 2 == 0)
+        (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": training.DESIGN}))
+        folders[name] = folder.parent
+    base = ["train-stability", "--grasps", "16", "--out", str(folders["train"]), "--components", "2",
+            "--unstable-components", "0,1", "--no-progress"]
+    assert main(base + ["--test", str(folders["new"]), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    t = out["test"]
+    assert t["grasps"] == 8 and t["dropping_grasps"] >= 1 and t["folders"] == [str(folders["new"])]
+    assert 0.0 <= t["auc_ci95"][0] <= t["auc"] <= t["auc_ci95"][1] <= 1.0
+    assert 0.0 <= t["fpr"] <= 1.0 and 0.0 <= t["tpr"] <= 1.0 and np.isfinite(t["baseline_auc"])
+    from drake_grasp.adaptation.stability import StabilityModel
+
+    assert StabilityModel.load(folders["train"] / "stability_model.npz").info["auc_test"] == t["auc"]
+    # A test set must not be a training folder.
+    assert main(base + ["--test", str(folders["train"])]) == 2
+    assert "also a training folder" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("argv, message", [
     (["train-stability", "--grasps", "0"], "--grasps must be >= 1"),
     (["experiment", "weight", "--seeds", "0"], "--seeds must be >= 1"),
