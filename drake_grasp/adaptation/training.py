@@ -181,6 +181,12 @@ def _scores(model: StabilityModel, data: dict) -> np.ndarray:
     return -model.score(model.encode(data["K"], data["L"], data["S"], history))
 
 
+def _resampled_grasps(rng, n_grasps: int, index: np.ndarray) -> np.ndarray:
+    """Per-sample weights of one bootstrap draw over grasps: how often each sample's grasp
+    (``index`` into the ``n_grasps`` grasps) was drawn, with replacement."""
+    return np.bincount(rng.integers(0, n_grasps, n_grasps), minlength=n_grasps)[index].astype(float)
+
+
 def _auc(y, score, weight=None) -> float:
     from sklearn.metrics import roc_auc_score
 
@@ -319,7 +325,7 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
     rng = np.random.default_rng([seed, 99])
     boot, boot_base = [], []
     for _ in range(n_boot):
-        w = np.bincount(rng.integers(0, len(grasps), len(grasps)), minlength=len(grasps))[index].astype(float)
+        w = _resampled_grasps(rng, len(grasps), index)
         boot.append(np.nanmean([_auc(y[t], s[t], w[t]) for t, s in zip(masks, scores)]))
         if base_score is not None:
             boot_base.append(np.nanmean([_auc(y[t], base_score[t], w[t]) for t in masks]))
@@ -335,7 +341,7 @@ def cross_validate(data: dict, candidates, *, folds: int = 4, repeats: int = 3, 
         per_base = [_auc(y[t & sub], base_score[t & sub]) for t in masks] if base_score is not None else None
         b, bb = [], []
         for _ in range(n_boot):
-            w = np.bincount(rng.integers(0, len(grasps), len(grasps)), minlength=len(grasps))[index].astype(float)
+            w = _resampled_grasps(rng, len(grasps), index)
             b.append(np.nanmean([_auc(y[t & sub], s[t & sub], w[t & sub]) for t, s in zip(masks, scores)]))
             if base_score is not None:
                 bb.append(np.nanmean([_auc(y[t & sub], base_score[t & sub], w[t & sub]) for t in masks]))
@@ -369,7 +375,7 @@ def score_on(model: StabilityModel, data: dict, *, baseline: StabilityModel | No
     ep = data["episode"]
     grasps, index = np.unique(ep, return_inverse=True)
     rng = np.random.default_rng([seed, 7])
-    weights = [np.bincount(rng.integers(0, len(grasps), len(grasps)), minlength=len(grasps))[index].astype(float)
+    weights = [_resampled_grasps(rng, len(grasps), index)
                for _ in range(n_boot)]
     sc = _scores(model, data)
     base = _scores(baseline, data) if baseline is not None else None
