@@ -54,7 +54,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_grasp.adaptation.stability_features import (HISTORY_KINDS, TACTILE_FEATURES, history_features,
-                                                       history_width, parse_history, tactile_features)
+                                                       history_width, needs_tactile_history, parse_history,
+                                                       tactile_features)
 from drake_grasp.errors import InvalidInputError
 
 __all__ = ["STABLE", "ADAPT", "GAIT", "NO_DATA", "HISTORY_KINDS", "TACTILE_FEATURES", "GmmStabilityEstimator",
@@ -231,9 +232,21 @@ class StabilityModel:
         """The lags (s) at which :meth:`encode` needs past rest lengths."""
         return tuple(sorted({lag for _, lag in self.history}))
 
+    @property
+    def tactile_history(self) -> bool:
+        """Whether the history features need the past tactile readings too (``dT``): the
+        history values are then L and S side by side (60), not L alone (3)."""
+        return needs_tactile_history(self.history)
+
+    def history_at_rest(self, L, S) -> dict:
+        """The history of a grasp at rest (nothing changed over any lag)."""
+        now = np.hstack([np.atleast_2d(L), np.atleast_2d(S)]) if self.tactile_history else np.asarray(L, float)
+        return {lag: now for lag in self.history_lags}
+
     def encode(self, K, L, S, history: dict | None = None) -> np.ndarray:
         """z (N, d) or (d,) from K (.., 3) N/m, L (.., 3) m, S (.., 57) N, and, if the model
-        has history features, ``history``: lag (s) → L (.., 3) that long ago."""
+        has history features, ``history``: lag (s) → L (.., 3) that long ago, or L and S
+        side by side (.., 60) for a model with tactile history (:attr:`tactile_history`)."""
         K, L, S = (np.asarray(a, float) for a in (K, L, S))
         single = K.ndim == 1
         K, L, S = np.atleast_2d(K), np.atleast_2d(L), np.atleast_2d(S)
@@ -243,7 +256,7 @@ class StabilityModel:
         if self.history:
             if history is None:
                 raise InvalidInputError(f"this model needs the rest lengths {self.history_lags} s earlier")
-            parts.append(history_features(L, history, self.history))
+            parts.append(history_features(L, history, self.history, S))
         g = np.hstack(parts)
         z = (g - self.feature_mean) / self.feature_scale
         return z[0] if single else z
@@ -290,10 +303,10 @@ class StabilityModel:
     def assess(self, K, L, S, history: dict | None = None) -> dict:
         """The decision for one grasp: log_likelihood (Eq. 18), score (see :meth:`score`), m_d,
         nearest, decision, K_adapted, L_target.
-        ``history`` (lag s → L then) for a model with history features; None treats L as
-        unchanged over every lag (a grasp at rest)."""
+        ``history`` (lag s → L then, or L and S: :meth:`encode`) for a model with history
+        features; None treats the grasp as unchanged over every lag (at rest)."""
         if self.history and history is None:
-            history = {lag: L for lag in self.history_lags}
+            history = self.history_at_rest(L, S)
         z = self.encode(K, L, S, history)
         ll = self.log_likelihood(z)
         score = ll - self.unstable_log_likelihood(z) if self.has_unstable else ll
@@ -353,7 +366,8 @@ class StabilityModel:
         standard deviation (so a feature with large units does not take every principal
         component); the scale is folded into ``pca_components``, the file format is the same.
         ``history_spec`` (:func:`parse_history`) adds features of the rest lengths' past,
-        ``history`` (lag s → L that long before each sample) supplies them. ``n_fits`` > 1:
+        ``history`` (lag s → L that long before each sample, or L and S side by side for
+        ``dT`` features: :meth:`encode`) supplies them. ``n_fits`` > 1:
         Θ is that many mixtures fitted with seeds ``seed``, ``seed + 1``, ... on the same z and
         pooled into one (each fit's weights / n_fits; see :func:`_fit_mixture`).
         """
@@ -376,7 +390,7 @@ class StabilityModel:
         if spec and history is None:
             raise InvalidInputError("history features need the past rest lengths (history=)")
         g = np.hstack([np.log(np.maximum(K, 1e-6)) if log_stiffness else K, L, (T - pca_mean) @ components.T,
-                       history_features(L, history or {}, spec)])
+                       history_features(L, history or {}, spec, S)])
         mean, scale = g.mean(axis=0), g.std(axis=0)
         scale = np.where(scale > 1e-9, scale, 1.0)
         z = (g - mean) / scale
@@ -426,8 +440,9 @@ class GmmStabilityEstimator(LeafSystem):
 
     A model with history features (v5 on) needs L at fixed lags: the system keeps the
     last max(lag)/period samples of L in its state (a ring buffer, filled from the first
-    update; until it is full the oldest sample stands in). Every lag must be a whole
-    number of periods.
+    update; until it is full the oldest sample stands in), and of S as well for tactile
+    history features (``dT``). Every lag must be a whole number of periods. A sample with
+    a non-finite L or S is not stored.
 
     Ports:
         input ``stiffness`` (3, N/m): the current K.
@@ -454,13 +469,14 @@ class GmmStabilityEstimator(LeafSystem):
                                         f"({period:g} s)")
             self._steps[lag] = int(round(n))
         self._depth = max(self._steps.values(), default=0) + 1 if self._steps else 0
+        self._width = 60 if model.tactile_history else 3  # one stored sample: L, or L and S
         self._K = self.DeclareVectorInputPort("stiffness", 3)
         self._L = self.DeclareVectorInputPort("rest_length", 3)
         self._S = self.DeclareVectorInputPort("tactile", 57)
         self._valid = self.DeclareVectorInputPort("tactile_valid", 3)
-        # [outputs (10), samples stored (1), L ring buffer (depth x 3), newest first]
+        # [outputs (10), samples stored (1), ring buffer (depth x width: L, or L and S), newest first]
         self._state = self.DeclareDiscreteState(np.r_[0.0, 0.0, 0.0, NO_DATA, np.zeros(6), 0.0,
-                                                      np.zeros(3 * self._depth)])
+                                                      np.zeros(self._width * self._depth)])
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         ticket = {self.discrete_state_ticket(self._state)}
@@ -476,11 +492,12 @@ class GmmStabilityEstimator(LeafSystem):
         K, L, S = self._K.Eval(context), self._L.Eval(context), self._S.Eval(context)
         valid = self._valid.Eval(context)
         old = context.get_discrete_state(self._state).value()
-        count, ring = int(old[10]), old[11:].reshape(self._depth, 3)
+        count, ring = int(old[10]), old[11:].reshape(self._depth, self._width)
         history = None
         if self._depth:
-            if np.all(np.isfinite(L)):
-                ring = np.vstack([np.asarray(L, float)[None, :], ring[:-1]])
+            now = np.r_[L, S] if self._width == 60 else np.asarray(L, float)
+            if np.all(np.isfinite(now)):
+                ring = np.vstack([now[None, :], ring[:-1]])
                 count = min(count + 1, self._depth)
             history = {lag: ring[min(n, max(count - 1, 0))] for lag, n in self._steps.items()}
         finite = np.all(np.isfinite(K)) and np.all(np.isfinite(L)) and np.all(np.isfinite(S))

@@ -9,18 +9,22 @@ import numpy as np
 
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["HISTORY_KINDS", "TACTILE_FEATURES", "history_features", "history_width", "parse_history",
-           "tactile_features"]
+__all__ = ["HISTORY_KINDS", "TACTILE_FEATURES", "TACTILE_HISTORY_KINDS", "history_features", "history_width",
+           "needs_tactile_history", "parse_history", "tactile_features"]
 
 TACTILE_FEATURES = ("pca", "moments", "centroid")
-HISTORY_KINDS = ("absdL", "ndL", "dL")
+HISTORY_KINDS = ("absdL", "ndL", "dL", "dT")
+TACTILE_HISTORY_KINDS = ("dT",)  # need the past tactile readings too, not only L
 
 
 def parse_history(spec) -> tuple[tuple[str, float], ...]:
     """History features as (kind, lag s) pairs from ``"absdL:0.1,dL:1.0"`` or a sequence
     of such items. ``absdL``: log(10 µm + |L - L(t - lag)|) (3), the rest lengths' recent
     change, a slip signal; ``ndL``: log(10 µm + ||L - L(t - lag)||) (1); ``dL``:
-    L - L(t - lag) (3, m), the signed drift of the rest lengths."""
+    L - L(t - lag) (3, m), the signed drift of the rest lengths; ``dT``: the change of the
+    12 ``centroid`` tactile features (:func:`tactile_features`) over the lag (12): how the
+    pressure, and its centroid, has moved on each fingertip (a slip signal the rest lengths
+    see late). ``dT`` needs the past tactile readings as well (:func:`history_features`)."""
     if spec is None or spec == "" or spec == ():
         return ()
     items = spec.split(",") if isinstance(spec, str) else list(spec)
@@ -41,15 +45,23 @@ def parse_history(spec) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
-def history_features(L, history: dict, spec) -> np.ndarray:
+def history_features(L, history: dict, spec, S=None) -> np.ndarray:
     """The history block of g (N, ·) from the current L (N, 3) and ``history``: lag (s) →
-    L at t - lag (N, 3). See :func:`parse_history`."""
+    the measurement at t - lag, either L (N, 3) or L and S side by side (N, 60); ``dT``
+    features need the latter and the current S (N, 57). See :func:`parse_history`."""
     L = np.atleast_2d(np.asarray(L, float))
     cols = []
     for kind, lag in parse_history(spec):
         if lag not in history:
-            raise InvalidInputError(f"history feature {kind}:{lag:g} needs L {lag:g} s earlier")
-        dL = L - np.atleast_2d(np.asarray(history[lag], float))
+            raise InvalidInputError(f"history feature {kind}:{lag:g} needs the measurement {lag:g} s earlier")
+        past = np.atleast_2d(np.asarray(history[lag], float))
+        if kind == "dT":
+            if S is None or past.shape[1] != 60:
+                raise InvalidInputError(f"history feature dT:{lag:g} needs the tactile readings now and "
+                                        f"{lag:g} s earlier (history values of L and S, 60 wide)")
+            cols.append(tactile_features(S, "centroid") - tactile_features(past[:, 3:], "centroid"))
+            continue
+        dL = L - past[:, :3]
         if kind == "absdL":
             cols.append(np.log(1e-5 + np.abs(dL)))
         elif kind == "ndL":
@@ -60,7 +72,12 @@ def history_features(L, history: dict, spec) -> np.ndarray:
 
 
 def history_width(spec) -> int:
-    return sum(1 if kind == "ndL" else 3 for kind, _ in parse_history(spec))
+    return sum({"ndL": 1, "dT": 12}.get(kind, 3) for kind, _ in parse_history(spec))
+
+
+def needs_tactile_history(spec) -> bool:
+    """Whether the history features need past tactile readings (``dT``), not only L."""
+    return any(kind in TACTILE_HISTORY_KINDS for kind, _ in parse_history(spec))
 
 
 def tactile_features(S, kind: str) -> np.ndarray:

@@ -131,10 +131,15 @@ class ModelConfig:
                 f"{f'/x{self.fits}' if self.fits > 1 else ''}")
 
 
-def history_of(data: dict, mask: np.ndarray | None = None, lags=None) -> dict:
-    """lag (s) → L that long before each sample, from ``labelled_samples``' L_lag."""
+def history_of(data: dict, mask: np.ndarray | None = None, lags=None, tactile: bool = False) -> dict:
+    """lag (s) → L that long before each sample, from ``labelled_samples``' L_lag;
+    ``tactile``: L and S side by side (60 wide, from L_lag and S_lag), for ``dT`` features."""
     mask = slice(None) if mask is None else mask
-    out = {round(n * SAMPLE_PERIOD, 9): data["L_lag"][mask, j] for j, n in enumerate(LAGS)}
+    if tactile:
+        out = {round(n * SAMPLE_PERIOD, 9): np.concatenate([data["L_lag"][mask, j], data["S_lag"][mask, j]], axis=1)
+               for j, n in enumerate(LAGS)}
+    else:
+        out = {round(n * SAMPLE_PERIOD, 9): data["L_lag"][mask, j] for j, n in enumerate(LAGS)}
     if lags is not None:
         missing = [lag for lag in lags if round(lag, 9) not in out]
         if missing:
@@ -150,7 +155,7 @@ def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0)
     (:meth:`StabilityModel.with_unstable`). ``config.held_grasps_only``: Θ from the samples
     of grasps that are never lost (a stable *grasp*), leaving out the early samples of
     grasps lost later (labelled stable: still held 2 s on)."""
-    from drake_grasp.adaptation.stability import parse_history
+    from drake_grasp.adaptation.stability_features import needs_tactile_history, parse_history
 
     stable = mask & (data["y"] == 0)
     if config.held_grasps_only:
@@ -158,8 +163,9 @@ def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0)
         if not stable.any():
             raise InvalidInputError("no grasp in the training data is held to the end; cannot fit Θ on held grasps")
     spec = parse_history(config.history)
-    lags = [lag for _, lag in spec]
-    history = history_of(data, stable, lags) if spec else None
+    lags = sorted({lag for _, lag in spec})
+    tactile = needs_tactile_history(spec)
+    history = history_of(data, stable, lags, tactile) if spec else None
     model = StabilityModel.fit(data["K"][stable], data["L"][stable], data["S"][stable],
                                n_components=config.n_components, n_tactile=config.n_tactile, seed=seed,
                                tactile_kind=config.tactile_kind, log_stiffness=config.log_stiffness,
@@ -169,7 +175,7 @@ def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0)
         unstable = mask & (data["y"] == 1)
         model = model.with_unstable(data["K"][unstable], data["L"][unstable], data["S"][unstable],
                                     n_components=config.unstable_components, seed=seed,
-                                    history=history_of(data, unstable, lags) if spec else None,
+                                    history=history_of(data, unstable, lags, tactile) if spec else None,
                                     n_fits=config.fits)
     return model
 
@@ -177,7 +183,7 @@ def fit_config(data: dict, mask: np.ndarray, config: ModelConfig, seed: int = 0)
 def _scores(model: StabilityModel, data: dict) -> np.ndarray:
     """−score of every sample (−log p of Eq. 18, or minus the ratio to Θ_u): higher = more
     likely to drop."""
-    history = history_of(data, lags=model.history_lags) if model.history else None
+    history = history_of(data, lags=model.history_lags, tactile=model.tactile_history) if model.history else None
     return -model.score(model.encode(data["K"], data["L"], data["S"], history))
 
 

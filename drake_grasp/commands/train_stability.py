@@ -67,8 +67,8 @@ def add_arguments(p) -> None:
     p.add_argument("--tactile-features", choices=["pca", "moments", "centroid"], default=DEFAULT_TACTILE,
                    help=f"what the PCA reduces: the raw readings or 12 per-fingertip moments (default {DEFAULT_TACTILE})")
     p.add_argument("--history", default=DEFAULT_HISTORY,
-                   help="history features of the rest lengths, kind:lag_s separated by commas (kinds absdL, "
-                        "ndL, dL; see stability.parse_history); candidate sets separated by ';' are chosen "
+                   help="history features, kind:lag_s separated by commas (kinds absdL, ndL, dL of the rest "
+                        "lengths, dT of the tactile centroid features; see stability.parse_history); candidate sets separated by ';' are chosen "
                         "by cross-validation like --components; 'none' for none "
                         f"(default {DEFAULT_HISTORY!r})")
     p.add_argument("--include", type=Path, action="append", default=[],

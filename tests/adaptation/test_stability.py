@@ -194,6 +194,67 @@ def test_estimator_keeps_the_rest_lengths_history_it_needs():
     assert moved == pytest.approx(expected) and moved < rest - 5
 
 
+def _tactile_history_model():
+    rng = np.random.default_rng(5)
+    n = 300
+    K = np.exp(rng.uniform(5, 6.5, (n, 3)))
+    L = 0.05 + 0.002 * rng.normal(size=(n, 3))
+    S = rng.gamma(2.0, 0.3, (n, 57))
+    past = np.hstack([L, S * (1 + 0.02 * rng.normal(size=(n, 57)))])  # the readings barely change over 0.04 s
+    return StabilityModel.fit(K, L, S, n_components=2, n_tactile=2, tactile_kind="centroid", log_stiffness=True,
+                              history_spec="absdL:0.04,dT:0.04", history={0.04: past}), K, L, S
+
+
+def test_tactile_history_is_the_change_of_the_centroid_features():
+    from drake_grasp.adaptation.stability import history_features, tactile_features
+    from drake_grasp.errors import InvalidInputError
+
+    rng = np.random.default_rng(2)
+    L, S, S_then = np.full((1, 3), 0.05), rng.gamma(2.0, 0.3, (1, 57)), rng.gamma(2.0, 0.3, (1, 57))
+    f = history_features(L, {0.1: np.hstack([L - 0.001, S_then])}, "dL:0.1,dT:0.1", S)
+    assert f.shape == (1, 3 + 12)
+    np.testing.assert_allclose(f[0, :3], [0.001] * 3)
+    np.testing.assert_allclose(f[0, 3:], (tactile_features(S, "centroid") - tactile_features(S_then, "centroid"))[0])
+    # Unchanged readings give zero tactile change; the L-only history cannot supply it.
+    assert np.allclose(history_features(L, {0.1: np.hstack([L, S])}, "dT:0.1", S), 0.0)
+    with pytest.raises(InvalidInputError, match="tactile readings"):
+        history_features(L, {0.1: L}, "dT:0.1", S)
+    with pytest.raises(InvalidInputError, match="tactile readings"):
+        history_features(L, {0.1: np.hstack([L, S])}, "dT:0.1")
+
+
+def test_estimator_keeps_the_tactile_history_a_dT_model_needs(tmp_path):
+    m, K, L, S = _tactile_history_model()
+    assert m.tactile_history and m.dim == 6 + 2 + 3 + 12
+    m = StabilityModel.load(m.save(tmp_path / "t.npz"))
+    assert m.tactile_history
+    est = GmmStabilityEstimator(m, period=0.02)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("stiffness").FixValue(ctx, K[0])
+    est.GetInputPort("rest_length").FixValue(ctx, L[0])
+    est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+    for _ in range(4):  # at rest: the buffer holds L and S of 0.04 s ago
+        est.GetInputPort("tactile").FixValue(ctx, S[0])
+        est.ExecuteForcedEvents(ctx)
+    rest = est.GetOutputPort("stability").Eval(ctx)[0]
+    assert rest == pytest.approx(m.assess(K[0], L[0], S[0])["score"])
+    # The pressure moves to the other half of each array (L unchanged): only dT sees it.
+    moved_S = S[0].reshape(3, 19)[:, ::-1].ravel() * 1.5
+    est.GetInputPort("tactile").FixValue(ctx, moved_S)
+    est.ExecuteForcedEvents(ctx)
+    moved = est.GetOutputPort("stability").Eval(ctx)[0]
+    expected = m.assess(K[0], L[0], moved_S, {0.04: np.r_[L[0], S[0]]})["score"]
+    assert moved == pytest.approx(expected) and moved < rest - 5
+    # A sample with NaN readings is not stored: 0.04 s later the history is still the rest grasp's.
+    est.GetInputPort("tactile").FixValue(ctx, np.full(57, np.nan))
+    est.ExecuteForcedEvents(ctx)
+    assert est.GetOutputPort("stability").Eval(ctx)[3] == NO_DATA
+    est.GetInputPort("tactile").FixValue(ctx, S[0])
+    est.ExecuteForcedEvents(ctx)
+    after = est.GetOutputPort("stability").Eval(ctx)[0]
+    assert after == pytest.approx(m.assess(K[0], L[0], S[0], {0.04: np.r_[L[0], S[0]]})["score"])
+
+
 def _with_unstable(m):
     """``_model`` plus a one-component Θ_u at z = (1.5, ..., 1.5), unit covariance."""
     d = m.dim
