@@ -90,27 +90,75 @@ def _fit_mixture(z: np.ndarray, n_components: int, seed: int, n_fits: int = 1):
             np.concatenate([g.covariances_ for g in fits]))
 
 
+class _Mixture:
+    """A Gaussian mixture with its Cholesky factors computed once: the estimator evaluates
+    the same mixture every sample, and a seed-bagged model has 40–60 components (the
+    factorisations were most of the 6 ms an update took)."""
+
+    def __init__(self, weights, means, covariances):
+        self.log_weights = np.log(np.asarray(weights, float))
+        self.means = np.atleast_2d(np.asarray(means, float))
+        covariances = np.asarray(covariances, float)
+        d = self.means.shape[1]
+        chol = np.linalg.cholesky(covariances)
+        self.inv_chol = np.linalg.solve(chol, np.broadcast_to(np.eye(d), chol.shape))  # L⁻¹, (n, d, d)
+        self.log_norm = -np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1) - 0.5 * d * np.log(2 * np.pi)
+
+    def log_gaussians(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
+        z = np.atleast_2d(np.asarray(z, float))
+        n = len(self.means)
+        if len(z) * n <= 4096:  # a few samples: all components at once
+            y = np.einsum("kij,knj->kni", self.inv_chol, z[None, :, :] - self.means[:, None, :])
+            m2 = np.sum(y * y, axis=2).T
+        else:  # training-sized batches: one component at a time (memory)
+            m2 = np.empty((len(z), n))
+            for i in range(n):
+                y = (z - self.means[i]) @ self.inv_chol[i].T
+                m2[:, i] = np.sum(y * y, axis=1)
+        return self.log_norm[None, :] - 0.5 * m2, m2
+
+    def log_likelihood(self, z, logn: np.ndarray | None = None) -> np.ndarray | float:
+        """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
+        z = np.asarray(z, float)
+        if logn is None:
+            logn, _ = self.log_gaussians(z)
+        ll = _logsumexp(self.log_weights[None, :] + logn, axis=1)
+        return float(ll[0]) if z.ndim == 1 else ll
+
+
+class _Regression:
+    """GMR of the first ``out_dims`` coordinates on the rest (see :func:`gmr`), with the
+    marginal mixture over x and the gains Σ_yx Σ_xx⁻¹ computed once."""
+
+    def __init__(self, weights, means, covariances, out_dims: int):
+        means, covariances = np.atleast_2d(np.asarray(means, float)), np.asarray(covariances, float)
+        k = self.k = int(out_dims)
+        self.marginal = _Mixture(weights, means[:, k:], covariances[:, k:, k:])
+        self.mean_y, self.mean_x = means[:, :k], means[:, k:]
+        self.gain = np.transpose(np.linalg.solve(covariances[:, k:, k:], covariances[:, k:, :k]), (0, 2, 1))  # (n, k, d-k)
+
+    def predict(self, x) -> np.ndarray:
+        x = np.asarray(x, float)
+        single = x.ndim == 1
+        x = np.atleast_2d(x)
+        logn, _ = self.marginal.log_gaussians(x)
+        logh = self.marginal.log_weights[None, :] + logn
+        h = np.exp(logh - _logsumexp(logh, axis=1)[:, None])  # (N, n)
+        y = np.zeros((len(x), self.k))
+        for i in range(len(h[0])):
+            y += h[:, i:i + 1] * (self.mean_y[i] + (x - self.mean_x[i]) @ self.gain[i].T)
+        return y[0] if single else y
+
+
 def _mixture_log_likelihood(z, weights, means, covariances) -> np.ndarray | float:
     """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
-    z = np.asarray(z, float)
-    logn, _ = _log_gaussians(np.atleast_2d(z), means, covariances)
-    ll = _logsumexp(np.log(weights)[None, :] + logn, axis=1)
-    return float(ll[0]) if z.ndim == 1 else ll
+    return _Mixture(weights, means, covariances).log_likelihood(z)
 
 
 def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
-    z = np.atleast_2d(z)
-    d = z.shape[1]
-    logn, maha2 = [], []
-    for mu, cov in zip(means, covariances):
-        chol = np.linalg.cholesky(cov)
-        y = np.linalg.solve(chol, (z - mu).T)  # (d, N)
-        m2 = np.sum(y * y, axis=0)
-        logdet = 2.0 * np.sum(np.log(np.diag(chol)))
-        logn.append(-0.5 * (m2 + logdet + d * np.log(2 * np.pi)))
-        maha2.append(m2)
-    return np.array(logn).T, np.array(maha2).T
+    return _Mixture(np.ones(len(means)) / len(means), means, covariances).log_gaussians(z)
 
 
 def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
@@ -131,19 +179,17 @@ def gmr(weights, means, covariances, x, out_dims) -> np.ndarray:
     Returns:
         (N, out_dims), or (out_dims,) for one x.
     """
-    x = np.asarray(x, float)
-    single = x.ndim == 1
-    x = np.atleast_2d(x)
-    k = out_dims
-    mx, Sxx = means[:, k:], covariances[:, k:, k:]
-    logn, _ = _log_gaussians(x, mx, Sxx)
-    logh = np.log(np.asarray(weights, float))[None, :] + logn
-    h = np.exp(logh - _logsumexp(logh, axis=1)[:, None])  # (N, n)
-    y = np.zeros((len(x), k))
-    for i in range(len(weights)):
-        gain = np.linalg.solve(Sxx[i], covariances[i, k:, :k]).T  # Σ_yx Σ_xx⁻¹, (k, d-k)
-        y += h[:, i:i + 1] * (means[i, :k] + (x - mx[i]) @ gain.T)
-    return y[0] if single else y
+    return _Regression(weights, means, covariances, out_dims).predict(x)
+
+
+def _cached(owner, name: str, arrays: tuple, build):
+    """``build()`` once per ``arrays`` (compared by identity, and kept alive by the cache,
+    so a model whose mixture arrays are replaced rebuilds it)."""
+    cache = owner.__dict__.setdefault("_cache", {})
+    hit = cache.get(name)
+    if hit is None or len(hit[0]) != len(arrays) or any(a is not b for a, b in zip(hit[0], arrays)):
+        hit = cache[name] = (arrays, build())
+    return hit[1]
 
 
 @dataclasses.dataclass
@@ -265,7 +311,19 @@ class StabilityModel:
 
     def log_likelihood(self, z) -> np.ndarray | float:
         """log p(z | Θ) (Eq. 18), standardised units."""
-        return _mixture_log_likelihood(z, self.weights, self.means, self.covariances)
+        return self._theta().log_likelihood(z)
+
+    def _theta(self) -> _Mixture:
+        arrays = (self.weights, self.means, self.covariances)
+        return _cached(self, "theta", arrays, lambda: _Mixture(*arrays))
+
+    def _theta_u(self) -> _Mixture:
+        arrays = (self.unstable_weights, self.unstable_means, self.unstable_covariances)
+        return _cached(self, "theta_u", arrays, lambda: _Mixture(*arrays))
+
+    def _regression(self) -> _Regression:
+        arrays = (self.weights, self.means, self.covariances)
+        return _cached(self, "gmr", arrays, lambda: _Regression(*arrays, 3))
 
     @property
     def has_unstable(self) -> bool:
@@ -276,7 +334,7 @@ class StabilityModel:
         """log p(z | Θ_u), standardised units (needs Θ_u)."""
         if not self.has_unstable:
             raise InvalidInputError("this model has no mixture of unstable grasps (Θ_u)")
-        return _mixture_log_likelihood(z, self.unstable_weights, self.unstable_means, self.unstable_covariances)
+        return self._theta_u().log_likelihood(z)
 
     def score(self, z) -> np.ndarray | float:
         """The stability score compared with ``threshold``: log p(z | Θ) − log p(z | Θ_u)
@@ -286,13 +344,13 @@ class StabilityModel:
 
     def mahalanobis(self, z) -> tuple[np.ndarray, np.ndarray]:
         """(distance to every component (N, n), nearest component (N,))."""
-        _, m2 = _log_gaussians(np.atleast_2d(np.asarray(z, float)), self.means, self.covariances)
+        _, m2 = self._theta().log_gaussians(z)
         m = np.sqrt(m2)
         return m, np.argmin(m, axis=1)
 
     def adapted_stiffness(self, z) -> np.ndarray:
         """E[K | L, S] in N/m (GMR over the standardised mixture, then un-standardised)."""
-        zk = gmr(self.weights, self.means, self.covariances, np.asarray(z, float)[..., 3:], 3)
+        zk = self._regression().predict(np.asarray(z, float)[..., 3:])
         k = zk * self.feature_scale[:3] + self.feature_mean[:3]
         return np.exp(k) if self.log_stiffness else k
 
@@ -308,11 +366,11 @@ class StabilityModel:
         if self.history and history is None:
             history = self.history_at_rest(L, S)
         z = self.encode(K, L, S, history)
-        ll = self.log_likelihood(z)
+        logn, m2 = self._theta().log_gaussians(z)  # once for Eq. 18 and the gating
+        ll = self._theta().log_likelihood(z, logn)
         score = ll - self.unstable_log_likelihood(z) if self.has_unstable else ll
-        m, nearest = self.mahalanobis(z)
-        j = int(nearest[0])
-        md = float(m[0, j])
+        j = int(np.argmin(m2[0]))
+        md = float(np.sqrt(m2[0, j]))
         if score >= self.threshold:
             decision = STABLE
         elif md <= self.adapt_radius:
