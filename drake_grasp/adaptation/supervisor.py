@@ -26,7 +26,12 @@ Phases (``PHASES``) and their switches:
   reference moves with a third of its displacement: the centre spring holds the object,
   not the centroid, and would otherwise pull all three fingertips back against the gait
   (400 N/m × 3 against 2 cm is 8 N, ten times the gait spring's pull). After a gait,
-  ``gait_refractory`` s of force adaptation only before the next. A gaiting decision
+  ``gait_refractory`` s of force adaptation only before the next. While a fingertip gaits
+  (``gait_isotropic``, session 7) K is max(K) on every axis, and the pre-gait K comes back
+  when the gait ends or a dropout cancels it: K's shape (the model's, e.g. (1000, 183, 166)
+  N/m) is stiff along v_x, index → thumb, and soft across it, so with the index lifted the
+  thumb and middle fingertip, which carry the grasp alone, squeezed at ~180 N/m and the
+  object slid out during the gait (docs/adaptation.md, "Session 7"). A gaiting decision
   starts a gait only once force adaptation is exhausted (K's largest component at
   ``gait_when_stiffness`` × ``max_stiffness``; HFTS §V: gaiting "when stiffness adaptation
   is not enough"); before that it adapts the force. Without this rule the v3 model's
@@ -120,6 +125,7 @@ class SupervisorConfig:
     escalate_after: float = 0.3  # s unstable at K ≈ E[K | L, S] before K climbs on
     gait_switch_finger: bool = True  # a plan for the other fingertip stops this gait and starts that one (§V-A)
     gait_when_exhausted: float = float("inf")  # s unstable with force exhausted before "adapt" asks for a gait
+    gait_isotropic: bool = True  # while a fingertip gaits, K = max(K) on every axis (restored after the gait)
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -172,6 +178,7 @@ class SupervisorState:
     fallen_since: float = np.inf  # gaiting with the likelihood fallen since
     refused_id: int = -1  # the request whose plan was refused (load too high)
     exhausted_since: float = np.inf  # unstable with force adaptation exhausted since
+    stiffness_before_gait: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, np.nan))  # K to restore
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -243,6 +250,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if s.phase != SAFE_HOLD:
             if s.phase == GAITING:
                 s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
+                _restore_stiffness(s)
             s.gait[:] = (-1, 0, 0, 0)
             s.gait_plan[:] = (-1, 0, 0, 0)
             s.exhausted_since = np.inf  # unstable time before the dropout does not count afterwards
@@ -346,6 +354,10 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     """Begins (or switches to) gaiting fingertip plan[1] toward plan[2:5]: the other two
     squeeze deeper, the gait spring waits ``gait_pregrip`` s (see the module docstring)."""
     f = int(plan[1])
+    if cfg.gait_isotropic:
+        if not np.all(np.isfinite(s.stiffness_before_gait)):  # not on a switch of fingertip: K is already isotropic
+            s.stiffness_before_gait = s.stiffness.copy()
+        s.stiffness = np.full(3, np.max(s.stiffness_before_gait))
     s.gait_plan[:] = plan[1:5]
     s.gait_tip0 = tips[f].copy()
     s.gait_centre0 = s.centre[1:].copy()
@@ -358,7 +370,15 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     s.rest_length = ell
 
 
+def _restore_stiffness(s: SupervisorState) -> None:
+    """K as it was before the gait (``gait_isotropic``), once the gait ends or is cancelled."""
+    if np.all(np.isfinite(s.stiffness_before_gait)):
+        s.stiffness = s.stiffness_before_gait.copy()
+        s.stiffness_before_gait = np.full(3, np.nan)
+
+
 def _end_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, tips, rest_length, reason: str) -> None:
+    _restore_stiffness(s)
     s.gait[:] = (-1, 0, 0, 0)
     s.gait_plan[:] = (-1, 0, 0, 0)
     s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)

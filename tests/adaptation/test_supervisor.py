@@ -276,3 +276,28 @@ def test_a_plan_for_the_other_fingertip_switches_the_gait_unless_switching_is_of
         other = np.r_[s.request_id, 2, TIPS.reshape(3, 3)[2] + [0, -0.02, 0], 0.01, 2.0, 100]
         s = step(s, cfg, 1.01, **_inputs(stability=unstable, plan=other))
         assert _phase(s) == "gait" and int(s.gait_plan[0]) == finger, switch
+
+
+def test_a_gait_commands_an_isotropic_k_and_restores_it_afterwards():
+    """While one fingertip gaits the other two carry the grasp off the index-thumb axis v_x,
+    so K is max(K) on every axis until the gait ends (and after a tactile dropout)."""
+    s, plan = _gaiting()
+    K_before = s.stiffness_before_gait.copy()
+    assert np.all(np.isfinite(K_before)) and np.ptp(K_before) > 0  # K had its 6 : 1 : 1 shape
+    np.testing.assert_allclose(s.stiffness, np.full(3, K_before.max()))
+    reached = TIPS.reshape(3, 3).copy()
+    reached[1] = plan[2:5]
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    s = step(s, CFG, 0.41 + CFG.gait_pregrip, **_inputs(stability=unstable, plan=plan))
+    s = step(s, CFG, 0.8, **_inputs(stability=unstable, plan=plan, fingertips=reached.ravel()))
+    assert _phase(s) == "hold" and s.log[-1][3] == "reached"
+    np.testing.assert_allclose(s.stiffness, K_before)
+    assert not np.any(np.isfinite(s.stiffness_before_gait))
+    # A dropout during the gait cancels it: K back too (safe hold freezes the pre-gait K).
+    s, _ = _gaiting()
+    s = step(s, CFG, 0.45, **_inputs(tactile_valid=np.array([1.0, 0.0, 1.0]), stability=unstable))
+    assert _phase(s) == "safe_hold"
+    np.testing.assert_allclose(s.stiffness, K_before)
+    # Off: the gait keeps K's shape.
+    s, _ = _gaiting(dataclasses.replace(CFG, gait_isotropic=False))
+    np.testing.assert_allclose(s.stiffness, K_before)
