@@ -105,11 +105,29 @@ def main(argv=None) -> int:
     results["impedance_update_us"] = round(1e6 * (time.perf_counter() - t0) / n, 1)
     model = StabilityModel.load()
     S = np.abs(rng.normal(0, 0.1, 57))
-    t0 = time.perf_counter()
-    for _ in range(n):
-        model.assess(DEFAULT_STIFFNESS, np.full(3, 0.04), S)
-    results["estimator_update_us"] = round(1e6 * (time.perf_counter() - t0) / n, 1)
+
+    def per_update_us(m, fresh=False):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            if fresh:  # what every update paid before the factorisations were cached
+                m.__dict__.pop("_cache", None)
+            m.assess(DEFAULT_STIFFNESS, np.full(3, 0.04), S)
+        return round(1e6 * (time.perf_counter() - t0) / n, 1)
+
+    results["estimator_update_us"] = per_update_us(model)
     print(f"impedance update {results['impedance_update_us']} us, estimator update {results['estimator_update_us']} us")
+    # Side by side: the shipped model and the previous one (v7: 8 + 5 components, 24 features),
+    # each with the cached factorisations and refactorised on every update.
+    from drake_grasp.adaptation import stability as st
+
+    rows = {"shipped": model, "v7": StabilityModel.load(Path(st.__file__).parent / "data" / "stability_model_v7.npz")}
+    results["estimator"] = {}
+    print(f"{'model':<8} {'dim':>4} {'comp.':>6} {'cached us':>10} {'refactorised us':>16}")
+    for name, m in rows.items():
+        row = {"dim": m.dim, "components": int(len(m.weights) + len(m.unstable_weights)),
+               "cached_us": per_update_us(m), "refactorised_us": per_update_us(m, fresh=True)}
+        results["estimator"][name] = row
+        print(f"{name:<8} {row['dim']:>4} {row['components']:>6} {row['cached_us']:>10} {row['refactorised_us']:>16}")
 
     if args.sim:
         from drake_grasp.adaptation.episode import run_episode

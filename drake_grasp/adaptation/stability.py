@@ -7,17 +7,20 @@ grasps; default 4), because 57 correlated dimensions need far more training gras
 we simulate; optionally the PCA acts on 12 tactile moments instead of the raw readings
 (:func:`tactile_features`), and K enters as log K. Every feature is then standardised (training mean and standard deviation),
 so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z. (The shipped
-models use log K, L and 4 components of the ``centroid`` moments; the choice and the
-alternatives measured are in ``docs/stability.md``.)
+model, v8, uses log K, L and all 12 ``centroid`` features (v6 and earlier: 4 principal
+components of them); the choice and the alternatives measured are in
+``docs/stability.md``.)
 
 **History features** (v5 on; :func:`parse_history`). g may end with features of the
 measured rest lengths' recent past: log(10 µm + |L - L(t - 0.1 s)|) (a fingertip that
 moves over 0.1 s is slipping or being dragged) and L - L(t - 1 s) (the grasp's drift:
 an object sliding in the hand changes L before it is lost). They are part of the
 density Θ like the rest, so Eq. 18, the Mahalanobis gating and GMR (K given everything
-else) are unchanged; :class:`GmmStabilityEstimator` keeps the past L it needs. Tactile
-rates (centroid velocity, reading change over 0.05–1 s) were measured and not kept
-(``docs/stability.md``).
+else) are unchanged; :class:`GmmStabilityEstimator` keeps the past L it needs. Since
+v8 (session 7) also ``dT:0.5``: the change of the 12 tactile centroid features over
+0.5 s (how each fingertip's pressure, and its centroid, moved; the estimator then keeps
+the past S too). Earlier tactile-rate screens on the Eq. 18 models did not help; on the
+likelihood ratio they did (``docs/stability.md``, "Session 7").
 
 **Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
 units, so its values and threshold are ours, not the paper's -100: the threshold is

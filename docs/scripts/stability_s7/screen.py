@@ -2,7 +2,8 @@
 mixtures, trained on the 574 training grasps, scored on the 198 session-6 test grasps (which thereby
 become a validation set; the final model is tested on a second new set, see final_test.py).
 
-python screen.py [LABEL=HISTORY:FITS ...]   (default: the list below)"""
+python screen.py [LABEL=HISTORY:FITS[:COMPONENTS:UNSTABLE_COMPONENTS] ...]   (default: the list below;
+components 8 and 4 unless given)"""
 import json, sys, time, warnings
 import numpy as np
 from pathlib import Path
@@ -26,9 +27,13 @@ if __name__ == "__main__":
     base = None
     for item in sys.argv[1:] or DEFAULT:
         label, _, rest = item.partition("=")
-        hist, _, fits = rest.rpartition(":")
-        cfg = ModelConfig(n_components=8, n_tactile=12, history=hist, unstable_components=4, held_grasps_only=True,
-                          fits=int(fits))
+        parts = rest.split(":")
+        if len(parts) >= 4 and parts[-3].isdigit() and parts[-2].isdigit():
+            hist, fits, comp, ucomp = ":".join(parts[:-3]), parts[-3], parts[-2], parts[-1]
+        else:
+            hist, fits, comp, ucomp = ":".join(parts[:-1]), parts[-1], 8, 4
+        cfg = ModelConfig(n_components=int(comp), n_tactile=12, history=hist, unstable_components=int(ucomp),
+                          held_grasps_only=True, fits=int(fits))
         t = time.time()
         m = fit_config(tr, np.ones(len(tr["y"]), bool), cfg, seed=13)
         s = _scores(m, va)
