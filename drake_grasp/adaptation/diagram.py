@@ -86,7 +86,7 @@ def wire_adaptation(builder, station_system, station, supervisor, *, model: Stab
     estimator = None
     if model is not None:
         estimator = b.AddNamedSystem("stability", GmmStabilityEstimator(model))
-        b.Connect(sup.GetOutputPort("stiffness"), estimator.GetInputPort("stiffness"))
+        b.Connect(sup.GetOutputPort("grasp_stiffness"), estimator.GetInputPort("stiffness"))
         b.Connect(imp.GetOutputPort("rest_length_measured"), estimator.GetInputPort("rest_length"))
         b.Connect(tactile.GetOutputPort("tactile"), estimator.GetInputPort("tactile"))
         b.Connect(tactile.GetOutputPort("tactile_valid"), estimator.GetInputPort("tactile_valid"))

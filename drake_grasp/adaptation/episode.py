@@ -36,7 +36,7 @@ class EpisodeRecord:
     """Samples (rows) of one episode; SI units. ``drop_time`` is NaN if never lost."""
 
     t: np.ndarray
-    stiffness: np.ndarray  # (n, 3) N/m
+    stiffness: np.ndarray  # (n, 3) N/m: the grasp's K (the supervisor's grasp_stiffness; not the isotropic K of a gait)
     rest_length: np.ndarray  # (n, 3) m, measured
     tactile: np.ndarray  # (n, 57) N
     tactile_valid: np.ndarray  # (n, 3)
@@ -176,7 +176,8 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
         disp = float(np.linalg.norm(p_rel - p_hold)) if p_hold is not None else 0.0
         n_contacts = int(np.sum(forces > 0.05))
         rows["t"].append(t)
-        rows["K"].append(sup.GetOutputPort("stiffness").Eval(sys_ctx["supervisor"]).copy())
+        # the grasp's K (what the estimator sees; during an isotropic gait the pre-gait K)
+        rows["K"].append(sup.GetOutputPort("grasp_stiffness").Eval(sys_ctx["supervisor"]).copy())
         rows["L"].append(ad.impedance.GetOutputPort("rest_length_measured").Eval(sys_ctx["impedance"]).copy())
         rows["S"].append(tactile.copy())
         rows["valid"].append(ad.tactile.GetOutputPort("tactile_valid").Eval(sys_ctx["tactile"]).copy())

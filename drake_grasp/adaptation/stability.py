@@ -262,6 +262,14 @@ class StabilityModel:
                                         f"{self.unstable_weights.shape}, means {self.unstable_means.shape}, "
                                         f"covariances {self.unstable_covariances.shape}")
             _check_weights(self.unstable_weights, "unstable mixture")
+        # The evaluation caches its factorisations per array object (``_cached``): an array
+        # changed in place would be evaluated stale, so the mixtures are read-only (assign
+        # new arrays, or use dataclasses.replace, to change a model).
+        for name in ("weights", "means", "covariances", "unstable_weights", "unstable_means",
+                     "unstable_covariances"):
+            arr = np.array(getattr(self, name), float)
+            arr.flags.writeable = False
+            setattr(self, name, arr)
         if d != 6 + len(self.pca_components) + history_width(self.history):
             raise InvalidInputError(f"feature dimension {d} != 6 + {len(self.pca_components)} tactile components "
                                     f"+ {history_width(self.history)} history features")
@@ -269,6 +277,11 @@ class StabilityModel:
             from scipy.stats import chi2
 
             self.adapt_radius = float(np.sqrt(chi2.ppf(TWO_SIGMA_MASS, d)))
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_cache", None)  # rebuilt on first use; do not pickle the factorisations
+        return state
 
     @property
     def dim(self) -> int:
@@ -502,8 +515,9 @@ class GmmStabilityEstimator(LeafSystem):
     A model with history features (v5 on) needs L at fixed lags: the system keeps the
     last max(lag)/period samples of L in its state (a ring buffer, filled from the first
     update; until it is full the oldest sample stands in), and of S as well for tactile
-    history features (``dT``). Every lag must be a whole number of periods. A sample with
-    a non-finite L or S is not stored.
+    history features (``dT``). Every lag must be a whole number of periods. Where a sample's
+    L or S is non-finite, or S is flagged invalid, the last stored value stands in (the
+    lags stay aligned in time; a dropout's zeros are never compared with later readings).
 
     Ports:
         input ``stiffness`` (3, N/m): the current K.
@@ -557,7 +571,15 @@ class GmmStabilityEstimator(LeafSystem):
         history = None
         if self._depth:
             now = np.r_[L, S] if self._width == 60 else np.asarray(L, float)
-            if np.all(np.isfinite(now)):
+            # An unusable part (non-finite L or S, or readings flagged invalid: the tactile
+            # system reports a dropout as 0 N with valid = 0) repeats the last stored one,
+            # so every lag still points at the same time and no dropout zeros are stored.
+            bad = ~np.isfinite(now)
+            if self._width == 60 and np.any(valid < 0.5):
+                bad[3:] = True
+            if count > 0:
+                now = np.where(bad, ring[0], now)
+            if count > 0 or not np.any(bad):
                 ring = np.vstack([now[None, :], ring[:-1]])
                 count = min(count + 1, self._depth)
             history = {lag: ring[min(n, max(count - 1, 0))] for lag, n in self._steps.items()}

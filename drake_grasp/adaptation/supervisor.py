@@ -82,8 +82,8 @@ from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "close_to_contact", "step",
-           "two_fingers_hold"]
+__all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "close_to_contact",
+           "grasp_stiffness", "step", "two_fingers_hold"]
 
 PHASES = ("approach", "close", "hold", "adapt", "gait", "safe_hold")
 APPROACH, CLOSE, HOLD, ADAPTING, GAITING, SAFE_HOLD = range(6)
@@ -370,6 +370,11 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     s.rest_length = ell
 
 
+def grasp_stiffness(s: SupervisorState) -> np.ndarray:
+    """The grasp's K (the ``grasp_stiffness`` port): the pre-gait K during an isotropic gait."""
+    return (s.stiffness_before_gait if np.all(np.isfinite(s.stiffness_before_gait)) else s.stiffness).copy()
+
+
 def _restore_stiffness(s: SupervisorState) -> None:
     """K as it was before the gait (``gait_isotropic``), once the gait ends or is cancelled."""
     if np.all(np.isfinite(s.stiffness_before_gait)):
@@ -446,6 +451,11 @@ class Supervisor(LeafSystem):
         output ``stiffness`` (3, N/m), ``rest_length`` (3, m), ``gait_target`` (4),
             ``impedance_enabled`` (1), ``grasp_centre`` (4: on, c (3, m, H)): the impedance
             controller's commands.
+        output ``grasp_stiffness`` (3, N/m): the grasp's K for the stability estimator and the
+            records: ``stiffness``, except during an isotropic gait (``gait_isotropic``), when
+            it is the K from before the gait (the isotropic K is a temporary command the
+            model never saw in training: fed to the estimator it moved log K ~4σ off the data
+            and the score ~50 below the threshold at every gait's start, aborting the gait).
         output ``gait_request`` (4): request id, L* (3, m).
         output ``phase`` (3): phase index (``PHASES``), number of switches, gaits started.
         output ``switch_log`` (abstract list of (t, from, to, reason)).
@@ -466,6 +476,8 @@ class Supervisor(LeafSystem):
         self.DeclareVectorOutputPort("hand_state_desired", BasicVector(32), self._desired, ticket)
         self.DeclareVectorOutputPort("stiffness", BasicVector(3), lambda c, o: o.SetFromVector(
             self._s(c).stiffness), ticket)
+        self.DeclareVectorOutputPort("grasp_stiffness", BasicVector(3), lambda c, o: o.SetFromVector(
+            grasp_stiffness(self._s(c))), ticket)
         self.DeclareVectorOutputPort("rest_length", BasicVector(3), lambda c, o: o.SetFromVector(
             self._s(c).rest_length), ticket)
         self.DeclareVectorOutputPort("gait_target", BasicVector(4), lambda c, o: o.SetFromVector(

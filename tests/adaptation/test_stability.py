@@ -245,14 +245,23 @@ def test_estimator_keeps_the_tactile_history_a_dT_model_needs(tmp_path):
     moved = est.GetOutputPort("stability").Eval(ctx)[0]
     expected = m.assess(K[0], L[0], moved_S, {0.04: np.r_[L[0], S[0]]})["score"]
     assert moved == pytest.approx(expected) and moved < rest - 5
-    # A sample with NaN readings is not stored: 0.04 s later the history is still the rest grasp's.
-    est.GetInputPort("tactile").FixValue(ctx, np.full(57, np.nan))
-    est.ExecuteForcedEvents(ctx)
-    assert est.GetOutputPort("stability").Eval(ctx)[3] == NO_DATA
-    est.GetInputPort("tactile").FixValue(ctx, S[0])
-    est.ExecuteForcedEvents(ctx)
-    after = est.GetOutputPort("stability").Eval(ctx)[0]
-    assert after == pytest.approx(m.assess(K[0], L[0], S[0], {0.04: np.r_[L[0], S[0]]})["score"])
+    # A dropout (the tactile system's 0 N with valid = 0) or a NaN sample is stored as the last
+    # valid readings: two samples (0.04 s) later dT compares with moved_S, not with zeros.
+    for bad_S, valid in ((np.zeros(57), np.array([1.0, 0.0, 1.0])), (np.full(57, np.nan), np.ones(3))):
+        est.GetInputPort("tactile").FixValue(ctx, moved_S)
+        est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+        est.ExecuteForcedEvents(ctx)
+        est.GetInputPort("tactile").FixValue(ctx, bad_S)
+        est.GetInputPort("tactile_valid").FixValue(ctx, valid)
+        est.ExecuteForcedEvents(ctx)
+        assert est.GetOutputPort("stability").Eval(ctx)[3] == NO_DATA
+        est.GetInputPort("tactile").FixValue(ctx, S[0])
+        est.GetInputPort("tactile_valid").FixValue(ctx, np.ones(3))
+        for _ in range(2):
+            est.ExecuteForcedEvents(ctx)
+        after = est.GetOutputPort("stability").Eval(ctx)[0]
+        assert after == pytest.approx(m.assess(K[0], L[0], S[0], {0.04: np.r_[L[0], moved_S]})["score"])
+        assert after != pytest.approx(m.assess(K[0], L[0], S[0], {0.04: np.r_[L[0], np.zeros(57)]})["score"])
 
 
 def _with_unstable(m):

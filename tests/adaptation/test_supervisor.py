@@ -8,7 +8,8 @@ import pytest
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
 from drake_grasp.adaptation.impedance import impedance_forces
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
-from drake_grasp.adaptation.supervisor import PHASES, Supervisor, SupervisorConfig, SupervisorState, step
+from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, grasp_stiffness,
+                                               step)
 from drake_grasp.errors import UnknownNameError
 
 CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0, gait_when_stiffness=0.0)
@@ -210,8 +211,8 @@ def test_invalid_tactile_degrades_to_a_safe_hold_and_recovers():
 def test_system_ports_and_config_checks():
     sup = Supervisor(CFG)
     names = [sup.get_output_port(i).get_name() for i in range(sup.num_output_ports())]
-    assert names == ["hand_state_desired", "stiffness", "rest_length", "gait_target", "impedance_enabled",
-                     "grasp_centre", "gait_request", "phase", "switch_log"]
+    assert names == ["hand_state_desired", "stiffness", "grasp_stiffness", "rest_length", "gait_target",
+                     "impedance_enabled", "grasp_centre", "gait_request", "phase", "switch_log"]
     with pytest.raises(UnknownNameError, match="valid: force, gait, none"):
         SupervisorConfig(adaptation="always").validate()
 
@@ -285,6 +286,8 @@ def test_a_gait_commands_an_isotropic_k_and_restores_it_afterwards():
     K_before = s.stiffness_before_gait.copy()
     assert np.all(np.isfinite(K_before)) and np.ptp(K_before) > 0  # K had its 6 : 1 : 1 shape
     np.testing.assert_allclose(s.stiffness, np.full(3, K_before.max()))
+    # The estimator and the records see the grasp's K, not the temporary isotropic command.
+    np.testing.assert_allclose(grasp_stiffness(s), K_before)
     reached = TIPS.reshape(3, 3).copy()
     reached[1] = plan[2:5]
     unstable = np.array([-80.0, 9.0, 1, GAIT])
@@ -292,6 +295,7 @@ def test_a_gait_commands_an_isotropic_k_and_restores_it_afterwards():
     s = step(s, CFG, 0.8, **_inputs(stability=unstable, plan=plan, fingertips=reached.ravel()))
     assert _phase(s) == "hold" and s.log[-1][3] == "reached"
     np.testing.assert_allclose(s.stiffness, K_before)
+    np.testing.assert_allclose(grasp_stiffness(s), K_before)
     assert not np.any(np.isfinite(s.stiffness_before_gait))
     # A dropout during the gait cancels it: K back too (safe hold freezes the pre-gait K).
     s, _ = _gaiting()
