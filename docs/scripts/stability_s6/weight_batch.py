@@ -1,4 +1,7 @@
-"""python batch.py OUT.jsonl SUPJSON COND obj:seed ...  (appends; skips done)"""
+"""python batch.py OUT.jsonl SUPJSON COND obj:seed ...  (appends; skips done)
+
+MODEL=path selects the stability model (default: the shipped one — v7 in session 6, v8 since
+session 7; the session-7 v7 probes: MODEL=drake_grasp/adaptation/data/stability_model_v7.npz)."""
 import sys, json, os, time
 import numpy as np
 from drake_grasp.adaptation.experiments import weight_run
@@ -7,7 +10,7 @@ out, sup, cond = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
 done = set()
 if os.path.exists(out):
     done = {(json.loads(l)["object"], json.loads(l)["seed"]) for l in open(out)}
-model = StabilityModel.load(None)
+model = StabilityModel.load(os.environ.get("MODEL") or None)
 for job in sys.argv[4:]:
     o, sd = job.split(":"); sd = int(sd)
     if (o, sd) in done: continue

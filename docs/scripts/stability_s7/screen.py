@@ -1,6 +1,6 @@
 """Session-7 screen: v7's procedure with tactile-change (dT) history features and/or seed-bagged
 mixtures, trained on the 574 training grasps, scored on the 198 session-6 test grasps (which thereby
-become a validation set; the final model is tested on a second new set, see final_test.py).
+become a validation set; the final model is tested on a second new set by train-stability --test).
 
 python screen.py [LABEL=HISTORY:FITS[:COMPONENTS:UNSTABLE_COMPONENTS] ...]   (default: the list below;
 components 8 and 4 unless given)"""
