@@ -154,11 +154,6 @@ class _Regression:
         return y[0] if single else y
 
 
-def _mixture_log_likelihood(z, weights, means, covariances) -> np.ndarray | float:
-    """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
-    return _Mixture(weights, means, covariances).log_likelihood(z)
-
-
 def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
     return _Mixture(np.ones(len(means)) / len(means), means, covariances).log_gaussians(z)
