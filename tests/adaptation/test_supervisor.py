@@ -305,3 +305,18 @@ def test_a_gait_commands_an_isotropic_k_and_restores_it_afterwards():
     # Off: the gait keeps K's shape.
     s, _ = _gaiting(dataclasses.replace(CFG, gait_isotropic=False))
     np.testing.assert_allclose(s.stiffness, K_before)
+
+
+def test_a_gait_without_stability_estimates_ends_and_restores_k():
+    """No estimate (decision no_data) during a gait for gait_abort_time: the gait ends, the
+    gait spring is released and K is back to its pre-gait value."""
+    from drake_grasp.adaptation.stability import NO_DATA
+
+    s, plan = _gaiting()
+    K_before = s.stiffness_before_gait.copy()
+    none = np.array([-1e9, 1e9, -1, NO_DATA])
+    s = step(s, CFG, 0.5, **_inputs(stability=none, plan=plan))
+    assert _phase(s) == "gait"  # one missing estimate is not enough
+    s = step(s, CFG, 0.5 + CFG.gait_abort_time, **_inputs(stability=none, plan=plan))
+    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: no stability estimate" and s.gait[0] == -1
+    np.testing.assert_allclose(s.stiffness, K_before)
