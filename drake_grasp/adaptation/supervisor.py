@@ -278,11 +278,11 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
     if decision not in (STABLE, ADAPT, GAIT):  # no estimate this sample: keep what we do...
         if s.phase == GAITING:  # ...but a gait still ends on time, and without estimates
             s.fallen_since = min(s.fallen_since, t)
+            tips = np.asarray(fingertips, float).reshape(3, 3)
             if t - s.fallen_since >= cfg.gait_abort_time:
-                _end_gait(s, cfg, t, np.asarray(fingertips, float).reshape(3, 3), rest_length,
-                          "aborted: no stability estimate")
+                _end_gait(s, cfg, t, tips, rest_length, "aborted: no stability estimate")
             elif t - s.phase_start > cfg.gait_timeout + cfg.gait_pregrip:
-                _end_gait(s, cfg, t, np.asarray(fingertips, float).reshape(3, 3), rest_length, "timeout")
+                _end_gait(s, cfg, t, tips, rest_length, "timeout")
         return s
     if decision == GAIT and cfg.adaptation == "force":
         decision = ADAPT
