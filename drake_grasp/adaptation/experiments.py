@@ -25,8 +25,8 @@ from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError
 
-__all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "plot_time_series", "plot_weights", "score_label",
-           "report", "run_weight_experiment", "summarise", "weight_controller"]
+__all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "paired_difference", "plot_time_series",
+           "plot_weights", "score_label", "report", "run_weight_experiment", "summarise", "weight_controller"]
 
 # N/m. Force adaptation's bound here: with the grasp centre held, a fixed K_x of 240 / 600
 # / 1000 N/m drops bottle2 at 359 / 524 / 814 g (0.1 kg/s, seed 0; no joint reached its
@@ -260,7 +260,36 @@ def report(runs: list[WeightRun]) -> str:
               f"- force + gaiting above force only on average ({avg['gait']:.0f} vs {avg['force']:.0f} g): "
               f"{'met' if avg['gait'] > avg['force'] else 'NOT MET'}",
               f"- no run crashed or produced NaN ({len(runs)} runs): {'met' if finite else 'NOT MET'}"]
+    paired = paired_difference(runs)
+    if paired["n"] >= 2:
+        verdict = ("gait above force" if paired["low"] > 0 else "gait below force" if paired["high"] < 0
+                   else "not resolved: the interval contains 0")
+        lines.append(f"- force + gaiting − force only, paired by seed (mean over objects): {paired['mean']:+.1f} g, "
+                     f"95 % t-interval over {paired['n']} seeds {paired['low']:+.1f} … {paired['high']:+.1f} g "
+                     f"({verdict}; one run moves by ±70–100 g with a 0.1 µm change of the object's placement, "
+                     "docs/adaptation.md)")
     return "\n".join(lines) + "\n"
+
+
+def paired_difference(runs: list[WeightRun], a: str = "gait", b: str = "force") -> dict:
+    """The mean over objects of (weight held in ``a`` − in ``b``), g, per seed, for the
+    seeds that have every object in both conditions; its mean and 95 % t-interval over
+    those seeds (``n`` seeds; NaN bounds for fewer than 2). The closed loop is chaotic
+    (docs/adaptation.md, "Session 8"), so a difference of means says little without this."""
+    from scipy import stats
+
+    held = {(r.object, r.condition, r.seed): 1000 * r.weight_held_kg for r in runs}
+    objects = sorted({r.object for r in runs})
+    seeds = sorted({r.seed for r in runs})
+    per_seed = [float(np.mean([held[(o, a, s)] - held[(o, b, s)] for o in objects])) for s in seeds
+                if all((o, a, s) in held and (o, b, s) in held for o in objects)]
+    n = len(per_seed)
+    if n < 2:
+        mean = per_seed[0] if n else float("nan")
+        return {"mean": mean, "low": float("nan"), "high": float("nan"), "n": n}
+    d = np.asarray(per_seed)
+    half = float(stats.t.ppf(0.975, n - 1) * d.std(ddof=1) / np.sqrt(n))
+    return {"mean": float(d.mean()), "low": float(d.mean() - half), "high": float(d.mean() + half), "n": n}
 
 
 def gait_summary(runs: list[WeightRun]) -> dict:

@@ -126,6 +126,9 @@ class SupervisorConfig:
     gait_switch_finger: bool = True  # a plan for the other fingertip stops this gait and starts that one (§V-A)
     gait_when_exhausted: float = float("inf")  # s unstable with force exhausted before "adapt" asks for a gait
     gait_isotropic: bool = True  # while a fingertip gaits, K = max(K) on every axis (restored after the gait)
+    gait_abort_unload: float = 0.0  # abort a gait once a fingertip that is not gaiting feels < this x its force at the start
+    gait_touch_depth: float = float("nan")  # m; finite: "sliding" gait (the others keep their ℓ, the gaiting tip's
+    # ℓ ramps over the pre-grip to L - this and then tracks it, so it slides with a light touch)
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -142,12 +145,15 @@ class SupervisorConfig:
         for name in ("monitor_start", "gait_pregrip", "gait_extra_squeeze", "gait_abort_drop", "gait_abort_time",
                      "gait_refractory", "gait_when_stiffness",
                      "gait_friction", "centre_stiffness",
-                     "escalate_after"):
+                     "escalate_after", "gait_abort_unload"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise InvalidInputError(f"supervisor {name} must be >= 0, got {getattr(self, name)}")
         if not (self.gait_when_exhausted >= 0):  # inf (never) is valid
             raise InvalidInputError(f"supervisor gait_when_exhausted must be >= 0 (s; inf: never), got "
                                     f"{self.gait_when_exhausted}")
+        if not (np.isnan(self.gait_touch_depth) or (np.isfinite(self.gait_touch_depth) and self.gait_touch_depth >= 0)):
+            raise InvalidInputError(f"supervisor gait_touch_depth must be NaN (off) or >= 0 m, got "
+                                    f"{self.gait_touch_depth}")
         return self
 
 
@@ -179,6 +185,8 @@ class SupervisorState:
     refused_id: int = -1  # the request whose plan was refused (load too high)
     exhausted_since: float = np.inf  # unstable with force adaptation exhausted since
     stiffness_before_gait: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, np.nan))  # K to restore
+    gait_force0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # tactile sums at the gait start
+    gait_ell0: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, 0.05))  # commanded ℓ at the gait start
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -289,7 +297,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
     tips = np.asarray(fingertips, float).reshape(3, 3)
     if s.phase == GAITING:
         return _gait_step(s, cfg, t, decision=decision, stability=stability, estimate=estimate, plan=plan,
-                          tips=tips, rest_length=rest_length)
+                          tips=tips, rest_length=rest_length, tip_force=tip_force)
 
     force_exhausted = np.max(s.stiffness) >= cfg.gait_when_stiffness * cfg.max_stiffness - 1e-9
     if decision == ADAPT and cfg.adaptation == "gait" and force_exhausted:
@@ -334,7 +342,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             s.refused_id = s.request_id  # no gait from this plan; ask again after the cooldown
             s.log.append((round(t, 4), "adapt", "adapt", "gait refused: load too high for two fingertips"))
         elif answered and int(plan[1]) in (1, 2) and t - s.last_request < 1.0:
-            _start_gait(s, cfg, t, plan, tips, stability, rest_length)
+            _start_gait(s, cfg, t, plan, tips, stability, rest_length, tip_force)
             s.gaits += 1
             _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle"))
         elif t - s.last_request > cfg.gait_cooldown:
@@ -357,10 +365,14 @@ def two_fingers_hold(s: SupervisorState, cfg: SupervisorConfig, finger: int, tip
     return bool(load <= cfg.gait_friction * float(np.sum(np.asarray(tip_force)[others])))
 
 
-def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips, stability, rest_length) -> None:
+def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips, stability, rest_length,
+                tip_force) -> None:
     """Begins (or switches to) gaiting fingertip plan[1] toward plan[2:5]: the other two
     squeeze deeper, the gait spring waits ``gait_pregrip`` s (see the module docstring)."""
     f = int(plan[1])
+    previous = int(s.gait_plan[0]) if s.phase == GAITING else -1
+    if np.isfinite(cfg.gait_touch_depth) and previous in (1, 2):  # a switch: the old tip back to its command
+        s.rest_length[previous] = s.gait_ell0[previous]
     if cfg.gait_isotropic:
         if not np.all(np.isfinite(s.stiffness_before_gait)):  # not on a switch of fingertip: K is already isotropic
             s.stiffness_before_gait = s.stiffness.copy()
@@ -369,8 +381,12 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     s.gait_tip0 = tips[f].copy()
     s.gait_centre0 = s.centre[1:].copy()
     s.gait_ll0 = float(stability[0])
+    s.gait_force0 = np.asarray(tip_force, float).copy()
     s.fallen_since = np.inf
     s.gait[:] = (-1, 0, 0, 0) if cfg.gait_pregrip > 0 else s.gait_plan
+    if np.isfinite(cfg.gait_touch_depth):  # sliding gait: ℓ ramps in _gait_step
+        s.gait_ell0 = s.rest_length.copy()
+        return
     ell = np.maximum(np.asarray(rest_length, float) - cfg.squeeze_depth, 0.005)
     others = [i for i in range(3) if i != f]
     ell[others] = np.maximum(ell[others] - cfg.gait_extra_squeeze, 0.005)
@@ -405,13 +421,13 @@ def _end_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, tips, rest_le
 
 
 def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision, stability, estimate, plan, tips,
-               rest_length) -> SupervisorState:
+               rest_length, tip_force) -> SupervisorState:
     f = int(s.gait_plan[0])
     if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2) and not np.allclose(plan[1:5], s.gait_plan) and (
             cfg.gait_switch_finger or int(plan[1]) == f):
         if int(plan[1]) != f:  # stop this gait and start one with the other fingertip
             s.log.append((round(t, 4), "gait", "gait", f"switch finger {f} -> {int(plan[1])}"))
-            _start_gait(s, cfg, t, plan, tips, stability, rest_length)
+            _start_gait(s, cfg, t, plan, tips, stability, rest_length, tip_force)
             s.phase_start = t
         else:  # redirect the same fingertip
             s.gait_plan[:] = plan[1:5]
@@ -419,6 +435,10 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
                 s.gait[:] = s.gait_plan
         f = int(s.gait_plan[0])
     engaged = s.gait[0] >= 0
+    if np.isfinite(cfg.gait_touch_depth):
+        touch = max(float(rest_length[f]) - cfg.gait_touch_depth, 0.005)
+        u = min((t - s.phase_start) / cfg.gait_pregrip, 1.0) if cfg.gait_pregrip > 0 else 1.0
+        s.rest_length[f] = s.gait_ell0[f] + u * (touch - s.gait_ell0[f])
     if not engaged and t - s.phase_start >= cfg.gait_pregrip:
         s.gait[:] = s.gait_plan
         engaged = True
@@ -426,6 +446,11 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0
     reached = engaged and np.linalg.norm(tips[f] - s.gait_plan[1:]) < cfg.gait_tolerance
     timeout = t - s.phase_start > cfg.gait_timeout + cfg.gait_pregrip
+    others = [i for i in range(3) if i != f]
+    if cfg.gait_abort_unload > 0 and np.any(np.asarray(tip_force, float)[others]
+                                            < cfg.gait_abort_unload * s.gait_force0[others]):
+        _end_gait(s, cfg, t, tips, rest_length, "aborted: a holding fingertip unloads")
+        return s
     if float(stability[0]) < s.gait_ll0 - cfg.gait_abort_drop:
         s.fallen_since = min(s.fallen_since, t)
         if t - s.fallen_since >= cfg.gait_abort_time:

@@ -73,3 +73,21 @@ def test_report_checks_the_targets_on_the_runs():
     assert "on 2 of 2 objects (target: 5 of 6): NOT MET" in text  # 2 < 5
     assert "above force only on average (575 vs 450 g): met" in text
     assert "(12 runs): met" in text
+
+
+def test_the_paired_difference_is_the_per_seed_mean_over_objects_with_a_t_interval():
+    from drake_grasp.adaptation.experiments import paired_difference, report
+
+    runs = []
+    for seed, diff in enumerate((0.010, 0.020, 0.030)):  # kg: per seed, gait - force on both objects
+        for obj in ("jug", "milk"):
+            runs += [_run(obj=obj, condition="force", seed=seed, held=0.5),
+                     _run(obj=obj, condition="gait", seed=seed, held=0.5 + diff),
+                     _run(obj=obj, condition="none", seed=seed, held=0.2)]
+    runs.append(_run(obj="jug", condition="gait", seed=3, held=2.0))  # seed 3 lacks the rest: ignored
+    p = paired_difference(runs)
+    half = 4.302653 * 10.0 / np.sqrt(3)  # t(0.975, 2) x sd 10 g / sqrt(3)
+    assert p["n"] == 3 and p["mean"] == pytest.approx(20.0)
+    assert p["low"] == pytest.approx(20.0 - half, abs=1e-3) and p["high"] == pytest.approx(20.0 + half, abs=1e-3)
+    assert "not resolved: the interval contains 0" in report(runs[:-1])
+    assert paired_difference(runs[:6])["n"] == 1 and np.isnan(paired_difference(runs[:6])["low"])

@@ -320,3 +320,61 @@ def test_a_gait_without_stability_estimates_ends_and_restores_k():
     s = step(s, CFG, 0.5 + CFG.gait_abort_time, **_inputs(stability=none, plan=plan))
     assert _phase(s) == "hold" and s.log[-1][3] == "aborted: no stability estimate" and s.gait[0] == -1
     np.testing.assert_allclose(s.stiffness, K_before)
+
+
+def _gaiting_with(cfg, force):
+    """A gait of the index started with tactile sums ``force`` (thumb, index, middle), N."""
+    s = _in_hold(cfg)
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    s = step(s, cfg, 0.4, **_inputs(stability=unstable, tip_force=force))
+    plan = np.r_[1, 1, TIPS.reshape(3, 3)[1] + [0, 0.02, 0], 0.01, 2.0, 100]
+    s = step(s, cfg, 0.41, **_inputs(stability=unstable, plan=plan, tip_force=force))
+    assert _phase(s) == "gait"
+    return s, plan, unstable
+
+
+def test_a_gait_aborts_when_a_holding_fingertip_unloads_if_told_to():
+    """gait_abort_unload (off by default): a fingertip that is not gaiting feeling less
+    than that fraction of its force at the gait's start ends the gait at once."""
+    cfg = dataclasses.replace(CFG, gait_abort_unload=0.5)
+    start = np.array([4.0, 3.0, 2.0])
+    s, plan, unstable = _gaiting_with(cfg, start)
+    np.testing.assert_allclose(s.gait_force0, start)
+    s = step(s, cfg, 0.45, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 1.2])))
+    assert _phase(s) == "gait"  # the gaiting index may unload; the middle is at 0.6 of its start
+    s = step(s, cfg, 0.46, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 0.9])))
+    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: a holding fingertip unloads" and s.gait[0] == -1
+    assert not np.any(np.isfinite(s.stiffness_before_gait))  # K restored
+    s, plan, unstable = _gaiting_with(CFG, start)  # the default: no such abort
+    s = step(s, CFG, 0.46, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 0.1])))
+    assert _phase(s) == "gait"
+
+
+def test_a_sliding_gait_ramps_only_the_gaiting_fingertip_to_a_light_touch():
+    """gait_touch_depth (off by default): the two holding fingertips keep their commanded
+    rest lengths (no re-set, no extra squeeze); the gaiting one's ℓ ramps over the
+    pre-grip from its command to L - touch depth and then tracks its measured L."""
+    cfg = dataclasses.replace(CFG, gait_touch_depth=0.001, gait_isotropic=False)
+    s0 = _in_hold(cfg)
+    s, plan, unstable = _gaiting_with(cfg, np.ones(3))
+    ell0 = s0.rest_length.copy()
+    np.testing.assert_allclose(s.rest_length, ell0)  # nothing re-set at the start
+    L = np.full(3, 0.05)
+    s = step(s, cfg, 0.41 + cfg.gait_pregrip / 2, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3)))
+    assert s.rest_length[1] == pytest.approx(ell0[1] + 0.5 * (L[1] - 0.001 - ell0[1]))
+    np.testing.assert_allclose(s.rest_length[[0, 2]], ell0[[0, 2]])
+    L2 = np.array([0.05, 0.056, 0.05])  # the index slid outward
+    s = step(s, cfg, 0.41 + cfg.gait_pregrip + 0.05, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
+                                                                rest_length=L2))
+    assert s.gait[0] == 1 and s.rest_length[1] == pytest.approx(0.055)
+    np.testing.assert_allclose(s.rest_length[[0, 2]], ell0[[0, 2]])
+
+
+def test_the_sliding_gait_and_unload_abort_settings_are_validated():
+    from drake_grasp.errors import InvalidInputError
+
+    for bad in (dict(gait_touch_depth=-0.001), dict(gait_touch_depth=float("inf")), dict(gait_abort_unload=-0.1),
+                dict(gait_abort_unload=float("nan"))):
+        with pytest.raises(InvalidInputError, match=next(iter(bad))):
+            SupervisorConfig(**bad).validate()
+    SupervisorConfig(gait_touch_depth=0.002, gait_abort_unload=0.5).validate()
