@@ -29,6 +29,9 @@ class UnknownNameError(InvalidInputError, KeyError):
     def __str__(self) -> str:  # KeyError would quote the message otherwise
         return self.args[0]
 
+    def __reduce__(self):  # picklable (worker processes raise it): rebuilt from its three parts
+        return type(self), (self.kind, self.name, self.valid)
+
 
 class MeshError(InvalidInputError):
     """A mesh that cannot be made usable (unreadable, degenerate, zero volume, absurd scale)."""

@@ -100,12 +100,7 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
     from drake_grasp.station import make_station
     from drake_grasp.station.kinematics import RobotKinematics
 
-    station = station or make_station(scenario=scenario)
-    kin = kinematics or RobotKinematics(scenario.models)
     timing = GraspTiming(approach=approach, hold=duration)
-    arm = plan_fingertip_grasp(scenario, station.grasp_object, kin, timing)
-    if arm_plan is not None:
-        arm = arm_plan(arm, timing, kin)
     cfg = SupervisorConfig(close_start=timing.close_start, close_duration=timing.close, adaptation=adaptation)
     cfg.monitor_start = timing.hold_start
     cfg.centre_stiffness = (impedance or ImpedanceParams()).centre_stiffness  # its load estimate
@@ -115,9 +110,20 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
         if not hasattr(cfg, name):
             raise InvalidInputError(f"unknown supervisor setting {name!r}")
         setattr(cfg, name, value)
-    planner = planner_factory(station) if planner_factory is not None else None
+    bound = (impedance or ImpedanceParams()).max_stiffness
+    if adaptation != "none" and cfg.max_stiffness != bound:
+        raise InvalidInputError(f"the supervisor's max_stiffness ({cfg.max_stiffness:g} N/m) differs from the impedance "
+                                f"controller's ({bound:g} N/m): the controller would clip K below what the supervisor "
+                                "commands and records; give both the same bound (experiments.weight_controller does)")
+    cfg.validate()  # bad settings fail here, before the station is built
     if model is None and unstable_stop is not None:
         raise InvalidInputError("unstable_stop needs a stability model")
+    station = station or make_station(scenario=scenario)
+    kin = kinematics or RobotKinematics(scenario.models)
+    arm = plan_fingertip_grasp(scenario, station.grasp_object, kin, timing)
+    if arm_plan is not None:
+        arm = arm_plan(arm, timing, kin)
+    planner = planner_factory(station) if planner_factory is not None else None
     ad = build_adaptation_diagram(station, arm, model=model, config=cfg, tactile_noise=tactile_noise,
                                   impedance=impedance, planner=planner)
     root = ad.diagram.CreateDefaultContext()

@@ -56,7 +56,7 @@ class WeightRun:
     wall_time_s: float
     plan_times_ms: list
     nodes_explored: list
-    max_stiffness: float = float("nan")  # N/m, the largest K_x commanded
+    max_stiffness: float = float("nan")  # N/m, the largest K_x of the grasp (pre-gait K during an isotropic gait)
     unstable_fraction: float = float("nan")  # of the hold's samples predicted unstable
     # Fig. 21 per gait (see drake_grasp.adaptation.shake.gait_statistics)
     gait_durations_ms: list = dataclasses.field(default_factory=list)
@@ -132,7 +132,7 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
     hold = (rec.t >= rec.hold_start) & (rec.t <= end)
     unstable = float(np.mean(np.isin(rec.stability[hold, 3], (1, 2)))) if np.any(hold) else float("nan")
     return WeightRun(object=name, condition=condition, seed=seed, empty_mass_kg=m0, weight_held_kg=held,
-                     reason=reason, gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait")),
+                     reason=reason, gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait" and e[1] != "gait")),
                      switches=len(rec.switch_log), finite=bool(rec.finite), wall_time_s=round(rec.wall_time_s, 2),
                      plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
                      plan_cpu_ms=[round(1000 * p.cpu_time, 3) for p in plans],
@@ -178,6 +178,11 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
 
     for name in objects:
         get_object(name)  # raises UnknownNameError listing the valid names
+    for c in conditions:  # before any run (a worker process would only find it when that job's turn came)
+        if c not in ADAPTATION_MODES:
+            from drake_grasp.errors import UnknownNameError
+
+            raise UnknownNameError("condition", c, ADAPTATION_MODES)
     jobs = [(o, c, s) for o in objects for c in conditions for s in seeds]
     log = RunLog(out_dir, "weight_runs.jsonl", WeightRun, lambda r: (r.object, r.condition, r.seed))
     done = log.done()
@@ -359,7 +364,7 @@ def plot_time_series(record, path, title: str = "", threshold: float | None = No
     fig, (a, b) = plt.subplots(2, 1, sharex=True, figsize=(6, 4))
     a.plot(t, np.linalg.norm(record.stiffness, axis=1), color="k")
     for e in record.switch_log:
-        if e[2] == "gait":
+        if e[2] == "gait" and e[1] != "gait":  # gait starts (not a switch of fingertip within one)
             a.axvline(e[0], color="r", lw=0.8)
     a.set_ylabel("|K| (N/m)")
     m = a.twinx()  # the filling, as the paper's x axis is time while the object fills

@@ -73,12 +73,11 @@ NO_GAIT = -1
 @dataclasses.dataclass(frozen=True)
 class ImpedanceParams:
     """Controller constants. ``torque_limit`` N·m; ``gait_gain`` Γ in N/m²;
-    ``squeeze_depth`` m (rest length = contact distance minus it); ``max_stiffness`` N/m
-    bounds every component of K."""
+    ``max_stiffness`` N/m bounds every component of K. (The squeeze depth, ℓ = L − depth,
+    is the supervisor's: :class:`~drake_grasp.adaptation.supervisor.SupervisorConfig`.)"""
 
     torque_limit: float = 0.7
     gait_gain: float = 2000.0
-    squeeze_depth: float = 0.01
     max_stiffness: float = 600.0  # N/m; bottle1 held most at K_x ≈ 600 (179 g at 240, 279 g at 600, 184 g at 1200)
     centre_stiffness: float = 400.0  # N/m per fingertip, k_c (module docstring)
     centre_damping: float = 4.0  # N·s/m per fingertip, d_c
@@ -91,7 +90,7 @@ class ImpedanceParams:
         return np.clip(np.asarray(stiffness, float), 0.0, self.max_stiffness)
 
     def validate(self) -> "ImpedanceParams":
-        for name in ("torque_limit", "gait_gain", "squeeze_depth", "max_stiffness", "centre_stiffness",
+        for name in ("torque_limit", "gait_gain", "max_stiffness", "centre_stiffness",
                      "centre_damping"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):

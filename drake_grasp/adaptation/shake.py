@@ -67,7 +67,7 @@ class ShakeRun:
     seed: int
     max_acceleration: float  # highest level completed (0: none)
     failed_at: float | None  # level running at the failure, None if survived
-    reason: str  # "dropped", "predicted unstable > 2 s" or "survived"
+    reason: str  # "dropped", "predicted unstable > 2 s", "crashed" (non-finite state) or "survived"
     max_acceleration_held: float  # the same by the drop criterion alone (the estimator ignored)
     dropped_at: float | None  # level running when the object was lost, None if never
     unstable_at_rest: float  # fraction of the still hold before the shake predicted unstable

@@ -7,7 +7,7 @@ Phases (``PHASES``) and their switches:
 * ``close`` (from ``close_start``): position control to contact. Each of thumb, index
   and middle closes toward :data:`~drake_grasp.adaptation.grasp.HAND_CLOSED` and stops
   (its joint targets frozen) as soon as its tactile array feels ``contact_force`` N.
-  When all three touch, or ``close_duration`` has passed, →
+  When all three touch, or ``close_duration`` + 0.2 s has passed, →
 * ``hold``: impedance control with K0, rest lengths ℓ = L − squeeze depth and the
   grasp centre held where it was on entering hold (``grasp_centre``, see
   :mod:`~drake_grasp.adaptation.impedance`; shifted by a third of a gaiting fingertip's
@@ -61,7 +61,18 @@ Two options, off by default, were measured and not kept (docs/adaptation.md, ses
 ``gait_when_exhausted`` (s): an "adapt" decision counts as a gaiting decision once K is
 at ``gait_when_stiffness`` × the bound and the grasp has stayed unstable this long (the
 gaits then dropped the object); ``gait_switch_finger=False``: a plan for the other
-fingertip does not interrupt a gait (the paper switches).
+fingertip does not interrupt a gait (the paper switches). Two more, measured in session 8
+(docs/adaptation.md, "Session 8") and not kept: ``gait_abort_unload`` (fraction): a gait
+ends at once when a fingertip that is not gaiting feels less than this fraction of its
+force at the gait's start (the tip a switch has just put back gets the pre-grip first);
+``gait_touch_depth`` (m): a *sliding* gait — the two holding fingertips keep their
+commanded ℓ (no re-set, no extra squeeze) and the gaiting tip's ℓ ramps over the pre-grip
+to L − this depth and then tracks its measured L, so it slides on the surface with a
+light touch (the paper: "slid towards p̂ while keeping the contact").
+
+A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
+tip has just been lifted, so its tactile sum says nothing about what it carries once it
+presses again (it would refuse nearly every switch).
 
 ``adaptation`` selects the experiment condition: ``none`` (never leaves ``hold``),
 ``force`` (a gaiting decision adapts the force instead), ``gait`` (both).
@@ -148,6 +159,12 @@ class SupervisorConfig:
                      "escalate_after", "gait_abort_unload"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise InvalidInputError(f"supervisor {name} must be >= 0, got {getattr(self, name)}")
+        if self.adaptation != "none" and np.max(K) > self.max_stiffness:  # without adaptation K is never bounded
+            raise InvalidInputError(f"stiffness {self.stiffness} N/m exceeds max_stiffness {self.max_stiffness} N/m "
+                                    "(force adaptation would soften K while the grasp is unstable)")
+        if self.gait_abort_unload > 1:
+            raise InvalidInputError(f"supervisor gait_abort_unload must be in [0, 1] (a fraction; 0: off), got "
+                                    f"{self.gait_abort_unload}")
         if not (self.gait_when_exhausted >= 0):  # inf (never) is valid
             raise InvalidInputError(f"supervisor gait_when_exhausted must be >= 0 (s; inf: never), got "
                                     f"{self.gait_when_exhausted}")
@@ -187,6 +204,7 @@ class SupervisorState:
     stiffness_before_gait: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, np.nan))  # K to restore
     gait_force0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # tactile sums at the gait start
     gait_ell0: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, 0.05))  # commanded ℓ at the gait start
+    gait_previous: int = -1  # the fingertip a switch took the gait from (-1: none)
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -259,6 +277,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             if s.phase == GAITING:
                 s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
                 _restore_stiffness(s)
+                s.gait_end = t  # the refractory time after a gait holds for a cancelled one too
             s.gait[:] = (-1, 0, 0, 0)
             s.gait_plan[:] = (-1, 0, 0, 0)
             s.exhausted_since = np.inf  # unstable time before the dropout does not count afterwards
@@ -341,7 +360,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if answered and int(plan[1]) in (1, 2) and not two_fingers_hold(s, cfg, int(plan[1]), tips, tip_force):
             s.refused_id = s.request_id  # no gait from this plan; ask again after the cooldown
             s.log.append((round(t, 4), "adapt", "adapt", "gait refused: load too high for two fingertips"))
-        elif answered and int(plan[1]) in (1, 2) and t - s.last_request < 1.0:
+        elif answered and int(plan[1]) in (1, 2) and t - s.last_request < 1.0 and s.last_request > s.gait_end:
             _start_gait(s, cfg, t, plan, tips, stability, rest_length, tip_force)
             s.gaits += 1
             _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle"))
@@ -381,7 +400,9 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     s.gait_tip0 = tips[f].copy()
     s.gait_centre0 = s.centre[1:].copy()
     s.gait_ll0 = float(stability[0])
-    s.gait_force0 = np.asarray(tip_force, float).copy()
+    if previous < 0:  # on a switch the old tip is lifted: its force before the gait stays its reference
+        s.gait_force0 = np.asarray(tip_force, float).copy()
+    s.gait_previous = previous
     s.fallen_since = np.inf
     s.gait[:] = (-1, 0, 0, 0) if cfg.gait_pregrip > 0 else s.gait_plan
     if np.isfinite(cfg.gait_touch_depth):  # sliding gait: ℓ ramps in _gait_step
@@ -446,7 +467,8 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0
     reached = engaged and np.linalg.norm(tips[f] - s.gait_plan[1:]) < cfg.gait_tolerance
     timeout = t - s.phase_start > cfg.gait_timeout + cfg.gait_pregrip
-    others = [i for i in range(3) if i != f]
+    # The tip a switch just put back down gets the pre-grip to press again before it is watched.
+    others = [i for i in range(3) if i != f and not (i == s.gait_previous and t - s.phase_start < cfg.gait_pregrip)]
     if cfg.gait_abort_unload > 0 and np.any(np.asarray(tip_force, float)[others]
                                             < cfg.gait_abort_unload * s.gait_force0[others]):
         _end_gait(s, cfg, t, tips, rest_length, "aborted: a holding fingertip unloads")
@@ -489,7 +511,8 @@ class Supervisor(LeafSystem):
             model never saw in training: fed to the estimator it moved log K ~4σ off the data
             and the score ~50 below the threshold at every gait's start, aborting the gait).
         output ``gait_request`` (4): request id, L* (3, m).
-        output ``phase`` (3): phase index (``PHASES``), number of switches, gaits started.
+        output ``phase`` (3): phase index (``PHASES``), number of switch-log entries (phase
+            switches and the in-phase notes "gait refused", "switch finger"), gaits started.
         output ``switch_log`` (abstract list of (t, from, to, reason)).
     """
 

@@ -100,6 +100,8 @@ def run(args) -> int:
     for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
         if getattr(args, name) < 1:
             raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.seed < 0:
+        raise InvalidInputError(f"--seed must be >= 0, got {args.seed}")
     if args.folds < 2:
         raise InvalidInputError(f"--folds must be >= 2, got {args.folds}")
     components = _int_list(args.components)

@@ -57,6 +57,9 @@ def test_train_stability_scores_the_model_on_new_test_grasps(tmp_path, capsys, f
     (["experiment", "weight", "--objects", "teapot"], "unknown object 'teapot'"),
     (["experiment", "weight", "--rate", "5"], "--rate must be in"),
     (["experiment", "weight", "--workers", "0"], "--workers must be in"),
+    (["train-stability", "--seed", "-1"], "--seed must be >= 0"),
+    # checked before any run, also with worker processes (the error crosses a process boundary intact)
+    (["experiment", "weight", "--conditions", "none", "bogus", "--workers", "2"], "unknown condition 'bogus'"),
 ])
 def test_bad_input_exits_2(argv, message, capsys, tmp_path):
     assert main(argv + ["--out", str(tmp_path)]) == 2
@@ -69,6 +72,6 @@ def test_weight_experiment_smallest_run(tmp_path, capsys):
     assert code == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     mean_g, _, n = out["summary_g"]["bottle1"]["none"]
-    assert n == 1 and mean_g >= 34.0
+    assert n == 1 and mean_g == pytest.approx(34.0 + 100.0, abs=1.0)  # held 1 s of filling at 0.1 kg/s
     assert (tmp_path / "weight.png").is_file() and (tmp_path / "time_bottle1_none.png").is_file()
     assert len((tmp_path / "weight_runs.jsonl").read_text().splitlines()) == 1

@@ -91,3 +91,17 @@ def test_the_paired_difference_is_the_per_seed_mean_over_objects_with_a_t_interv
     assert p["low"] == pytest.approx(20.0 - half, abs=1e-3) and p["high"] == pytest.approx(20.0 + half, abs=1e-3)
     assert "not resolved: the interval contains 0" in report(runs[:-1])
     assert paired_difference(runs[:6])["n"] == 1 and np.isnan(paired_difference(runs[:6])["low"])
+
+
+def test_an_episode_refuses_a_supervisor_bound_the_controller_does_not_apply():
+    """The controller clips K at its own bound: a supervisor told another bound would record
+    a K that never acted (review finding). Refused before any station is built."""
+    from drake_grasp.adaptation.episode import run_episode
+    from drake_grasp.adaptation.impedance import ImpedanceParams
+    from drake_grasp.errors import InvalidInputError
+    from drake_grasp.station import Scenario
+
+    with pytest.raises(InvalidInputError, match="differs from the impedance controller"):
+        run_episode(Scenario(), duration=1.0, adaptation="force", supervisor={"max_stiffness": 1000.0})
+    with pytest.raises(InvalidInputError, match="differs from the impedance controller"):
+        run_episode(Scenario(), duration=1.0, adaptation="gait", impedance=ImpedanceParams(max_stiffness=1000.0))

@@ -378,3 +378,57 @@ def test_the_sliding_gait_and_unload_abort_settings_are_validated():
         with pytest.raises(InvalidInputError, match=next(iter(bad))):
             SupervisorConfig(**bad).validate()
     SupervisorConfig(gait_touch_depth=0.002, gait_abort_unload=0.5).validate()
+
+
+def test_a_switch_of_fingertip_keeps_the_unload_references_of_the_gait_start():
+    """On a switch the old gaiting tip is lifted (~0 N): its reference for gait_abort_unload
+    stays its force before the gait, and it is watched once the pre-grip has given it time to
+    press again (review finding: the reference was re-taken as 0 N, so it was never watched)."""
+    cfg = dataclasses.replace(CFG, gait_abort_unload=0.5)
+    s, plan, unstable = _gaiting_with(cfg, np.array([4.0, 3.0, 2.0]))
+    lifted = np.array([4.0, 0.0, 2.0])
+    s = step(s, cfg, 0.45, **_inputs(stability=unstable, plan=plan, tip_force=lifted))
+    switch = np.r_[s.request_id, 2, TIPS.reshape(3, 3)[2] + [0, -0.02, 0], 0.01, 2.0, 100]
+    s = step(s, cfg, 0.46, **_inputs(stability=unstable, tip_force=lifted, plan=switch))
+    assert _phase(s) == "gait" and s.gait_plan[0] == 2 and s.log[-1][3] == "switch finger 1 -> 2"
+    np.testing.assert_allclose(s.gait_force0, [4.0, 3.0, 2.0])
+    s = step(s, cfg, 0.46 + cfg.gait_pregrip / 2, **_inputs(stability=unstable, plan=switch, tip_force=lifted))
+    assert _phase(s) == "gait"  # the index is still getting back onto the object
+    s = step(s, cfg, 0.47 + cfg.gait_pregrip, **_inputs(stability=unstable, plan=switch,
+                                                        tip_force=np.array([4.0, 1.0, 0.0])))
+    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: a holding fingertip unloads"  # index 1 N < 0.5 x 3 N
+
+
+def test_a_plan_asked_for_during_a_gait_never_starts_the_next_one():
+    """With a short gait_refractory, a plan answering a request made during the previous gait
+    is stale once that gait has ended: a new request is made instead (review finding)."""
+    cfg = dataclasses.replace(CFG, gait_refractory=0.3)
+    s, plan = _gaiting(cfg)
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    s = step(s, cfg, 0.41 + cfg.gait_cooldown + 0.01, **_inputs(stability=unstable, plan=plan))  # asks again
+    rid = s.request_id
+    assert rid == 2
+    s = step(s, cfg, 0.95, **_inputs(plan=plan))  # stable: the gait ends
+    assert _phase(s) == "hold"
+    answer = np.r_[rid, 2, TIPS.reshape(3, 3)[2] + [0, -0.02, 0], 0.01, 2.0, 100]
+    s = step(s, cfg, 0.95 + cfg.gait_refractory + 0.01, **_inputs(stability=unstable, plan=answer))
+    assert _phase(s) == "adapt" and s.gaits == 1  # the stale plan started nothing...
+    s = step(s, cfg, 0.92 + cfg.gait_cooldown + 0.01, **_inputs(stability=unstable, plan=answer))
+    assert _phase(s) == "adapt" and s.gaits == 1 and s.request_id == rid + 1  # ...and a new request goes out
+
+
+def test_a_gait_cancelled_by_a_dropout_still_counts_for_the_refractory_time():
+    s, plan = _gaiting()
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    s = step(s, CFG, 0.45, **_inputs(tactile_valid=np.array([1.0, 0.0, 1.0]), stability=unstable))
+    assert _phase(s) == "safe_hold" and s.gait_end == pytest.approx(0.45)
+
+
+def test_k0_above_the_bound_is_refused_when_force_adaptation_runs():
+    from drake_grasp.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match="exceeds max_stiffness"):
+        SupervisorConfig(stiffness=(900.0, 150.0, 150.0), max_stiffness=600.0).validate()
+    SupervisorConfig(stiffness=(900.0, 150.0, 150.0), max_stiffness=600.0, adaptation="none").validate()
+    with pytest.raises(InvalidInputError, match="gait_abort_unload"):
+        SupervisorConfig(gait_abort_unload=1.5).validate()
