@@ -32,6 +32,18 @@ filling of U(0.04, 0.16) kg/s (the experiment: 0.1), the object moved by ±5 mm 
 ±0.1 rad on the table as the experiment's seeds do, no push. The K recorded is the K the
 controller applied (bounded at the episode's bound); labels as below.
 
+**Design 5** (``--design 5``): the pipeline's own grasps, whose contacts the scripted
+close of designs 2–4 does not produce (docs/pipeline.md, "Session 8"). Each episode is one
+:func:`~drake_grasp.pipeline.run_pipeline` run in the default scene with the target replaced
+by one of ``DESIGN5_OBJECTS`` (views and IK seeded per episode), the scripted fingertip grasp
+or (``DESIGN5_HFTS_SHARE``) an HFTS grasp, force adaptation (or, in ``DESIGN4_GAIT_SHARE`` of
+them, force plus gaiting) with the v7 model in the loop and the package's bound (600 N/m),
+tactile noise as above, an added mass U(0, 0.3) kg in the object from the start and a
+filling of U(0.02, 0.12) kg/s from the hold in the air on, for ``DESIGN5_HOLD_TIME`` s of
+hold. The pipeline's record (``run_pipeline(record=...)``) uses the episodes' loss rule, so
+the labels below apply unchanged; a draw the pipeline cannot plan leaves an episode without
+samples. The table friction is the scene's (not randomised).
+
 **The K recorded is the K applied.** The impedance controller clips every component of
 K at ``ImpedanceParams.max_stiffness`` (600 N/m by default), while an episode records
 the supervisor's command. Design 3 runs with the controller's bound raised to
@@ -56,14 +68,14 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.errors import InvalidInputError
+from drake_grasp.errors import DrakeGraspError, InvalidInputError
 
 __all__ = ["DESIGN", "HOLD_TIME", "HORIZON", "LAGS", "SAMPLE_PERIOD", "TRAINING_OBJECTS", "collect",
            "episode_parameters", "labelled_samples"]
 
 TRAINING_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug", "box", "cylinder")
 DESIGN = 3  # version of the random draw below; a cache folder holds one design
-DESIGNS = (2, 3, 4)
+DESIGNS = (2, 3, 4, 5)
 HOLD_TIME = 6.0  # s
 HORIZON = 2.0  # s: "a drop within 2 s"
 SETTLE = 0.5  # s after the hold began
@@ -89,15 +101,23 @@ LOAD_EXPONENT = 0.6  # design 3: load bounds x (K_x / 240 N/m)^0.6 (a firmer gra
 DESIGN4_MODEL = "stability_model_v5.npz"  # the estimator in the loop (adaptation/data), fixed for reproducibility
 DESIGN4_HOLD_TIME = 8.0  # s
 DESIGN4_GAIT_SHARE = 0.3  # of the episodes run with force adaptation plus gaiting (the rest force only)
+# Design 5: the pipeline's own grasps (reach, enclose, grip from the enclosed hand, lift),
+# held and filled in the air. The estimator in the loop is v7 (fixed, as design 4's v5).
+DESIGN5_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug")  # the pipeline's targets
+DESIGN5_MODEL = "stability_model_v7.npz"
+DESIGN5_HOLD_TIME = 6.0  # s in the air
+DESIGN5_HFTS_SHARE = 0.3  # of the episodes grasped with an HFTS grasp (the rest: the scripted fingertip grasp)
 
 
 def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
-    """The random draw of one training grasp (JSON-serialisable) of ``design`` 2 or 3."""
+    """The random draw of one training grasp (JSON-serialisable) of ``design`` (``DESIGNS``)."""
     if design not in DESIGNS:
         raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
     rng = np.random.default_rng([seed, index])
     if design == 4:
         return _design4_parameters(rng)
+    if design == 5:
+        return _design5_parameters(rng)
     lo, hi = STIFFNESS_RANGE[design]
     kx = float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
     ratio = rng.uniform(0.7, 1.3, 2)
@@ -151,6 +171,50 @@ def _design4_parameters(rng) -> dict:
     }
 
 
+def _design5_parameters(rng) -> dict:
+    """Design 5: a pipeline run (default scene, the target replaced) held and filled in the air."""
+    return {
+        "design": 5,
+        "object": str(rng.choice(DESIGN5_OBJECTS)),
+        "grasp": "hfts" if rng.random() < DESIGN5_HFTS_SHARE else "fingertip",
+        "pipeline_seed": int(rng.integers(0, 1000)),  # views and IK restarts
+        "adaptation": "gait" if rng.random() < DESIGN4_GAIT_SHARE else "force",
+        "added_mass": float(rng.uniform(0.0, 0.3)),  # kg, in the object from the start
+        "mass_rate": float(rng.uniform(0.02, 0.12)),  # kg/s once the hold in the air begins
+        "push": None,
+        "tactile_noise": TACTILE_NOISE,
+        "max_stiffness": 600.0,  # the pipeline's bound (package defaults)
+        "model": DESIGN5_MODEL,
+    }
+
+
+def _run_pipeline_episode(p: dict, hold_time: float):
+    """One design-5 episode: the EpisodeRecord of a pipeline run (see :func:`_design5_parameters`)."""
+    from drake_grasp.objects import get_object
+    from drake_grasp.pipeline import load_pipeline_scenario, run_pipeline
+
+    sc = load_pipeline_scenario(None, object_name=p["object"])
+    sc.grasp, sc.adaptation, sc.tactile_noise = p["grasp"], p["adaptation"], p["tactile_noise"]
+    sc.stability_model_path = str(Path(__file__).parent / "data" / p["model"])
+    sc.timing.hold = hold_time
+    sc.drop_height = 0.05  # keep simulating a slipping object: the record's slip rule decides the loss
+    m0 = get_object(p["object"]).mass
+    records = []
+    try:
+        run_pipeline(sc.validate(), seed=p["pipeline_seed"], record=records.append, record_period=SAMPLE_PERIOD,
+                     mass_schedule=lambda h: m0 + p["added_mass"] + p["mass_rate"] * max(h, 0.0))
+    except DrakeGraspError:  # e.g. no reachable HFTS grasp for this draw: an episode without samples
+        from drake_grasp.adaptation.episode import EpisodeRecord
+
+        empty = np.zeros((0, 3))
+        return EpisodeRecord(t=np.zeros(0), stiffness=empty, rest_length=empty, tactile=np.zeros((0, 57)),
+                             tactile_valid=empty, phase=np.zeros(0), stability=np.zeros((0, 4)), mass=np.zeros(0),
+                             displacement=np.zeros(0), contacts=np.zeros(0), hold_start=float("inf"),
+                             drop_time=float("nan"), stop_time=float("nan"), switch_log=[], wall_time_s=0.0,
+                             finite=False)
+    return records[0]
+
+
 def _run_one(args) -> tuple[int, dict]:
     index, seed, folder, hold_time, design = args
     import logging
@@ -165,6 +229,8 @@ def _run_one(args) -> tuple[int, dict]:
     logging.getLogger("drake").setLevel(logging.WARNING)
     p = episode_parameters(seed, index, design)
     impedance = ImpedanceParams(max_stiffness=p.get("max_stiffness", DESIGN2_MAX_STIFFNESS))
+    if design == 5:
+        return _save_episode(folder, index, p, _run_pipeline_episode(p, hold_time), impedance)
     overrides = {"object.name": p["object"], "plant.friction": p["friction"]}
     extra: dict = {}
     if design == 4:
@@ -190,6 +256,10 @@ def _run_one(args) -> tuple[int, dict]:
     noise = TactileNoise(noise=p.get("tactile_noise", 0.0), seed=int(seed) * 1_000_003 + int(index))
     rec = run_episode(scenario, duration=hold_time, stiffness=p["stiffness"], mass_schedule=mass, push=push,
                       record_period=SAMPLE_PERIOD, tactile_noise=noise, impedance=impedance, **extra)
+    return _save_episode(folder, index, p, rec, impedance)
+
+
+def _save_episode(folder, index: int, p: dict, rec, impedance) -> tuple[int, dict]:
     path = Path(folder) / f"ep_{index:05d}.npz"
     tmp = path.with_suffix(".tmp.npz")
     # K: what the controller applied (the supervisor's command, clipped by the controller's bound).
@@ -219,7 +289,7 @@ def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: 
     if design not in DESIGNS:
         raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
     if hold_time is None:
-        hold_time = DESIGN4_HOLD_TIME if design == 4 else HOLD_TIME
+        hold_time = {4: DESIGN4_HOLD_TIME, 5: DESIGN5_HOLD_TIME}.get(design, HOLD_TIME)
     settings = {"seed": seed, "hold_time": hold_time, "design": design}
     if meta.exists():
         stored = json.loads(meta.read_text())

@@ -75,8 +75,9 @@ def add_arguments(p) -> None:
                    help="another training folder whose cached episodes are used too (only read; e.g. the "
                         "design-2 cache out/stability_v4); repeatable")
     p.add_argument("--design", type=int, default=None,
-                   help="random design of new grasps (2, 3 or 4; default 3; 4 = weight-experiment "
-                        "controller runs with the v5 estimator in the loop)")
+                   help="random design of new grasps (2-5; default 3; 4 = weight-experiment "
+                        "controller runs with the v5 estimator in the loop; 5 = the pipeline's own grasps, "
+                        "filled in the air, v7 in the loop)")
     p.add_argument("--folds", type=int, default=4, help="cross-validation folds over grasps (default 4: 25%% held out)")
     p.add_argument("--repeats", type=int, default=3, help="repetitions of the folds with new shuffles (default 3)")
     p.add_argument("--false-alarm", type=float, default=0.1,

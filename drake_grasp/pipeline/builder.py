@@ -182,8 +182,13 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
 
         gait_planner = gaiting_planner_for(station)
 
+    noise = None
+    if scenario.tactile_noise > 0:
+        from drake_grasp.adaptation.tactile import TactileNoise
+
+        noise = TactileNoise(noise=scenario.tactile_noise, seed=seed)
     loop = wire_adaptation(b, st, station, PipelineSupervisor(cfg, period=CONTROL_PERIOD, q_closed=grasp.q_closed),
-                           model=model, impedance=impedance, planner=gait_planner)
+                           model=model, impedance=impedance, planner=gait_planner, tactile_noise=noise)
     tactile, imp, sup, estimator, planner = loop.tactile, loop.impedance, loop.supervisor, loop.estimator, loop.planner
     b.Connect(phase, sup.GetInputPort("pipeline_phase"))
     b.Connect(sup.GetOutputPort("phase"), seq.GetInputPort("supervisor_phase"))

@@ -83,7 +83,8 @@ def plant_hand(station):
 
 
 def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Path | None = None,
-                 dot: str | Path | None = None, meshcat=None) -> PipelineResult:
+                 dot: str | Path | None = None, meshcat=None, record=None, record_period: float = 0.05,
+                 mass_schedule=None, slip_distance: float = 0.02, contact_loss_time: float = 0.1) -> PipelineResult:
     """Runs the whole chain once.
 
     Args:
@@ -91,12 +92,26 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         seed: seed of the views and the IK restarts.
         replay: write a standalone Meshcat replay (HTML) here.
         dot: write the rendered diagram (Graphviz .dot, .svg where ``dot`` is installed) here.
+        record: a callable that receives the run's
+            :class:`~drake_grasp.adaptation.episode.EpisodeRecord`, sampled every
+            ``record_period`` s from the start (K, L, S, decisions, mass, the object's
+            displacement in the hand since the hold began, fingertips in contact), with
+            ``hold_start`` the pipeline's and ``drop_time`` when the object was lost in the hold
+            (displacement > ``slip_distance`` m, or fewer than two fingertips touching for
+            ``contact_loss_time`` s; the rule of the adaptation episodes, so its samples can be
+            labelled as theirs are).
+        mass_schedule: a callable, time since the hold began (s; negative before) → object
+            mass (kg), applied every ``record_period`` s; None keeps the object's mass.
     """
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import EventStatus
 
     from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
 
+    if not (np.isfinite(record_period) and record_period > 0):
+        from drake_grasp.errors import InvalidInputError
+
+        raise InvalidInputError(f"record_period must be > 0 s, got {record_period}")
     build = time.perf_counter()
     if replay is not None and meshcat is None:
         meshcat = start_meshcat()
@@ -134,12 +149,25 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         station.visualizer.StartRecording(False)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     crash = None
+    sampler = None
+    if record is not None or mass_schedule is not None:
+        sampler = _HoldSampler(pd, context, seq_ctx, mass_schedule, slip_distance, contact_loss_time)
     try:
         simulator.Initialize()
-        simulator.AdvanceTo(horizon)
+        if sampler is None:
+            simulator.AdvanceTo(horizon)
+        else:
+            t = 0.0
+            while t < horizon - 1e-9 and pd.sequencer.state(seq_ctx).phase not in (DONE, FAILED):
+                t = min(t + record_period, horizon)
+                sampler.before(t)
+                simulator.AdvanceTo(t)
+                sampler.sample(context.get_time())
     except RuntimeError as exc:  # a diverged or failed solve: a failed run, reported as such
         crash = f"simulation error at t = {context.get_time():.3f} s: {str(exc).splitlines()[0]}"
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    if record is not None:
+        record(sampler.record(finite=crash is None, wall=wall))
     t_end = float(context.get_time())
     marks.append((None, t_end, time.perf_counter(), time.process_time()))
     marks[0] = (marks[0][0], 0.0, wall0, cpu0)
@@ -192,3 +220,67 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         sim_time_s=round(t_end, 3), wall_time_s=round(wall, 3), cpu_time_s=round(cpu, 3),
         build_time_s=round(build, 3), realtime_factor=round(t_end / wall, 3) if wall > 0 else float("inf"),
         replay=replay_path, diagram_dot=dot_path, stability=stability)
+
+
+class _HoldSampler:
+    """The per-sample record of :func:`run_pipeline` (``record=``) and its mass schedule."""
+
+    def __init__(self, pd, root, seq_ctx, mass_schedule, slip_distance: float, contact_loss_time: float):
+        self.pd, self.root, self.seq_ctx = pd, root, seq_ctx
+        self.mass_schedule, self.slip, self.loss_time = mass_schedule, float(slip_distance), float(contact_loss_time)
+        st = pd.station
+        self.pc = st.plant_context(root)
+        self.hand = plant_hand(st)
+        self.com = np.asarray(st.grasp_object.com, float)
+        self.ctx = {name: sys.GetMyContextFromRoot(root) for name, sys in
+                    (("tactile", pd.tactile), ("impedance", pd.impedance), ("supervisor", pd.supervisor))}
+        self.est = pd.estimator.GetMyContextFromRoot(root) if pd.estimator is not None else None
+        self.rows = {k: [] for k in ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")}
+        self.p_hold, self.drop_time, self.lost_since = None, np.nan, None
+
+    def _hold_start(self) -> float:
+        return float(self.pd.sequencer.state(self.seq_ctx).hold_start)
+
+    def before(self, t: float) -> None:
+        if self.mass_schedule is not None:
+            hold_t = t - self._hold_start()  # -inf before the hold
+            self.pd.station.set_object_mass(self.root, max(float(self.mass_schedule(hold_t)), 1e-3))
+
+    def sample(self, t: float) -> None:
+        pd, c, r = self.pd, self.ctx, self.rows
+        p_rel = (self.hand.EvalPoseInWorld(self.pc).inverse()
+                 @ pd.station.object_body.EvalPoseInWorld(self.pc)).multiply(self.com)
+        hold = t >= self._hold_start()
+        if hold and self.p_hold is None:
+            self.p_hold = p_rel
+        disp = float(np.linalg.norm(p_rel - self.p_hold)) if self.p_hold is not None else 0.0
+        forces = pd.tactile.GetOutputPort("fingertip_forces").Eval(c["tactile"])
+        n = int(np.sum(forces > 0.05))
+        r["t"].append(t)
+        r["K"].append(pd.supervisor.GetOutputPort("grasp_stiffness").Eval(c["supervisor"]).copy())
+        r["L"].append(pd.impedance.GetOutputPort("rest_length_measured").Eval(c["impedance"]).copy())
+        r["S"].append(pd.tactile.GetOutputPort("tactile").Eval(c["tactile"]).copy())
+        r["valid"].append(pd.tactile.GetOutputPort("tactile_valid").Eval(c["tactile"]).copy())
+        r["phase"].append(pd.supervisor.GetOutputPort("phase").Eval(c["supervisor"])[0])
+        r["stab"].append(pd.estimator.GetOutputPort("stability").Eval(self.est).copy() if self.est is not None
+                         else np.array([0.0, 0.0, -1.0, 3.0]))
+        r["mass"].append(pd.station.object_mass(self.root))
+        r["disp"].append(disp)
+        r["n"].append(n)
+        if hold and np.isnan(self.drop_time):
+            self.lost_since = (self.lost_since if self.lost_since is not None else t) if n < 2 else None
+            if disp > self.slip or (self.lost_since is not None and t - self.lost_since >= self.loss_time):
+                self.drop_time = t
+
+    def record(self, *, finite: bool, wall: float):
+        from drake_grasp.adaptation.episode import EpisodeRecord
+
+        a = {k: np.array(v, float) for k, v in self.rows.items()}
+        finite = finite and all(np.all(np.isfinite(v)) for k, v in a.items() if k != "stab")
+        log = list(self.pd.supervisor.GetOutputPort("switch_log").Eval(self.ctx["supervisor"]))
+        return EpisodeRecord(t=a["t"], stiffness=a["K"].reshape(-1, 3), rest_length=a["L"].reshape(-1, 3),
+                             tactile=a["S"].reshape(-1, 57), tactile_valid=a["valid"].reshape(-1, 3),
+                             phase=a["phase"], stability=a["stab"].reshape(-1, 4), mass=a["mass"],
+                             displacement=a["disp"], contacts=a["n"], hold_start=self._hold_start(),
+                             drop_time=float(self.drop_time), stop_time=float("nan"), switch_log=log,
+                             wall_time_s=wall, finite=bool(finite))

@@ -82,6 +82,8 @@ class PipelineScenario:
         turn_threshold_deg: palm turns from the start to the pre-grasp larger than this
             are made by a joint-space move (:mod:`drake_grasp.pipeline.turn`) before the
             field's reach; 180 switches it off.
+        tactile_noise: Gaussian noise per electrode (N, seeded by the run's seed; 0: none;
+            the adaptation experiments and training grasps use 0.01).
     """
 
     scene: ReachScene = dc.field(default_factory=ReachScene)
@@ -93,6 +95,7 @@ class PipelineScenario:
     lift_height: float = 0.10
     drop_height: float = 0.5
     turn_threshold_deg: float = 90.0
+    tactile_noise: float = 0.0
 
     def validate(self):
         """Raises InvalidInputError naming the bad field; returns self."""
@@ -110,6 +113,8 @@ class PipelineScenario:
             raise InvalidInputError(f"stability model {self.stability_model_path} does not exist")
         if not (math.isfinite(self.turn_threshold_deg) and 0 <= self.turn_threshold_deg <= 180):
             raise InvalidInputError(f"turn_threshold_deg must be 0-180 deg, got {self.turn_threshold_deg}")
+        if not (math.isfinite(self.tactile_noise) and 0 <= self.tactile_noise <= 1):
+            raise InvalidInputError(f"tactile_noise must be 0-1 N per electrode, got {self.tactile_noise}")
         return self
 
 

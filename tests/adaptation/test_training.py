@@ -344,3 +344,16 @@ def test_pooled_fits_make_one_mixture_of_every_seeded_fit(fake_folder):
     np.testing.assert_allclose(pooled.score(z), fit_config(d, np.ones(len(d["y"]), bool), cfg).score(z))  # seeded
     with pytest.raises(InvalidInputError, match="n_fits"):
         _fit_mixture(z, 1, 0, 0)
+
+
+def test_design_5_draws_pipeline_episodes_within_their_ranges():
+    from drake_grasp.adaptation.training_data import DESIGN5_OBJECTS, episode_parameters
+
+    draws = [episode_parameters(3, i, 5) for i in range(200)]
+    assert draws[7] == episode_parameters(3, 7, 5)  # deterministic per (seed, index)
+    assert {d["object"] for d in draws} == set(DESIGN5_OBJECTS)
+    assert all(0 <= d["added_mass"] <= 0.3 and 0.02 <= d["mass_rate"] <= 0.12 and d["design"] == 5 for d in draws)
+    hfts = np.mean([d["grasp"] == "hfts" for d in draws])
+    gait = np.mean([d["adaptation"] == "gait" for d in draws])
+    assert 0.2 < hfts < 0.4 and 0.2 < gait < 0.4 and {d["grasp"] for d in draws} == {"fingertip", "hfts"}
+    assert all(d["model"] == "stability_model_v7.npz" and d["max_stiffness"] == 600.0 for d in draws)

@@ -146,6 +146,9 @@ def test_scenario_checks():
         load_pipeline_scenario(scene="missing.yaml")
     with pytest.raises(InvalidInputError, match="turn_threshold_deg"):
         PipelineScenario(turn_threshold_deg=200.0).validate()
+    for noise in (-0.01, float("nan"), 2.0):
+        with pytest.raises(InvalidInputError, match="tactile_noise"):
+            PipelineScenario(tactile_noise=noise).validate()
     assert load_pipeline_scenario(object_name="jug").scene.target.name == "jug"
 
 
@@ -202,3 +205,10 @@ def test_pipeline_scenario_yaml_is_checked(tmp_path):
     path.write_text("colour: red\n")
     with pytest.raises(InvalidInputError, match="does not fit"):
         load_pipeline_scenario(path)
+
+
+def test_run_pipeline_refuses_a_bad_record_period():
+    from drake_grasp.pipeline import run_pipeline
+
+    with pytest.raises(InvalidInputError, match="record_period"):
+        run_pipeline(PipelineScenario().validate(), record=lambda r: None, record_period=0.0)

@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from drake_grasp.pipeline import PHASES
@@ -64,3 +65,39 @@ def test_hfts_bottle1_turns_in_joint_space_then_is_held(capsys):
     assert first[:3] == [0.0, "reach", "turn"] and "joint-space move" in first[3] and "palm turn" in first[3]
     assert second[1:3] == ["turn", "reach"] and second[0] == pytest.approx(turn["duration_s"] + 0.1, abs=0.02)
     assert not r["obstacle_touched"]
+
+
+@pytest.fixture(scope="module")
+def bottle1_recorded():
+    """The same run as ``bottle1_run``, stepped with a record, the object filled from the hold on."""
+    from drake_grasp.objects import get_object
+    from drake_grasp.pipeline import load_pipeline_scenario, run_pipeline
+
+    m0 = get_object("bottle1").mass
+    records = []
+    result = run_pipeline(load_pipeline_scenario(None, object_name="bottle1").validate(), seed=0,
+                          record=records.append, mass_schedule=lambda h: m0 + 0.1 * max(h, 0.0))
+    return result, records[0], m0
+
+
+def test_a_recorded_run_is_the_same_run_until_the_filling_begins(bottle1_run, bottle1_recorded):
+    _, plain, _ = bottle1_run
+    result, rec, _ = bottle1_recorded
+    assert result.phase_log == plain["phase_log"]  # stepping the simulator in 0.05 s chunks changes nothing
+    before = [e for e in plain["supervisor_log"] if e[0] < rec.hold_start]
+    assert [e for e in result.supervisor_log if e[0] < rec.hold_start] == before and len(before) >= 2
+
+
+def test_the_record_samples_the_hold_and_the_filling(bottle1_recorded):
+    result, rec, m0 = bottle1_recorded
+    assert result.success and rec.finite and not rec.dropped
+    assert rec.hold_start == pytest.approx([e[0] for e in result.phase_log if e[2] == "hold"][0])
+    assert rec.t[0] == pytest.approx(0.05) and np.allclose(np.diff(rec.t[:-1]), 0.05)  # the last: the run's end
+    assert rec.stiffness.shape == (len(rec.t), 3) and rec.tactile.shape == (len(rec.t), 57)
+    hold = rec.t >= rec.hold_start
+    np.testing.assert_allclose(rec.mass[~hold], m0)
+    # 2 s of filling at 0.1 kg/s: ~0.2 kg more at the end (set for each 0.05 s step at its start)
+    assert rec.mass[-1] == pytest.approx(m0 + 0.1 * (rec.t[-1] - rec.hold_start), abs=0.006)
+    assert rec.mass[-1] > m0 + 0.19
+    assert np.all(rec.contacts[hold] == 3) and rec.displacement[hold].max() < 0.02
+    assert set(np.unique(rec.stability[hold, 3])) <= {0.0, 1.0, 2.0}  # estimates throughout the hold
