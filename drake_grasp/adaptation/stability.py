@@ -7,7 +7,7 @@ grasps; default 4), because 57 correlated dimensions need far more training gras
 we simulate; optionally the PCA acts on 12 tactile moments instead of the raw readings
 (:func:`tactile_features`), and K enters as log K. Every feature is then standardised (training mean and standard deviation),
 so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z. (The shipped
-model, v8, uses log K, L and all 12 ``centroid`` features (v6 and earlier: 4 principal
+model, v9 (v8's features, trained also on the pipeline's grasps), uses log K, L and all 12 ``centroid`` features (v6 and earlier: 4 principal
 components of them); the choice and the alternatives measured are in
 ``docs/stability.md``.)
 
