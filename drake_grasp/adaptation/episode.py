@@ -28,7 +28,7 @@ from drake_grasp.adaptation.supervisor import SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["EpisodeRecord", "run_episode"]
+__all__ = ["EpisodeRecord", "loss_check", "run_episode"]
 
 
 @dataclasses.dataclass
@@ -55,6 +55,17 @@ class EpisodeRecord:
     @property
     def dropped(self) -> bool:
         return bool(np.isfinite(self.drop_time))
+
+
+def loss_check(t: float, displacement: float, contacts: int, lost_since, slip_distance: float,
+               contact_loss_time: float):
+    """The episodes' loss rule for one hold sample: (lost_since, lost). The object is lost
+    once it has moved more than ``slip_distance`` m in the hand since the hold began, or
+    fewer than two fingertips have touched it for ``contact_loss_time`` s (``lost_since``:
+    when that began, or None)."""
+    lost_since = (lost_since if lost_since is not None else t) if contacts < 2 else None
+    lost = displacement > slip_distance or (lost_since is not None and t - lost_since >= contact_loss_time)
+    return lost_since, bool(lost)
 
 
 def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityModel | None = None,
@@ -196,8 +207,8 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
         if on_sample is not None:
             on_sample(t, root, ad)
         if hold_t >= 0 and np.isnan(drop_time):
-            lost_since = (lost_since if lost_since is not None else t) if n_contacts < 2 else None
-            if disp > slip_distance or (lost_since is not None and t - lost_since >= contact_loss_time):
+            lost_since, lost = loss_check(t, disp, n_contacts, lost_since, slip_distance, contact_loss_time)
+            if lost:
                 drop_time = t
                 end = min(end, t + stop_after_drop)
         if unstable_stop is not None and hold_t >= 0 and np.isnan(stop_time):

@@ -268,8 +268,10 @@ class _HoldSampler:
         r["disp"].append(disp)
         r["n"].append(n)
         if hold and np.isnan(self.drop_time):
-            self.lost_since = (self.lost_since if self.lost_since is not None else t) if n < 2 else None
-            if disp > self.slip or (self.lost_since is not None and t - self.lost_since >= self.loss_time):
+            from drake_grasp.adaptation.episode import loss_check
+
+            self.lost_since, lost = loss_check(t, disp, n, self.lost_since, self.slip, self.loss_time)
+            if lost:
                 self.drop_time = t
 
     def record(self, *, finite: bool, wall: float):
