@@ -23,12 +23,12 @@ import numpy as np
 from drake_grasp.adaptation.diagram import build_adaptation_diagram
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE, GraspTiming, plan_fingertip_grasp
 from drake_grasp.adaptation.impedance import ImpedanceParams
-from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.stability import ADAPT, GAIT, NO_DATA, StabilityModel
 from drake_grasp.adaptation.supervisor import SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["EpisodeRecord", "loss_check", "run_episode"]
+__all__ = ["EpisodeRecord", "HoldSampler", "loss_check", "run_episode"]
 
 
 @dataclasses.dataclass
@@ -66,6 +66,83 @@ def loss_check(t: float, displacement: float, contacts: int, lost_since, slip_di
     lost_since = (lost_since if lost_since is not None else t) if contacts < 2 else None
     lost = displacement > slip_distance or (lost_since is not None and t - lost_since >= contact_loss_time)
     return lost_since, bool(lost)
+
+
+class HoldSampler:
+    """The per-sample rows of an :class:`EpisodeRecord` and the loss rule, read from the
+    adaptation systems of a diagram: used by :func:`run_episode` and by
+    :func:`~drake_grasp.pipeline.run_pipeline` (``record=``), so the two record the same
+    thing the same way.
+
+    Args:
+        root: the diagram's root context.
+        tactile, impedance, supervisor: the TactileSensor, VirtualFrameImpedanceController
+            and supervisor systems; estimator: the GmmStabilityEstimator or None (the
+            decision is then recorded as NO_DATA).
+        slip_distance (m), contact_loss_time (s): :func:`loss_check`.
+    """
+
+    KEYS = ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")
+
+    def __init__(self, root, *, tactile, impedance, supervisor, estimator=None, slip_distance: float = 0.02,
+                 contact_loss_time: float = 0.2):
+        self.tactile, self.impedance, self.supervisor = tactile, impedance, supervisor
+        self.ctx = {name: sys.GetMyContextFromRoot(root) for name, sys in
+                    (("tactile", tactile), ("impedance", impedance), ("supervisor", supervisor))}
+        self.estimator = estimator
+        self.est_ctx = estimator.GetMyContextFromRoot(root) if estimator is not None else None
+        self.slip, self.loss_time = float(slip_distance), float(contact_loss_time)
+        self.rows: dict[str, list] = {k: [] for k in self.KEYS}
+        self.p_hold, self.drop_time, self.lost_since = None, np.nan, None
+
+    @property
+    def decision(self) -> int:
+        """The estimator's decision at the last sample."""
+        return int(self.rows["stab"][-1][3])
+
+    def sample(self, t: float, p_rel, mass: float, hold: bool) -> bool:
+        """Appends one row: ``p_rel`` the object's COM in the hand frame (m), ``mass`` (kg),
+        ``hold`` whether the hold has begun (the displacement counts from its first
+        sample). Returns True at the sample where the object is first lost."""
+        r, c = self.rows, self.ctx
+        if hold and self.p_hold is None:
+            self.p_hold = np.asarray(p_rel, float)
+        disp = float(np.linalg.norm(np.asarray(p_rel, float) - self.p_hold)) if self.p_hold is not None else 0.0
+        forces = self.tactile.GetOutputPort("fingertip_forces").Eval(c["tactile"])
+        n = int(np.sum(forces > 0.05))
+        r["t"].append(t)
+        # the grasp's K (what the estimator sees; during an isotropic gait the pre-gait K)
+        r["K"].append(self.supervisor.GetOutputPort("grasp_stiffness").Eval(c["supervisor"]).copy())
+        r["L"].append(self.impedance.GetOutputPort("rest_length_measured").Eval(c["impedance"]).copy())
+        r["S"].append(self.tactile.GetOutputPort("tactile").Eval(c["tactile"]).copy())
+        r["valid"].append(self.tactile.GetOutputPort("tactile_valid").Eval(c["tactile"]).copy())
+        r["phase"].append(self.supervisor.GetOutputPort("phase").Eval(c["supervisor"])[0])
+        r["stab"].append(self.estimator.GetOutputPort("stability").Eval(self.est_ctx).copy()
+                         if self.est_ctx is not None else np.array([0.0, 0.0, -1.0, float(NO_DATA)]))
+        r["mass"].append(float(mass))
+        r["disp"].append(disp)
+        r["n"].append(n)
+        if hold and np.isnan(self.drop_time):
+            self.lost_since, lost = loss_check(t, disp, n, self.lost_since, self.slip, self.loss_time)
+            if lost:
+                self.drop_time = t
+                return True
+        return False
+
+    def record(self, *, hold_start: float, stop_time: float = float("nan"), finite: bool = True,
+               wall_time_s: float = 0.0) -> EpisodeRecord:
+        """The :class:`EpisodeRecord` of the rows so far. ``finite`` is also False if a
+        state row (K, L, phase, mass, displacement) is not finite; tactile readings may be
+        NaN by design (dropout)."""
+        a = {k: np.array(v, float) for k, v in self.rows.items()}
+        finite = bool(finite and all(np.all(np.isfinite(a[k])) for k in ("K", "L", "phase", "mass", "disp")))
+        log = list(self.supervisor.GetOutputPort("switch_log").Eval(self.ctx["supervisor"]))
+        return EpisodeRecord(t=a["t"], stiffness=a["K"].reshape(-1, 3), rest_length=a["L"].reshape(-1, 3),
+                             tactile=a["S"].reshape(-1, 57), tactile_valid=a["valid"].reshape(-1, 3),
+                             phase=a["phase"], stability=a["stab"].reshape(-1, 4), mass=a["mass"],
+                             displacement=a["disp"], contacts=a["n"], hold_start=float(hold_start),
+                             drop_time=float(self.drop_time), stop_time=float(stop_time), switch_log=log,
+                             wall_time_s=float(wall_time_s), finite=finite)
 
 
 def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityModel | None = None,
@@ -144,10 +221,6 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
     hand = plant.GetBodyByName("hand_root", station.robot.allegro)
     st_ctx = station.diagram.GetMyContextFromRoot(root)
     push_port = station.diagram.GetInputPort("applied_spatial_force")
-    sys_ctx = {name: s.GetMyContextFromRoot(root) for name, s in
-               (("tactile", ad.tactile), ("impedance", ad.impedance), ("supervisor", ad.supervisor))}
-    est_ctx = ad.estimator.GetMyContextFromRoot(root) if ad.estimator is not None else None
-
     com = np.asarray(station.grasp_object.com, float)
 
     def object_in_hand():  # the COM, not the body origin: a small tilt swings the bottom face far
@@ -157,8 +230,9 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
     if on_start is not None:
         on_start(root, ad)
     simulator.Initialize()
-    rows: dict[str, list] = {k: [] for k in ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")}
-    p_hold, drop_time, lost_since, finite = None, np.nan, None, True
+    sampler = HoldSampler(root, tactile=ad.tactile, impedance=ad.impedance, supervisor=ad.supervisor,
+                          estimator=ad.estimator, slip_distance=slip_distance, contact_loss_time=contact_loss_time)
+    finite = True
     unstable_since, stop_time = None, np.nan
     wall = time.perf_counter()
     end = timing.total
@@ -181,49 +255,20 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
         except RuntimeError:  # a solver failure: record it as a crash, not an exception
             finite = False
             break
-        sup = ad.supervisor
-        tactile = ad.tactile.GetOutputPort("tactile").Eval(sys_ctx["tactile"])
-        forces = ad.tactile.GetOutputPort("fingertip_forces").Eval(sys_ctx["tactile"])
         p_rel = object_in_hand()
         if not np.all(np.isfinite(p_rel)):
             finite = False
             break
-        if hold_t >= 0 and p_hold is None:
-            p_hold = p_rel
-        disp = float(np.linalg.norm(p_rel - p_hold)) if p_hold is not None else 0.0
-        n_contacts = int(np.sum(forces > 0.05))
-        rows["t"].append(t)
-        # the grasp's K (what the estimator sees; during an isotropic gait the pre-gait K)
-        rows["K"].append(sup.GetOutputPort("grasp_stiffness").Eval(sys_ctx["supervisor"]).copy())
-        rows["L"].append(ad.impedance.GetOutputPort("rest_length_measured").Eval(sys_ctx["impedance"]).copy())
-        rows["S"].append(tactile.copy())
-        rows["valid"].append(ad.tactile.GetOutputPort("tactile_valid").Eval(sys_ctx["tactile"]).copy())
-        rows["phase"].append(sup.GetOutputPort("phase").Eval(sys_ctx["supervisor"])[0])
-        rows["stab"].append(ad.estimator.GetOutputPort("stability").Eval(est_ctx).copy() if est_ctx is not None
-                            else np.array([0.0, 0.0, -1.0, 0.0]))
-        rows["mass"].append(station.object_mass(root))
-        rows["disp"].append(disp)
-        rows["n"].append(n_contacts)
+        if sampler.sample(t, p_rel, station.object_mass(root), hold=hold_t >= 0):
+            end = min(end, t + stop_after_drop)
         if on_sample is not None:
             on_sample(t, root, ad)
-        if hold_t >= 0 and np.isnan(drop_time):
-            lost_since, lost = loss_check(t, disp, n_contacts, lost_since, slip_distance, contact_loss_time)
-            if lost:
-                drop_time = t
-                end = min(end, t + stop_after_drop)
         if unstable_stop is not None and hold_t >= 0 and np.isnan(stop_time):
-            unstable = rows["stab"][-1][3] in (ADAPT, GAIT)
+            unstable = sampler.decision in (ADAPT, GAIT)
             unstable_since = (unstable_since if unstable_since is not None else t) if unstable else None
             if unstable_since is not None and t - unstable_since > unstable_stop:
                 stop_time = t
                 end = min(end, t)
-    log = list(ad.supervisor.GetOutputPort("switch_log").Eval(sys_ctx["supervisor"]))
     station.set_object_mass(root, base_mass)
-    arr = {k: np.array(v) for k, v in rows.items()}
-    return EpisodeRecord(t=arr["t"], stiffness=arr["K"].reshape(-1, 3), rest_length=arr["L"].reshape(-1, 3),
-                         tactile=arr["S"].reshape(-1, 57), tactile_valid=arr["valid"].reshape(-1, 3),
-                         phase=arr["phase"], stability=arr["stab"].reshape(-1, 4), mass=arr["mass"],
-                         displacement=arr["disp"], contacts=arr["n"], hold_start=timing.hold_start,
-                         drop_time=float(drop_time), stop_time=float(stop_time), switch_log=log,
-                         wall_time_s=time.perf_counter() - wall,
-                         finite=finite)
+    return sampler.record(hold_start=timing.hold_start, stop_time=stop_time, finite=finite,
+                          wall_time_s=time.perf_counter() - wall)

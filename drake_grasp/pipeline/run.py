@@ -151,7 +151,7 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     crash = None
     sampler = None
     if record is not None or mass_schedule is not None:
-        sampler = _HoldSampler(pd, context, seq_ctx, mass_schedule, slip_distance, contact_loss_time)
+        sampler = _PipelineHold(pd, context, seq_ctx, mass_schedule, slip_distance, contact_loss_time)
     try:
         simulator.Initialize()
         if sampler is None:
@@ -222,21 +222,20 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         replay=replay_path, diagram_dot=dot_path, stability=stability)
 
 
-class _HoldSampler:
-    """The per-sample record of :func:`run_pipeline` (``record=``) and its mass schedule."""
+class _PipelineHold:
+    """:class:`~drake_grasp.adaptation.episode.HoldSampler` for :func:`run_pipeline`: the
+    hold begins when the sequencer says so; the mass schedule runs on the hold's clock."""
 
     def __init__(self, pd, root, seq_ctx, mass_schedule, slip_distance: float, contact_loss_time: float):
-        self.pd, self.root, self.seq_ctx = pd, root, seq_ctx
-        self.mass_schedule, self.slip, self.loss_time = mass_schedule, float(slip_distance), float(contact_loss_time)
-        st = pd.station
-        self.pc = st.plant_context(root)
-        self.hand = plant_hand(st)
-        self.com = np.asarray(st.grasp_object.com, float)
-        self.ctx = {name: sys.GetMyContextFromRoot(root) for name, sys in
-                    (("tactile", pd.tactile), ("impedance", pd.impedance), ("supervisor", pd.supervisor))}
-        self.est = pd.estimator.GetMyContextFromRoot(root) if pd.estimator is not None else None
-        self.rows = {k: [] for k in ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")}
-        self.p_hold, self.drop_time, self.lost_since = None, np.nan, None
+        from drake_grasp.adaptation.episode import HoldSampler
+
+        self.pd, self.root, self.seq_ctx, self.mass_schedule = pd, root, seq_ctx, mass_schedule
+        self.pc = pd.station.plant_context(root)
+        self.hand = plant_hand(pd.station)
+        self.com = np.asarray(pd.station.grasp_object.com, float)
+        self.rows = HoldSampler(root, tactile=pd.tactile, impedance=pd.impedance, supervisor=pd.supervisor,
+                                estimator=pd.estimator, slip_distance=slip_distance,
+                                contact_loss_time=contact_loss_time)
 
     def _hold_start(self) -> float:
         return float(self.pd.sequencer.state(self.seq_ctx).hold_start)
@@ -247,42 +246,9 @@ class _HoldSampler:
             self.pd.station.set_object_mass(self.root, max(float(self.mass_schedule(hold_t)), 1e-3))
 
     def sample(self, t: float) -> None:
-        pd, c, r = self.pd, self.ctx, self.rows
         p_rel = (self.hand.EvalPoseInWorld(self.pc).inverse()
-                 @ pd.station.object_body.EvalPoseInWorld(self.pc)).multiply(self.com)
-        hold = t >= self._hold_start()
-        if hold and self.p_hold is None:
-            self.p_hold = p_rel
-        disp = float(np.linalg.norm(p_rel - self.p_hold)) if self.p_hold is not None else 0.0
-        forces = pd.tactile.GetOutputPort("fingertip_forces").Eval(c["tactile"])
-        n = int(np.sum(forces > 0.05))
-        r["t"].append(t)
-        r["K"].append(pd.supervisor.GetOutputPort("grasp_stiffness").Eval(c["supervisor"]).copy())
-        r["L"].append(pd.impedance.GetOutputPort("rest_length_measured").Eval(c["impedance"]).copy())
-        r["S"].append(pd.tactile.GetOutputPort("tactile").Eval(c["tactile"]).copy())
-        r["valid"].append(pd.tactile.GetOutputPort("tactile_valid").Eval(c["tactile"]).copy())
-        r["phase"].append(pd.supervisor.GetOutputPort("phase").Eval(c["supervisor"])[0])
-        r["stab"].append(pd.estimator.GetOutputPort("stability").Eval(self.est).copy() if self.est is not None
-                         else np.array([0.0, 0.0, -1.0, 3.0]))
-        r["mass"].append(pd.station.object_mass(self.root))
-        r["disp"].append(disp)
-        r["n"].append(n)
-        if hold and np.isnan(self.drop_time):
-            from drake_grasp.adaptation.episode import loss_check
-
-            self.lost_since, lost = loss_check(t, disp, n, self.lost_since, self.slip, self.loss_time)
-            if lost:
-                self.drop_time = t
+                 @ self.pd.station.object_body.EvalPoseInWorld(self.pc)).multiply(self.com)
+        self.rows.sample(t, p_rel, self.pd.station.object_mass(self.root), hold=t >= self._hold_start())
 
     def record(self, *, finite: bool, wall: float):
-        from drake_grasp.adaptation.episode import EpisodeRecord
-
-        a = {k: np.array(v, float) for k, v in self.rows.items()}
-        finite = finite and all(np.all(np.isfinite(v)) for k, v in a.items() if k != "stab")
-        log = list(self.pd.supervisor.GetOutputPort("switch_log").Eval(self.ctx["supervisor"]))
-        return EpisodeRecord(t=a["t"], stiffness=a["K"].reshape(-1, 3), rest_length=a["L"].reshape(-1, 3),
-                             tactile=a["S"].reshape(-1, 57), tactile_valid=a["valid"].reshape(-1, 3),
-                             phase=a["phase"], stability=a["stab"].reshape(-1, 4), mass=a["mass"],
-                             displacement=a["disp"], contacts=a["n"], hold_start=self._hold_start(),
-                             drop_time=float(self.drop_time), stop_time=float("nan"), switch_log=log,
-                             wall_time_s=wall, finite=bool(finite))
+        return self.rows.record(hold_start=self._hold_start(), finite=finite, wall_time_s=wall)
