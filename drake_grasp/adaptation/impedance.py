@@ -34,6 +34,17 @@ location p̂ with stiffness k = d_p̂ Γ, d_p̂ = |p̂ - p_fo| (HFTS §V-A):
 
     F_fo += Γ d_p̂ (p̂ - p_fo).
 
+**Two-fingertip pinch during a gait** (``ImpedanceParams.gait_pinch``, session 9, off by
+default). Subtracting the mean over all three fingertips assumes all three press on the
+object. Once the gaiting fingertip lets go, the other two still push with
+F_a + F_b = -F_fo (the lifted tip's command, which the object no longer feels): a net
+push toward where the gaiting tip was, of the size of its squeeze (~10 N at
+K = 1000 N/m). With ``gait_pinch`` the squeeze is balanced between the two holding
+fingertips only (F_a, F_b minus their own mean, so F_a + F_b = 0), the gaiting fingertip
+gets no squeeze spring, only the gait spring below, and the centre spring's pull is
+shared by the two holding fingertips (3/2 k_c each, so the weight they carry keeps its
+stiffness).
+
 Joint torques are τ = Σ_i J_i^T F_i (J_i the translational Jacobian of tip centre i with
 respect to the 16 hand joints), clipped to the Allegro's ±0.7 N·m effort limit; the
 station adds gravity compensation.
@@ -81,6 +92,7 @@ class ImpedanceParams:
     max_stiffness: float = 600.0  # N/m; bottle1 held most at K_x ≈ 600 (179 g at 240, 279 g at 600, 184 g at 1200)
     centre_stiffness: float = 400.0  # N/m per fingertip, k_c (module docstring)
     centre_damping: float = 4.0  # N·s/m per fingertip, d_c
+    gait_pinch: bool = False  # during a gait: squeeze balanced between the two holding fingertips (module docstring)
 
     def applied_stiffness(self, stiffness) -> np.ndarray:
         """The K (3,) the controller actually applies for a commanded ``stiffness``: every
@@ -100,7 +112,7 @@ class ImpedanceParams:
 
 def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, gait_target=None,
                      gait_gain: float = 2000.0, centre=None, centre_stiffness: float = 0.0,
-                     centre_velocity=None, centre_damping: float = 0.0) -> np.ndarray:
+                     centre_velocity=None, centre_damping: float = 0.0, gait_pinch: bool = False) -> np.ndarray:
     """Fingertip forces F (3, 3; thumb, index, middle; N) of the impedance law above.
 
     Args:
@@ -113,6 +125,8 @@ def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, g
         centre: the centre reference c (3,), m, or None (no centre spring).
         centre_stiffness: k_c, N/m per fingertip.
         centre_velocity: ȯ (3,), m/s, or None; centre_damping: d_c, N·s/m per fingertip.
+        gait_pinch: while ``gait_finger`` gaits, balance the squeeze between the other two
+            fingertips and give them the centre spring (module docstring).
 
     Raises:
         DegenerateFrameError: collinear fingertips.
@@ -131,18 +145,24 @@ def impedance_forces(p, stiffness, rest_length, *, gait_finger: int = NO_GAIT, g
     u = offset / np.maximum(d, 1e-9)[:, None]
     stretch = (ell - d)[:, None] * u  # (3, 3): spring displacement in the fingertips' frame
     K_frame = frame.R @ np.diag(K) @ frame.R.T
+    if gait_finger != NO_GAIT and (gait_finger not in (0, 1, 2) or gait_target is None):
+        raise InvalidInputError(f"gait_finger must be -1 or 0..2 with a gait_target; got {gait_finger}")
     F = stretch @ K_frame.T
-    F -= F.mean(axis=0)  # internal forces only: the squeeze does not push the object around
+    # the fingertips that carry the object, and the share of the centre spring each takes
+    holding = [i for i in range(3) if not (gait_pinch and i == gait_finger)]
+    share = np.zeros(3)
+    share[holding] = 3.0 / len(holding)
+    F[holding] -= F[holding].mean(axis=0)  # internal forces only: the squeeze does not push the object around
+    if len(holding) < 3:
+        F[gait_finger] = 0.0
     if centre is not None:
         c = np.asarray(centre, float)
         if c.shape != (3,) or not np.all(np.isfinite(c)):
             raise InvalidInputError(f"centre must be a finite (3,) point, got {centre}")
-        F += centre_stiffness * (c - frame.origin)
+        F += share[:, None] * (centre_stiffness * (c - frame.origin))
     if centre_velocity is not None:
-        F -= centre_damping * np.asarray(centre_velocity, float)
+        F -= share[:, None] * (centre_damping * np.asarray(centre_velocity, float))
     if gait_finger != NO_GAIT:
-        if gait_finger not in (0, 1, 2) or gait_target is None:
-            raise InvalidInputError(f"gait_finger must be -1 or 0..2 with a gait_target; got {gait_finger}")
         delta = np.asarray(gait_target, float) - p[gait_finger]
         F[gait_finger] += gait_gain * np.linalg.norm(delta) * delta
     return F
@@ -249,7 +269,8 @@ class VirtualFrameImpedanceController(LeafSystem):
                 F = impedance_forces(p, K, ell, gait_finger=finger, gait_target=gait[1:],
                                      gait_gain=self.params.gait_gain, centre=c,
                                      centre_stiffness=self.params.centre_stiffness, centre_velocity=v,
-                                     centre_damping=self.params.centre_damping)
+                                     centre_damping=self.params.centre_damping,
+                                     gait_pinch=self.params.gait_pinch)
                 tau = joint_torques(J, F, self.params.torque_limit)
             except DegenerateFrameError:
                 F = np.zeros((3, 3))  # no frame: leave the hand to its position hold

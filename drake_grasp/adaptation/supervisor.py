@@ -70,6 +70,14 @@ commanded ℓ (no re-set, no extra squeeze) and the gaiting tip's ℓ ramps over
 to L − this depth and then tracks its measured L, so it slides on the surface with a
 light touch (the paper: "slid towards p̂ while keeping the contact").
 
+``gait_last_resort`` (s, session 9; off here, on in the weight experiment's settings,
+``experiments.WEIGHT_SUPERVISOR``): a gait starts only once the supervisor has been in
+``adapt`` this long (a "stable" shorter than ``stable_time`` does not end that phase) with
+force adaptation exhausted; until then every gaiting decision adapts the force, and from
+then on every unstable decision asks for a gait (the paper gaits "when the former is not
+sufficient"; the 2 s rule would end the run soon after). With it the weight experiment
+checks :func:`two_fingers_hold` at μ = 0.35 (``gait_friction``), a third of the true μ.
+
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
 presses again (it would refuse nearly every switch).
@@ -140,6 +148,9 @@ class SupervisorConfig:
     gait_abort_unload: float = 0.0  # abort a gait once a fingertip that is not gaiting feels < this x its force at the start
     gait_touch_depth: float = float("nan")  # m; finite: "sliding" gait (the others keep their ℓ, the gaiting tip's
     # ℓ ramps over the pre-grip to L - this and then tracks it, so it slides with a light touch)
+    gait_last_resort: float = float("inf")  # s; finite: a gait starts only once the supervisor has been in "adapt"
+    # (unstable, flickers < stable_time ignored) this long and force adaptation is exhausted; earlier gaiting
+    # decisions adapt the force
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -168,6 +179,8 @@ class SupervisorConfig:
         if not (self.gait_when_exhausted >= 0):  # inf (never) is valid
             raise InvalidInputError(f"supervisor gait_when_exhausted must be >= 0 (s; inf: never), got "
                                     f"{self.gait_when_exhausted}")
+        if not (self.gait_last_resort > 0):  # inf (off) is valid
+            raise InvalidInputError(f"supervisor gait_last_resort must be > 0 (s; inf: off), got {self.gait_last_resort}")
         if not (np.isnan(self.gait_touch_depth) or (np.isfinite(self.gait_touch_depth) and self.gait_touch_depth >= 0)):
             raise InvalidInputError(f"supervisor gait_touch_depth must be NaN (off) or >= 0 m, got "
                                     f"{self.gait_touch_depth}")
@@ -327,6 +340,12 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             decision = GAIT
     elif decision != GAIT:
         s.exhausted_since = np.inf
+    if np.isfinite(cfg.gait_last_resort) and cfg.adaptation == "gait":
+        # "unstable without a break": in the adapt phase, which a "stable" shorter than
+        # stable_time does not end (the 2 s rule's samples, 0.05 s apart, miss such flickers)
+        ready = force_exhausted and s.phase == ADAPTING and t - s.phase_start >= cfg.gait_last_resort
+        if decision != STABLE:
+            decision = GAIT if ready else ADAPT
     if decision == STABLE:
         s.stable_since = min(s.stable_since, t)
         s.at_goal_since = np.inf

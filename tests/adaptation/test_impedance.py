@@ -141,3 +141,27 @@ def test_applied_stiffness_is_the_command_clipped_by_the_bound(controller):
     over = controller.compute(HAND_Q, np.array([bound + 300.0, 40.0, 40.0]), ell, gait, 1.0)
     at = controller.compute(HAND_Q, np.array([bound, 40.0, 40.0]), ell, gait, 1.0)
     np.testing.assert_allclose(over, at)
+
+
+def test_the_gait_pinch_balances_the_squeeze_between_the_two_holding_fingertips():
+    # Without it the lifted tip's squeeze command stays in the mean, so the two holding
+    # tips push the object with -F_index (session 9); with it they pinch (F_a + F_b = 0).
+    p = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]])
+    L = rest_lengths(p) - 0.01
+    K = np.full(3, 1000.0)
+    target = p[1] + np.array([0.0, 0.02, 0.0])
+    spring = np.array([0, 2000.0 * 0.02 * 0.02, 0])
+    plain = impedance_forces(p, K, L, gait_finger=1, gait_target=target)
+    np.testing.assert_allclose(plain[0] + plain[2], -(plain[1] - spring), atol=1e-12)
+    assert np.linalg.norm(plain[0] + plain[2]) > 5.0  # ~10 mm x 1000 N/m: a net push on the object
+    pinch = impedance_forces(p, K, L, gait_finger=1, gait_target=target, gait_pinch=True)
+    np.testing.assert_allclose(pinch[0] + pinch[2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(pinch[1], spring, atol=1e-12)  # the gaiting tip: the gait spring only
+    assert np.linalg.norm(pinch[0]) > 5.0  # still a squeeze
+    sag = np.array([0.0, -0.005, 0.0])
+    held = impedance_forces(p + sag, K, L, gait_finger=1, gait_target=target + sag, gait_pinch=True,
+                            centre=p.mean(axis=0), centre_stiffness=400.0)
+    np.testing.assert_allclose(held[[0, 2]].sum(axis=0), [0.0, 3 * 400.0 * 0.005, 0.0], atol=1e-9)
+    np.testing.assert_allclose(held[1], spring, atol=1e-12)  # the load is on the two holding tips
+    no_gait = impedance_forces(p, K, L, gait_pinch=True)  # no gait: the three-fingertip law
+    np.testing.assert_allclose(no_gait, impedance_forces(p, K, L), atol=0)
