@@ -26,7 +26,8 @@ from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError
 
 __all__ = ["MAX_STIFFNESS", "WEIGHT_SUPERVISOR", "WeightRun", "gait_summary", "paired_difference", "plot_time_series",
-           "plot_weights", "score_label", "report", "run_weight_experiment", "summarise", "weight_controller"]
+           "plot_weights", "score_label", "report", "run_weight_experiment", "settings_fingerprint", "summarise",
+           "weight_controller"]
 
 # N/m. Force adaptation's bound here: with the grasp centre held, a fixed K_x of 240 / 600
 # / 1000 N/m drops bottle2 at 359 / 524 / 814 g (0.1 kg/s, seed 0; no joint reached its
@@ -39,7 +40,19 @@ MAX_STIFFNESS = 1000.0
 # 240 -> 278 (bottle1) and 240 -> 300 N/m (spray) before the drop (389 / 188 g held). At
 # 3000 N/m/s after 0.05 s K reaches the bound within 0.3 s of the first unstable sample
 # and the same runs held 804 / 363 g.
-WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05}
+# Gaiting (session 9, docs/adaptation.md "Session 9"): a gait only as the last resort, after
+# 1.5 s in "adapt" with force adaptation exhausted (the 2 s rule would end the run 0.5 s
+# later), and only when the two other fingertips carry the load with μ = 0.35, a third of
+# the true μ = 1. Chosen on seeds 0-14 (rivella, bottle1, bottle2, spray, with μ = 1 in the
+# check): the 17 runs whose first gait needed μ <= 0.34 gained 465 g in all against force
+# adaptation alone, the 33 that needed 0.40-0.99 lost 1605 g (28 lost, 4 equal, 1 gained);
+# then checked on seeds 15-29, not used to choose (same doc).
+WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,
+                     "gait_friction": 0.35}
+# During a gait the squeeze is balanced between the two holding fingertips
+# (ImpedanceParams.gait_pinch, session 9): without it the lifted tip's squeeze command
+# pushes the object toward where that tip was (impedance module docstring).
+WEIGHT_GAIT_PINCH = True
 
 
 @dataclasses.dataclass
@@ -63,9 +76,30 @@ class WeightRun:
     likelihood_improvement: list = dataclasses.field(default_factory=list)
     rest_length_error_m: list = dataclasses.field(default_factory=list)
     plan_cpu_ms: list = dataclasses.field(default_factory=list)  # CPU time per plan (plan_times_ms is wall time)
+    settings: str = ""  # settings_fingerprint of the run ("" : made before session 9)
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
+
+
+def settings_fingerprint(model: StabilityModel, *, rate: float = 0.1, max_time: float = 15.0, friction: float = 1.0,
+                         supervisor: dict | None = None, max_stiffness: float = MAX_STIFFNESS) -> str:
+    """12 hex digits naming everything a weight run's result depends on besides the code
+    of the simulation itself: the controller (:func:`weight_controller`), the protocol's
+    rate, time and friction, and the stability model's numbers. A rerun into a folder
+    skips only runs with the same fingerprint (a run made with other settings is made
+    again, and the report uses the new one)."""
+    import hashlib
+    import json
+
+    impedance, settings = weight_controller(max_stiffness, supervisor)
+    h = hashlib.sha1(json.dumps({"impedance": dataclasses.asdict(impedance), "supervisor": settings, "rate": rate,
+                                 "max_time": max_time, "friction": friction}, sort_keys=True,
+                                default=str).encode())
+    for a in (model.weights, model.means, model.covariances, model.unstable_weights, np.r_[model.threshold]):
+        if a is not None:
+            h.update(np.ascontiguousarray(a, float).tobytes())
+    return h.hexdigest()[:12]
 
 
 def _scenario(name: str, seed: int, friction: float):
@@ -137,7 +171,9 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
                      plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
                      plan_cpu_ms=[round(1000 * p.cpu_time, 3) for p in plans],
                      nodes_explored=[int(p.nodes_explored) for p in plans],
-                     max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable, **stats)
+                     max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable,
+                     settings=settings_fingerprint(model, rate=rate, max_time=max_time, friction=friction,
+                                                   supervisor=supervisor, max_stiffness=max_stiffness), **stats)
 
 
 UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable" this long (HFTS §VI-B.1)
@@ -145,11 +181,11 @@ UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable"
 
 def weight_controller(max_stiffness: float = MAX_STIFFNESS, supervisor: dict | None = None):
     """(ImpedanceParams, SupervisorConfig overrides) of the weight experiment: force
-    adaptation bounded at ``max_stiffness`` N/m and :data:`WEIGHT_SUPERVISOR`, then
-    ``supervisor``. Used by :func:`weight_run` and ``diagrams/adaptation_weight.py``."""
+    adaptation bounded at ``max_stiffness`` N/m, the gait pinch (:data:`WEIGHT_GAIT_PINCH`)
+    and :data:`WEIGHT_SUPERVISOR`, then ``supervisor``. Used by :func:`weight_run` and ``diagrams/adaptation_weight.py``."""
     from drake_grasp.adaptation.impedance import ImpedanceParams
 
-    return (ImpedanceParams(max_stiffness=max_stiffness),
+    return (ImpedanceParams(max_stiffness=max_stiffness, gait_pinch=WEIGHT_GAIT_PINCH),
             {"max_stiffness": max_stiffness, **WEIGHT_SUPERVISOR, **(supervisor or {})})
 
 
@@ -167,7 +203,8 @@ def _job(args):
 def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), model: StabilityModel,
                           out_dir=None, progress: bool = True, workers: int = 1, records: dict | None = None,
                           **kwargs) -> list[WeightRun]:
-    """All runs; results are appended to ``out_dir/weight_runs.jsonl`` (a rerun skips done ones).
+    """All runs; results are appended to ``out_dir/weight_runs.jsonl`` (a rerun skips the runs
+    done with the same settings, :func:`settings_fingerprint`; the file keeps the others).
 
     ``workers`` > 1 runs that many processes. ``records``: a dict whose keys are
     (object, condition, seed) jobs; the EpisodeRecord of each such job run here is stored
@@ -185,7 +222,9 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
             raise UnknownNameError("condition", c, ADAPTATION_MODES)
     jobs = [(o, c, s) for o in objects for c in conditions for s in seeds]
     log = RunLog(out_dir, "weight_runs.jsonl", WeightRun, lambda r: (r.object, r.condition, r.seed))
-    done = log.done()
+    fingerprint = settings_fingerprint(model, **{k: v for k, v in kwargs.items()
+                                                 if k in ("rate", "max_time", "friction", "supervisor", "max_stiffness")})
+    done = log.done(lambda r: r.settings == fingerprint)  # a run made with other settings is made again
     keep = set(records or ())
     todo = [(job, job in keep, model, kwargs) for job in jobs if job not in done]
     results = dict(done)

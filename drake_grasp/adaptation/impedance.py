@@ -41,9 +41,11 @@ F_a + F_b = -F_fo (the lifted tip's command, which the object no longer feels): 
 push toward where the gaiting tip was, of the size of its squeeze (~10 N at
 K = 1000 N/m). With ``gait_pinch`` the squeeze is balanced between the two holding
 fingertips only (F_a, F_b minus their own mean, so F_a + F_b = 0), the gaiting fingertip
-gets no squeeze spring, only the gait spring below, and the centre spring's pull is
-shared by the two holding fingertips (3/2 k_c each, so the weight they carry keeps its
-stiffness).
+gets no squeeze spring, only the gait spring below, and the centre spring and damper are
+shared by the two holding fingertips (3/2 k_c and 3/2 d_c each, so the weight they carry
+keeps its stiffness; ȯ is then their mean velocity, the gaiting tip's excluded). The
+sliding gait's light touch (``SupervisorConfig.gait_touch_depth``) works through the
+gaiting tip's squeeze spring, so with the pinch it has no effect.
 
 Joint torques are τ = Σ_i J_i^T F_i (J_i the translational Jacobian of tip centre i with
 respect to the 16 hand joints), clipped to the Allegro's ±0.7 N·m effort limit; the
@@ -260,7 +262,11 @@ class VirtualFrameImpedanceController(LeafSystem):
         if centre is not None and centre[0] > 0.5 and np.all(np.isfinite(centre[1:])):
             c = np.asarray(centre[1:], float)
             if hand_v is not None and np.all(np.isfinite(hand_v)):
-                v = np.einsum("fij,j->fi", J, np.asarray(hand_v, float)).mean(axis=0)
+                v_tips = np.einsum("fij,j->fi", J, np.asarray(hand_v, float))
+                gaiting = int(round(gait[0])) if np.isfinite(gait[0]) else NO_GAIT
+                if self.params.gait_pinch and gaiting in (0, 1, 2):  # the holding tips move with the object
+                    v_tips = np.delete(v_tips, gaiting, axis=0)
+                v = v_tips.mean(axis=0)
         if enabled > 0.5 and inputs_ok:
             K = self.params.applied_stiffness(K)
             finger = int(round(gait[0]))

@@ -25,12 +25,13 @@ class RunLog:
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
 
-    def done(self) -> dict:
-        """{job: run} of the runs already in the file."""
+    def done(self, accept=None) -> dict:
+        """{job: run} of the runs already in the file (the last one per job), only those
+        for which ``accept(run)`` is true if it is given."""
         if self.path is None or not self.path.exists():
             return {}
         runs = (self._cls(**json.loads(line)) for line in self.path.read_text().splitlines() if line.strip())
-        return {self._key(r): r for r in runs}
+        return {self._key(r): r for r in runs if accept is None or accept(r)}
 
     def append(self, run) -> None:
         if self.path is not None:

@@ -62,6 +62,7 @@ it, so those labels would be noise).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -171,6 +172,11 @@ def _design4_parameters(rng) -> dict:
     }
 
 
+# Design 4's gaiting rule, fixed: the supervisor's defaults before session 9's last-resort
+# rule entered experiments.WEIGHT_SUPERVISOR (so the design-4 cache stays reproducible).
+DESIGN4_GAIT_RULE = {"gait_last_resort": float("inf"), "gait_friction": 0.5}
+
+
 def _design5_parameters(rng) -> dict:
     """Design 5: a pipeline run (default scene, the target replaced) held and filled in the air."""
     return {
@@ -241,8 +247,11 @@ def _run_one(args) -> tuple[int, dict]:
         base = Scenario()
         overrides["object.position"] = list(np.asarray(base.object.position) + np.r_[p["offset"], 0.0])
         overrides["object.yaw"] = p["yaw"]
+        # the gaiting rule as when the cache was made (session 9 changed the weight experiment's)
         impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
-                                                                     "escalate_after": p["escalate_after"]})
+                                                                     "escalate_after": p["escalate_after"],
+                                                                     **DESIGN4_GAIT_RULE})
+        impedance = dataclasses.replace(impedance, gait_pinch=False)  # as when the cache was made
         extra = {"model": StabilityModel.load(Path(__file__).parent / "data" / p["model"]),
                  "adaptation": p["adaptation"], "supervisor": settings,
                  "planner_factory": gaiting_planner_for if p["adaptation"] == "gait" else None}

@@ -48,6 +48,21 @@ def test_old_result_lines_still_load():
     assert r.gait_durations_ms == [] and r.rest_length_error_m == []
 
 
+def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_model(tmp_path):
+    from drake_grasp.adaptation.experiments import settings_fingerprint
+    from drake_grasp.adaptation.stability import StabilityModel
+
+    model = StabilityModel.load(None)
+    base = settings_fingerprint(model)
+    assert len(base) == 12 and base == settings_fingerprint(StabilityModel.load(None))  # deterministic
+    assert settings_fingerprint(model, supervisor={"gait_friction": 0.5}) != base  # a controller setting
+    assert settings_fingerprint(model, rate=0.05) != base  # the protocol
+    other = StabilityModel.load(None)
+    other.threshold += 1.0
+    assert settings_fingerprint(other) != base  # the model
+    assert WeightRun(**{k: v for k, v in _run().to_json().items() if k != "settings"}).settings == ""  # old lines
+
+
 def test_one_controller_for_every_condition():
     impedance, settings = weight_controller()
     assert impedance.max_stiffness == MAX_STIFFNESS and settings["max_stiffness"] == MAX_STIFFNESS

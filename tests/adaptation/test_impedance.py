@@ -163,5 +163,15 @@ def test_the_gait_pinch_balances_the_squeeze_between_the_two_holding_fingertips(
                             centre=p.mean(axis=0), centre_stiffness=400.0)
     np.testing.assert_allclose(held[[0, 2]].sum(axis=0), [0.0, 3 * 400.0 * 0.005, 0.0], atol=1e-9)
     np.testing.assert_allclose(held[1], spring, atol=1e-12)  # the load is on the two holding tips
-    no_gait = impedance_forces(p, K, L, gait_pinch=True)  # no gait: the three-fingertip law
-    np.testing.assert_allclose(no_gait, impedance_forces(p, K, L), atol=0)
+    # no gait, or the pinch off: the three-fingertip law, to the bit
+    from drake_grasp.adaptation.virtual_frame import virtual_frame
+
+    frame = virtual_frame(p + sag)
+    offset = p + sag - frame.origin
+    d = np.linalg.norm(offset, axis=1)
+    F = ((L - d)[:, None] * (offset / d[:, None])) @ (frame.R @ np.diag(K) @ frame.R.T).T
+    F -= F.mean(axis=0)
+    F += 400.0 * (p.mean(axis=0) - frame.origin)
+    for pinch in (False, True):
+        np.testing.assert_array_equal(impedance_forces(p + sag, K, L, gait_pinch=pinch, centre=p.mean(axis=0),
+                                                       centre_stiffness=400.0), F)

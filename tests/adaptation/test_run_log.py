@@ -26,3 +26,14 @@ def test_runs_appended_are_read_back_by_job_and_none_keeps_nothing(tmp_path):
     nothing = RunLog(None, "runs.jsonl", _Run, key)
     nothing.append(_Run("jug", 0, 0.1))
     assert nothing.path is None and nothing.done() == {}
+
+
+def test_a_resumed_run_skips_only_the_runs_it_accepts(tmp_path):
+    # the weight experiment accepts only runs made with its settings (settings_fingerprint)
+    key = lambda r: (r.object, r.seed)  # noqa: E731
+    log = RunLog(tmp_path, "runs.jsonl", _Run, key)
+    log.append(_Run("milk", 0, 0.5))
+    log.append(_Run("milk", 0, 0.9))  # the same job made again with other settings
+    log.append(_Run("jug", 0, 0.1))
+    assert log.done(lambda r: r.weight < 0.6) == {("milk", 0): _Run("milk", 0, 0.5), ("jug", 0): _Run("jug", 0, 0.1)}
+    assert log.done()[("milk", 0)].weight == 0.9  # without a filter the last line per job

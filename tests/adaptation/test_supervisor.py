@@ -295,6 +295,13 @@ def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted
     cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_last_resort=1.0)
     s = _in_hold(cfg)
     t = 0.4
+    for k in range(250):  # "adapt" decisions only (within 2σ): the last resort still asks, after 1 s
+        s = step(s, cfg, t, **_inputs(stability=within, estimate=firm))
+        requested = t if s.request_id > 0 and requested is None else requested
+        t += 0.01
+    assert s.request_id > 0
+    s = _in_hold(cfg)
+    t = 0.4
     for k in range(250):  # a real break (0.3 s stable) restarts the count: never 1 s in "adapt"
         stab = np.array([5.0, 1.0, 0, STABLE]) if k % 80 >= 50 else beyond
         s = step(s, cfg, t, **_inputs(stability=stab, estimate=firm))

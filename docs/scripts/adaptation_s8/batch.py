@@ -4,6 +4,8 @@ import numpy as np
 import drake_grasp.adaptation.experiments as ex
 from drake_grasp.adaptation.stability import StabilityModel
 out, sup = sys.argv[1], json.loads(sys.argv[2])
+# the weight experiment's gaiting rule as in session 8 (session 9 changed WEIGHT_SUPERVISOR's)
+sup = {"gait_last_resort": float("inf"), "gait_friction": 0.5, **sup}
 gain = float(os.environ.get("GAIN", "2000"))
 _wc = ex.weight_controller
 def wc(max_stiffness=ex.MAX_STIFFNESS, supervisor=None):

@@ -4,6 +4,7 @@ from drake_grasp.adaptation.experiments import weight_run
 from drake_grasp.adaptation.stability import StabilityModel
 o, c, s = sys.argv[1], sys.argv[2], int(sys.argv[3])
 sup = json.loads(sys.argv[4]) if len(sys.argv) > 4 and sys.argv[4] != '-' else None
+sup = {"gait_last_resort": float("inf"), "gait_friction": 0.5, **(sup or {})}  # the gaiting rule before session 9
 tag = sys.argv[5] if len(sys.argv) > 5 else ''
 recs = []
 import os, dataclasses

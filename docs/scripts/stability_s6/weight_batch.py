@@ -7,6 +7,7 @@ import numpy as np
 from drake_grasp.adaptation.experiments import weight_run
 from drake_grasp.adaptation.stability import StabilityModel
 out, sup, cond = sys.argv[1], json.loads(sys.argv[2]), sys.argv[3]
+sup = {"gait_last_resort": float("inf"), "gait_friction": 0.5, **(sup or {})}  # the gaiting rule before session 9
 done = set()
 if os.path.exists(out):
     done = {(json.loads(l)["object"], json.loads(l)["seed"]) for l in open(out)}
