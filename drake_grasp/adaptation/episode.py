@@ -140,7 +140,7 @@ class HoldSampler:
         return EpisodeRecord(t=a["t"], stiffness=a["K"].reshape(-1, 3), rest_length=a["L"].reshape(-1, 3),
                              tactile=a["S"].reshape(-1, 57), tactile_valid=a["valid"].reshape(-1, 3),
                              phase=a["phase"], stability=a["stab"].reshape(-1, 4), mass=a["mass"],
-                             displacement=a["disp"], contacts=a["n"], hold_start=float(hold_start),
+                             displacement=a["disp"], contacts=a["n"].astype(int), hold_start=float(hold_start),
                              drop_time=float(self.drop_time), stop_time=float(stop_time), switch_log=log,
                              wall_time_s=float(wall_time_s), finite=finite)
 

@@ -56,3 +56,11 @@ def test_all_nan_tactile_still_grasps_by_timeout_and_holds(model, kinematics):
     assert phases[:3] == ["close", "hold", "safe_hold"]
     assert rec.switch_log[1][3] == "close timeout"
     assert np.all(rec.tactile == 0) and np.all(rec.stability[:, 3][rec.t > 1.5] == 3)  # no_data
+
+
+def test_an_episode_without_an_estimator_records_no_decision(kinematics):
+    # episode.HoldSampler (shared with the pipeline's record): NO_DATA, never "stable", without a model
+    rec = _run(kinematics, duration=0.5)
+    assert rec.finite and len(rec.t) > 10
+    assert np.all(rec.stability[:, 3] == 3) and rec.contacts.dtype.kind == "i"
+    assert np.all(rec.contacts[rec.t >= rec.hold_start] == 3) and np.isnan(rec.stop_time)
