@@ -72,11 +72,15 @@ light touch (the paper: "slid towards p̂ while keeping the contact").
 
 ``gait_last_resort`` (s, session 9; off here, on in the weight experiment's settings,
 ``experiments.WEIGHT_SUPERVISOR``): a gait starts only once the supervisor has been in
-``adapt`` this long (a "stable" shorter than ``stable_time`` does not end that phase) with
-force adaptation exhausted; until then every gaiting decision adapts the force, and from
-then on every unstable decision asks for a gait (the paper gaits "when the former is not
-sufficient"; the 2 s rule would end the run soon after). With it the weight experiment
-checks :func:`two_fingers_hold` at μ = 0.35 (``gait_friction``), a third of the true μ.
+``adapt`` this long (a "stable" shorter than ``stable_time`` does not end that phase; a
+dropout or a gait's end restarts the count) and K is at the bound at that sample; until then
+every gaiting decision adapts the force, and from then on every unstable decision asks for a
+gait (the paper gaits "when the former is not sufficient"). The experiment's 2 s rule,
+sampled every 0.05 s, usually ends such a run soon after, but not always (a "stable" sample
+breaks its count and not this one: rivella seed 42 gaited at 344 g, docs/adaptation.md
+"Session 9"). With it the weight experiment checks :func:`two_fingers_hold` at μ = 0.35
+(``gait_friction``), a third of the true μ. Measured on 45 seeds: the gaits still cost weight
+on average (−7.2 g), no more than the rule above.
 
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
