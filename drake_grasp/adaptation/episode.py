@@ -75,7 +75,7 @@ class HoldSampler:
     thing the same way.
 
     Args:
-        root: the diagram's root context.
+        root: the diagram's root context; station: the station in it (object pose and mass).
         tactile, impedance, supervisor: the TactileSensor, VirtualFrameImpedanceController
             and supervisor systems; estimator: the GmmStabilityEstimator or None (the
             decision is then recorded as NO_DATA).
@@ -84,8 +84,12 @@ class HoldSampler:
 
     KEYS = ("t", "K", "L", "S", "valid", "phase", "stab", "mass", "disp", "n")
 
-    def __init__(self, root, *, tactile, impedance, supervisor, estimator=None, slip_distance: float = 0.02,
-                 contact_loss_time: float = 0.2):
+    def __init__(self, root, station, *, tactile, impedance, supervisor, estimator=None,
+                 slip_distance: float = 0.02, contact_loss_time: float = 0.2):
+        self.root, self.station = root, station
+        self.pc = station.plant_context(root)
+        self.hand = station.plant.GetBodyByName("hand_root", station.robot.allegro)
+        self.com = np.asarray(station.grasp_object.com, float)
         self.tactile, self.impedance, self.supervisor = tactile, impedance, supervisor
         self.ctx = {name: sys.GetMyContextFromRoot(root) for name, sys in
                     (("tactile", tactile), ("impedance", impedance), ("supervisor", supervisor))}
@@ -100,10 +104,17 @@ class HoldSampler:
         """The estimator's decision at the last sample."""
         return int(self.rows["stab"][-1][3])
 
-    def sample(self, t: float, p_rel, mass: float, hold: bool) -> bool:
-        """Appends one row: ``p_rel`` the object's COM in the hand frame (m), ``mass`` (kg),
-        ``hold`` whether the hold has begun (the displacement counts from its first
-        sample). Returns True at the sample where the object is first lost."""
+    def object_in_hand(self) -> np.ndarray:
+        """The object's COM in the hand frame (m): the COM, not the body origin (a small
+        tilt swings the bottom face far)."""
+        return (self.hand.EvalPoseInWorld(self.pc).inverse()
+                @ self.station.object_body.EvalPoseInWorld(self.pc)).multiply(self.com)
+
+    def sample(self, t: float, hold: bool, p_rel=None) -> bool:
+        """Appends one row; ``hold`` whether the hold has begun (the displacement counts
+        from its first sample), ``p_rel`` :meth:`object_in_hand` if already computed.
+        Returns True at the sample where the object is first lost."""
+        p_rel = self.object_in_hand() if p_rel is None else p_rel
         r, c = self.rows, self.ctx
         if hold and self.p_hold is None:
             self.p_hold = np.asarray(p_rel, float)
@@ -119,7 +130,7 @@ class HoldSampler:
         r["phase"].append(self.supervisor.GetOutputPort("phase").Eval(c["supervisor"])[0])
         r["stab"].append(self.estimator.GetOutputPort("stability").Eval(self.est_ctx).copy()
                          if self.est_ctx is not None else np.array([0.0, 0.0, -1.0, float(NO_DATA)]))
-        r["mass"].append(float(mass))
+        r["mass"].append(float(self.station.object_mass(self.root)))
         r["disp"].append(disp)
         r["n"].append(n)
         if hold and np.isnan(self.drop_time):
@@ -216,21 +227,14 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
                                   impedance=impedance, planner=planner)
     root = ad.diagram.CreateDefaultContext()
     station.set_initial_state(root, iiwa_q=arm.value(0).ravel(), hand_q=HAND_PRESHAPE)
-    plant, pc = station.plant, station.plant_context(root)
     base_mass = station.object_mass(root)
-    hand = plant.GetBodyByName("hand_root", station.robot.allegro)
     st_ctx = station.diagram.GetMyContextFromRoot(root)
     push_port = station.diagram.GetInputPort("applied_spatial_force")
-    com = np.asarray(station.grasp_object.com, float)
-
-    def object_in_hand():  # the COM, not the body origin: a small tilt swings the bottom face far
-        return (hand.EvalPoseInWorld(pc).inverse() @ station.object_body.EvalPoseInWorld(pc)).multiply(com)
-
     simulator = Simulator(ad.diagram, root)
     if on_start is not None:
         on_start(root, ad)
     simulator.Initialize()
-    sampler = HoldSampler(root, tactile=ad.tactile, impedance=ad.impedance, supervisor=ad.supervisor,
+    sampler = HoldSampler(root, station, tactile=ad.tactile, impedance=ad.impedance, supervisor=ad.supervisor,
                           estimator=ad.estimator, slip_distance=slip_distance, contact_loss_time=contact_loss_time)
     finite = True
     unstable_since, stop_time = None, np.nan
@@ -255,11 +259,11 @@ def run_episode(scenario, *, duration: float, stiffness=None, model: StabilityMo
         except RuntimeError:  # a solver failure: record it as a crash, not an exception
             finite = False
             break
-        p_rel = object_in_hand()
+        p_rel = sampler.object_in_hand()
         if not np.all(np.isfinite(p_rel)):
             finite = False
             break
-        if sampler.sample(t, p_rel, station.object_mass(root), hold=hold_t >= 0):
+        if sampler.sample(t, hold_t >= 0, p_rel):
             end = min(end, t + stop_after_drop)
         if on_sample is not None:
             on_sample(t, root, ad)

@@ -41,12 +41,13 @@ MAX_STIFFNESS = 1000.0
 # 3000 N/m/s after 0.05 s K reaches the bound within 0.3 s of the first unstable sample
 # and the same runs held 804 / 363 g.
 # Gaiting (session 9, docs/adaptation.md "Session 9"): a gait only as the last resort, after
-# 1.5 s in "adapt" with force adaptation exhausted (the 2 s rule would end the run 0.5 s
-# later), and only when the two other fingertips carry the load with μ = 0.35, a third of
-# the true μ = 1. Chosen on seeds 0-14 (rivella, bottle1, bottle2, spray, with μ = 1 in the
-# check): the 17 runs whose first gait needed μ <= 0.34 gained 465 g in all against force
-# adaptation alone, the 33 that needed 0.40-0.99 lost 1605 g (28 lost, 4 equal, 1 gained);
-# then checked on seeds 15-29, not used to choose (same doc).
+# 1.5 s in "adapt" with force adaptation exhausted (the 2 s rule usually, not always, ends
+# the run soon after), and only when the two other fingertips carry the load with μ = 0.35,
+# a third of the true μ = 1. Chosen on seeds 0-14 (rivella, bottle1, bottle2, spray, with
+# μ = 1 in the check): the 17 runs whose first gait needed μ <= 0.34 gained 465 g in all
+# against force adaptation alone, the 33 that needed 0.40-0.99 lost 1605 g. On seeds 15-29,
+# not used to choose, it lost 7.8 g on average (with the pinch below 2.4 g, on 30-44 16.2 g):
+# gaiting still costs weight; kept as the paper's order (force first), no worse than before.
 WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,
                      "gait_friction": 0.35}
 # During a gait the squeeze is balanced between the two holding fingertips

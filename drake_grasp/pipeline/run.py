@@ -230,12 +230,9 @@ class _PipelineHold:
         from drake_grasp.adaptation.episode import HoldSampler
 
         self.pd, self.root, self.seq_ctx, self.mass_schedule = pd, root, seq_ctx, mass_schedule
-        self.pc = pd.station.plant_context(root)
-        self.hand = plant_hand(pd.station)
-        self.com = np.asarray(pd.station.grasp_object.com, float)
-        self.rows = HoldSampler(root, tactile=pd.tactile, impedance=pd.impedance, supervisor=pd.supervisor,
-                                estimator=pd.estimator, slip_distance=slip_distance,
-                                contact_loss_time=contact_loss_time)
+        self.sampler = HoldSampler(root, pd.station, tactile=pd.tactile, impedance=pd.impedance,
+                                   supervisor=pd.supervisor, estimator=pd.estimator, slip_distance=slip_distance,
+                                   contact_loss_time=contact_loss_time)
 
     def _hold_start(self) -> float:
         return float(self.pd.sequencer.state(self.seq_ctx).hold_start)
@@ -246,9 +243,7 @@ class _PipelineHold:
             self.pd.station.set_object_mass(self.root, max(float(self.mass_schedule(hold_t)), 1e-3))
 
     def sample(self, t: float) -> None:
-        p_rel = (self.hand.EvalPoseInWorld(self.pc).inverse()
-                 @ self.pd.station.object_body.EvalPoseInWorld(self.pc)).multiply(self.com)
-        self.rows.sample(t, p_rel, self.pd.station.object_mass(self.root), hold=t >= self._hold_start())
+        self.sampler.sample(t, hold=t >= self._hold_start())
 
     def record(self, *, finite: bool, wall: float):
-        return self.rows.record(hold_start=self._hold_start(), finite=finite, wall_time_s=wall)
+        return self.sampler.record(hold_start=self._hold_start(), finite=finite, wall_time_s=wall)
