@@ -5,7 +5,10 @@ closed-loop adaptation run.
 
 The gait queries follow the paper's Fig. 17 protocol: from a fingertip grasp like the
 simulated one, desired rest lengths L* are drawn uniformly in a 20 mm ball around the
-current L. Target: median plan time <= 5 ms (the paper: 19–39 ms in C++).
+current L. Target: median plan time <= 5 ms (the paper: 19–39 ms in C++). Side by side, the
+load-aware planner of the weight experiment (``objective="capacity"``, an LP per candidate;
+:data:`drake_grasp.adaptation.experiments.WEIGHT_GAIT_SEARCH`) on the same grasps, the
+object upright.
 
     python benchmarks/adaptation.py --out out/bench/adaptation.json
 """
@@ -54,9 +57,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     results = {"gait": {}}
+    from drake_grasp.adaptation.experiments import WEIGHT_GAIT_SEARCH
+
     print(f"{'object':>8} {'units':>6} {'build s':>8} {'median ms':>10} {'p90 ms':>7} {'nodes':>6} "
-          f"{'|L-L*| before':>14} {'after':>7} {'improved':>9}")
-    all_times = []
+          f"{'|L-L*| before':>14} {'after':>7} {'improved':>9} {'capacity ms':>12} {'gain N/N':>9}")
+    all_times, cap_times = [], []
     for name in args.objects:
         obj = get_object(name)
         t0 = time.perf_counter()
@@ -81,16 +86,29 @@ def main(argv=None) -> int:
             after.append(np.linalg.norm(rest_lengths(moved) - L_star) if plan.improves else before[-1])
             improved += plan.improves
         all_times += times
+        cap_search = gait_search_for(obj, **{"objective": "capacity", **WEIGHT_GAIT_SEARCH})
+        ctimes, gains = [], []
+        for _ in range(max(3, args.queries // 10)):  # the LP plans take ~100x longer: fewer queries
+            plan = cap_search.plan(tips, X_HO, L, np.array([0.0, 0.0, 1.0]))
+            ctimes.append(1000 * plan.plan_time)
+            gain = -plan.objective + plan.start_objective + cap_search.capacity_gain  # best - current capacity
+            gains.append(gain if np.isfinite(gain) else np.nan)  # nan: both fingers pruned by the margin
+        cap_times += ctimes
         row = {"units": int(search.h.num_units), "build_s": round(build, 2),
+               "capacity_median_ms": round(float(np.median(ctimes)), 1),
+               "capacity_gain": round(float(np.nanmedian(gains)), 3) if np.any(np.isfinite(gains)) else None,
                "median_ms": round(float(np.median(times)), 3), "p90_ms": round(float(np.percentile(times, 90)), 3),
                "nodes_median": int(np.median(nodes)), "residual_before_m": round(float(np.mean(before)), 4),
                "residual_after_m": round(float(np.mean(after)), 4), "improved_fraction": improved / args.queries}
         results["gait"][name] = row
         print(f"{name:>8} {row['units']:>6} {build:>8.1f} {row['median_ms']:>10.2f} {row['p90_ms']:>7.2f} "
               f"{row['nodes_median']:>6} {row['residual_before_m']:>14.4f} {row['residual_after_m']:>7.4f} "
-              f"{row['improved_fraction']:>9.2f}")
+              f"{row['improved_fraction']:>9.2f} {row['capacity_median_ms']:>12.1f} {row['capacity_gain'] if row['capacity_gain'] is not None else float('nan'):>9.3f}")
     results["gait_median_ms_all"] = round(float(np.median(all_times)), 3)
-    print(f"all objects: median {results['gait_median_ms_all']:.2f} ms per plan (both fingers)")
+    results["capacity_median_ms_all"] = round(float(np.median(cap_times)), 1)
+    print(f"all objects: median {results['gait_median_ms_all']:.2f} ms per plan (both fingers); capacity "
+          f"objective {results['capacity_median_ms_all']:.1f} ms "
+          f"({results['capacity_median_ms_all'] / results['gait_median_ms_all']:.0f}x)")
 
     from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS, VirtualFrameImpedanceController
     from drake_grasp.adaptation.stability import StabilityModel

@@ -54,6 +54,9 @@ WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_las
 # (ImpedanceParams.gait_pinch, session 9): without it the lifted tip's squeeze command
 # pushes the object toward where that tip was (impedance module docstring).
 WEIGHT_GAIT_PINCH = True
+# The gait planner's options in this experiment (GaitSearch keyword arguments; none: Alg. 2 as
+# in the paper). Session 10 sets them below.
+WEIGHT_GAIT_SEARCH: dict = {}
 
 
 @dataclasses.dataclass
@@ -84,7 +87,8 @@ class WeightRun:
 
 
 def settings_fingerprint(model: StabilityModel, *, rate: float = 0.1, max_time: float = 15.0, friction: float = 1.0,
-                         supervisor: dict | None = None, max_stiffness: float = MAX_STIFFNESS) -> str:
+                         supervisor: dict | None = None, max_stiffness: float = MAX_STIFFNESS,
+                         gait_search: dict | None = None) -> str:
     """12 hex digits naming everything a weight run's result depends on besides the code
     of the simulation itself: the controller (:func:`weight_controller`), the protocol's
     rate, time and friction, and the stability model's numbers. A rerun into a folder
@@ -94,9 +98,12 @@ def settings_fingerprint(model: StabilityModel, *, rate: float = 0.1, max_time: 
     import json
 
     impedance, settings = weight_controller(max_stiffness, supervisor)
-    h = hashlib.sha1(json.dumps({"impedance": dataclasses.asdict(impedance), "supervisor": settings, "rate": rate,
-                                 "max_time": max_time, "friction": friction}, sort_keys=True,
-                                default=str).encode())
+    named = {"impedance": dataclasses.asdict(impedance), "supervisor": settings, "rate": rate, "max_time": max_time,
+             "friction": friction}
+    search = {**WEIGHT_GAIT_SEARCH, **(gait_search or {})}
+    if search:  # absent when empty, so runs made before the planner had options keep their fingerprint
+        named["gait_search"] = search
+    h = hashlib.sha1(json.dumps(named, sort_keys=True, default=str).encode())
     for a in (model.weights, model.means, model.covariances, model.unstable_weights, np.r_[model.threshold]):
         if a is not None:
             h.update(np.ascontiguousarray(a, float).tobytes())
@@ -116,12 +123,13 @@ def _scenario(name: str, seed: int, friction: float):
 
 def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, rate: float = 0.1,
                max_time: float = 15.0, friction: float = 1.0, record=None, supervisor: dict | None = None,
-               max_stiffness: float = MAX_STIFFNESS) -> WeightRun:
+               max_stiffness: float = MAX_STIFFNESS, gait_search: dict | None = None) -> WeightRun:
     """One run of the weight experiment (module docstring); ``record`` receives the EpisodeRecord.
 
     ``max_stiffness`` (N/m) bounds force adaptation (supervisor and impedance controller);
     ``supervisor`` overrides other :class:`SupervisorConfig` fields (on top of
-    :data:`WEIGHT_SUPERVISOR`). The same settings apply to all three conditions."""
+    :data:`WEIGHT_SUPERVISOR`), ``gait_search`` the planner's (:class:`~drake_grasp.adaptation.gaiting.GaitSearch`
+    keyword arguments, on top of :data:`WEIGHT_GAIT_SEARCH`). The same settings apply to all three conditions."""
     from drake_grasp.adaptation.episode import run_episode
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.shake import gait_statistics
@@ -134,8 +142,10 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
     m0 = get_object(name).mass
     planners = []
 
+    search = {**WEIGHT_GAIT_SEARCH, **(gait_search or {})}
+
     def factory(station):
-        planners.append(gaiting_planner_for(station))
+        planners.append(gaiting_planner_for(station, **search))
         return planners[-1]
 
     samples: dict = {"t": [], "tips": [], "gait_target": []}
@@ -174,6 +184,7 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
                      nodes_explored=[int(p.nodes_explored) for p in plans],
                      max_stiffness=float(np.max(rec.stiffness[:, 0])), unstable_fraction=unstable,
                      settings=settings_fingerprint(model, rate=rate, max_time=max_time, friction=friction,
+                                                   gait_search=gait_search,
                                                    supervisor=supervisor, max_stiffness=max_stiffness), **stats)
 
 

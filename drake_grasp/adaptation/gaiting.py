@@ -30,6 +30,23 @@ with a Euclidean distance transform), 0 inside it.
 represented by its unit nearest to the node mean, so p̂ is always on the surface
 offset by r (the paper: "since p̂ is computed in the HFTS, the desired position is on
 the object surface"). Both fingers are planned; the lower weighted objective wins.
+
+**Load-aware options** (session 10, off by default; on in the weight experiment,
+:data:`~drake_grasp.adaptation.experiments.WEIGHT_GAIT_SEARCH`), from
+:mod:`~drake_grasp.adaptation.load_capacity`; both need the object's COM (``com``) and the
+upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system passes it):
+
+* ``min_margin`` (m): a fingertip is relocated only if the two others hold the object as a
+  hanging pendulum with at least this margin (:func:`pendulum_margin`); otherwise that
+  finger is not planned.
+* ``objective="capacity"``: instead of Eq. 19, the new location maximises the grasp's
+  gravity-load capacity (:func:`gravity_capacity`, μ = ``capacity_mu``, point contacts).
+  The candidates are the level-0 units inside Alg. 2's bounds (R ≤ R(λ_g) + ε_R, clear of
+  the other fingertips) and within ``max_move`` of the fingertip, thinned to about
+  ``max_evaluations`` per finger (every k-th, k = ⌊n / max_evaluations⌋); an LP each
+  (~1 ms), so this objective costs ~0.1–0.3 s per plan against Alg. 2's ~2 ms. A plan
+  improves when its capacity beats the current grasp's by ``capacity_gain`` (N per N);
+  its ``objective`` is −capacity.
 """
 
 from __future__ import annotations
@@ -44,6 +61,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 from scipy.spatial import cKDTree
 
+from drake_grasp.adaptation.load_capacity import gravity_capacity, pendulum_margin
 from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis.hierarchy import Hierarchy
 
@@ -52,6 +70,7 @@ __all__ = ["FingertipWorkspace", "GaitPlan", "GaitSearch", "GaitingPlanner", "fi
 
 TIP_RADIUS = 0.012
 RELOCATABLE = (1, 2)  # index, middle (thumb = 0 stays)
+GAIT_OBJECTIVES = ("eq19", "capacity")
 FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
 
 
@@ -146,17 +165,35 @@ class GaitSearch:
         beta: β of Eq. 19 (1: R and L are both metres).
         eps_r: ε_R, m.
         max_nodes: a cap on explored nodes per finger (400: the paper explores 140–280, Fig. 21).
+        objective, com, min_margin, max_move, capacity_mu, capacity_gain, max_evaluations:
+            the load-aware options of the module docstring (``com`` (3,), m, in O).
     """
 
     def __init__(self, hierarchy: Hierarchy, unit_points, unit_normals, workspace: FingertipWorkspace, *,
-                 beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400):
-        for name, v in (("beta", beta), ("eps_r", eps_r)):
+                 beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400, objective: str = "eq19",
+                 com=None, min_margin: float = -np.inf, max_move: float = np.inf, capacity_mu: float = 1.0,
+                 capacity_gain: float = 0.2, max_evaluations: int = 120):
+        for name, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
+                        ("capacity_gain", capacity_gain)):
             if not (np.isfinite(v) and v >= 0):
                 raise InvalidInputError(f"gaiting {name} must be >= 0, got {v}")
+        if objective not in GAIT_OBJECTIVES:
+            raise InvalidInputError(f"gaiting objective must be one of {GAIT_OBJECTIVES}, got {objective!r}")
+        if not (max_move > 0) or np.isnan(min_margin) or int(max_evaluations) < 1:
+            raise InvalidInputError(f"gaiting max_move must be > 0 (m; inf: no limit), min_margin a number (m; -inf: "
+                                    f"off) and max_evaluations >= 1; got {max_move}, {min_margin}, {max_evaluations}")
+        self.load_aware = objective == "capacity" or np.isfinite(min_margin)
+        com = np.asarray(com if com is not None else np.full(3, np.nan), float)
+        if self.load_aware and (com.shape != (3,) or not np.all(np.isfinite(com))):
+            raise InvalidInputError(f"the capacity objective and min_margin need the object's com (3,), got {com}")
         self.h, self.workspace = hierarchy, workspace
         self.beta, self.eps_r, self.max_nodes = float(beta), float(eps_r), int(max_nodes)
+        self.objective, self.com, self.min_margin, self.max_move = objective, com, float(min_margin), float(max_move)
+        self.capacity_mu, self.capacity_gain = float(capacity_mu), float(capacity_gain)
+        self.max_evaluations = int(max_evaluations)
         units = np.asarray(unit_points, float)
         normals = np.asarray(unit_normals, float)
+        self._units, self._normals = units, normals
         self._unit_tips = units + TIP_RADIUS * normals
         self._unit_tree = cKDTree(self._unit_tips)
         sizes = [hierarchy.level_size(i) for i in range(hierarchy.num_levels)]
@@ -190,8 +227,15 @@ class GaitSearch:
         """Level-0 unit per fingertip (3,) for tip centres in O."""
         return self._unit_tree.query(np.asarray(tips_O, float))[1]
 
-    def plan_finger(self, finger: int, tips_H: np.ndarray, X_HO: RigidTransform, L_star) -> GaitPlan:
-        """Alg. 2 for one fingertip (1 index, 2 middle); tips_H (3, 3) thumb, index, middle."""
+    def margin(self, finger: int, units, up_O) -> float:
+        """Pendulum margin (m) of the two contacts left when ``finger`` lifts (``units``: the
+        current level-0 unit per fingertip)."""
+        a, b = [int(units[i]) for i in range(3) if i != finger]
+        return pendulum_margin(self._units[a], self._units[b], self.com, up_O)
+
+    def plan_finger(self, finger: int, tips_H: np.ndarray, X_HO: RigidTransform, L_star, up_O=None) -> GaitPlan:
+        """Alg. 2 for one fingertip (1 index, 2 middle); tips_H (3, 3) thumb, index, middle;
+        ``up_O`` the upward direction in O (needed by the load-aware options)."""
         if finger not in RELOCATABLE:
             raise InvalidInputError(f"only index (1) or middle (2) may be relocated, got {finger}")
         start_time, start_cpu = time.perf_counter(), time.process_time()
@@ -202,6 +246,17 @@ class GaitSearch:
         units = self.current_units(tips_O)
         R_HO, p_HO = X_HO.rotation().matrix(), X_HO.translation()
         others = [i for i in range(3) if i != finger]
+        if self.load_aware:
+            up_O = np.asarray(up_O if up_O is not None else np.full(3, np.nan), float)
+            if up_O.shape != (3,) or not np.all(np.isfinite(up_O)):
+                raise InvalidInputError(f"the load-aware gait options need up_O (3,), got {up_O}")
+            if self.margin(finger, units, up_O) < self.min_margin:  # the other two would let it turn over
+                return GaitPlan(finger=finger, node=(0, int(self.h.labels[0][units[finger]])), p_hat=tips_H[finger],
+                                objective=np.inf, start_objective=np.inf, nodes_explored=0,
+                                plan_time=time.perf_counter() - start_time,
+                                cpu_time=time.process_time() - start_cpu)
+            if self.objective == "capacity":
+                return self._plan_capacity(finger, tips_H, X_HO, units, up_O, start_time, start_cpu)
         nodes0 = self.h.labels[0][units]  # level-0 node of each current unit
         w_fixed = float(np.min(self.h.penalties[0][nodes0[others]]))
         fixed_H = tips_H[others]
@@ -244,10 +299,37 @@ class GaitSearch:
                         objective=best_theta, start_objective=float(theta0[0]), nodes_explored=explored,
                         plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)
 
-    def plan(self, tips_H, X_HO, L_star) -> GaitPlan:
+    def _plan_capacity(self, finger, tips_H, X_HO, units, up_O, start_time, start_cpu) -> GaitPlan:
+        """The ``capacity`` objective (module docstring)."""
+        R_HO, p_HO = X_HO.rotation().matrix(), X_HO.translation()
+        others = [i for i in range(3) if i != finger]
+        current = gravity_capacity(self._units[units], self._normals[units], up_O, self.com, mu=self.capacity_mu)
+        cand_H = self._unit_tips @ R_HO.T + p_HO
+        R = self.workspace.residual(finger, cand_H)
+        R0 = float(self.workspace.residual(finger, tips_H[finger][None])[0])
+        clear = np.min(np.linalg.norm(cand_H[:, None] - tips_H[others][None], axis=2), axis=1) > 2 * TIP_RADIUS + 0.005
+        near = np.linalg.norm(cand_H - tips_H[finger], axis=1) <= self.max_move
+        ok = np.flatnonzero((R <= R0 + self.eps_r) & clear & near)
+        ok = ok[:: max(1, len(ok) // self.max_evaluations)]  # every k-th: about max_evaluations (at most 2x)
+        node0 = (0, int(self.h.labels[0][units[finger]]))
+        if not len(ok):
+            return GaitPlan(finger=finger, node=node0, p_hat=tips_H[finger], objective=-current,
+                            start_objective=-current - self.capacity_gain, nodes_explored=0,
+                            plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)
+        pts = np.repeat(self._units[units][None], len(ok), axis=0)
+        nrm = np.repeat(self._normals[units][None], len(ok), axis=0)
+        pts[:, finger], nrm[:, finger] = self._units[ok], self._normals[ok]
+        cap = gravity_capacity(pts, nrm, up_O, self.com, mu=self.capacity_mu)
+        k = int(np.argmax(cap))
+        return GaitPlan(finger=finger, node=(0, int(self.h.labels[0][ok[k]])), p_hat=np.asarray(cand_H[ok[k]]),
+                        objective=-float(cap[k]), start_objective=-current - self.capacity_gain,
+                        nodes_explored=len(ok), plan_time=time.perf_counter() - start_time,
+                        cpu_time=time.process_time() - start_cpu)
+
+    def plan(self, tips_H, X_HO, L_star, up_O=None) -> GaitPlan:
         """Plans index and middle and keeps the lower weighted objective (HFTS §V)."""
         t0, c0 = time.perf_counter(), time.process_time()
-        plans = [self.plan_finger(f, tips_H, X_HO, L_star) for f in RELOCATABLE]
+        plans = [self.plan_finger(f, tips_H, X_HO, L_star, up_O) for f in RELOCATABLE]
         best = min(plans, key=lambda p: p.objective)
         return dataclasses.replace(best, nodes_explored=sum(p.nodes_explored for p in plans),
                                    plan_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0)
@@ -286,7 +368,8 @@ class GaitingPlanner(LeafSystem):
         poses = self._poses.Eval(context)
         X_HO = poses[self._hand].inverse() @ poses[self._obj]
         tips = self._tips.Eval(context).reshape(3, 3)
-        plan = self.search.plan(tips, X_HO, request[1:4])
+        up_O = poses[self._obj].rotation().matrix().T @ np.array([0.0, 0.0, 1.0])
+        plan = self.search.plan(tips, X_HO, request[1:4], up_O)
         self.plans.append(plan)
         finger = plan.finger if plan.improves else -1
         discrete_state.get_mutable_vector(self._state).SetFromVector(
@@ -305,7 +388,8 @@ def gait_search_for(grasp_object, *, model_set: str = "local", num_samples: int 
     if key not in _SEARCH_CACHE:
         fs = fingertip_space(grasp_object.mesh, num_samples=num_samples, seed=seed)
         h = build_hierarchy(fs.points, fs.normals, fs.penalty, seed=seed)
-        _SEARCH_CACHE[key] = GaitSearch(h, fs.points, fs.normals, fingertip_workspace(model_set), **search_args)
+        _SEARCH_CACHE[key] = GaitSearch(h, fs.points, fs.normals, fingertip_workspace(model_set),
+                                        com=grasp_object.com, **search_args)
     return _SEARCH_CACHE[key]
 
 

@@ -82,6 +82,17 @@ breaks its count and not this one: rivella seed 42 gaited at 344 g, docs/adaptat
 (``gait_friction``), a third of the true μ. Measured on 45 seeds: the gaits still cost weight
 on average (−7.2 g), no more than the rule above.
 
+``gait_proactive`` (s, session 10; off here, on in the weight experiment's settings): one
+*proactive* gait, planned while the object is still light. From ``monitor_start`` +
+``gait_proactive`` for ``gait_proactive_window`` s the supervisor asks the planner for a
+plan (again ``gait_cooldown`` s after a refusal by :func:`two_fingers_hold`); the first
+plan that improves starts a gait, a plan that does not ends the window. A proactive gait
+is not ended by a "stable" decision (the grasp usually is stable then: the gait is there to
+raise what it can carry, with the planner's ``capacity`` objective, not to recover it) nor by
+the score's fall; it ends on reaching p̂, on ``gait_timeout`` or on a dropout.
+``gait_reactive=False`` turns the estimator's gaiting decisions into force adaptation, as
+in the ``force`` condition, so the proactive gait is the only one.
+
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
 presses again (it would refuse nearly every switch).
@@ -155,6 +166,9 @@ class SupervisorConfig:
     gait_last_resort: float = float("inf")  # s; finite: a gait starts only once the supervisor has been in "adapt"
     # (unstable, flickers < stable_time ignored) this long and force adaptation is exhausted; earlier gaiting
     # decisions adapt the force
+    gait_proactive: float = float("inf")  # s after monitor_start; finite: one proactive gait (module docstring)
+    gait_proactive_window: float = 0.7  # s during which the proactive gait may start
+    gait_reactive: bool = True  # False: the estimator's gaiting decisions adapt the force (only the proactive gait)
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -183,6 +197,10 @@ class SupervisorConfig:
         if not (self.gait_when_exhausted >= 0):  # inf (never) is valid
             raise InvalidInputError(f"supervisor gait_when_exhausted must be >= 0 (s; inf: never), got "
                                     f"{self.gait_when_exhausted}")
+        if not (self.gait_proactive >= 0) or not (np.isfinite(self.gait_proactive_window)
+                                                    and self.gait_proactive_window > 0):
+            raise InvalidInputError(f"supervisor gait_proactive must be >= 0 (s; inf: off) and gait_proactive_window "
+                                    f"> 0 s, got {self.gait_proactive}, {self.gait_proactive_window}")
         if not (self.gait_last_resort > 0):  # inf (off) is valid
             raise InvalidInputError(f"supervisor gait_last_resort must be > 0 (s; inf: off), got {self.gait_last_resort}")
         if not (np.isnan(self.gait_touch_depth) or (np.isfinite(self.gait_touch_depth) and self.gait_touch_depth >= 0)):
@@ -222,6 +240,8 @@ class SupervisorState:
     gait_force0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # tactile sums at the gait start
     gait_ell0: np.ndarray = dataclasses.field(default_factory=lambda: np.full(3, 0.05))  # commanded ℓ at the gait start
     gait_previous: int = -1  # the fingertip a switch took the gait from (-1: none)
+    proactive: int = 0  # the proactive gait: 0 not yet, 1 gaiting, 2 done (or none)
+    proactive_request: int = 0  # the request id of the last proactive request
 
 
 def _switch(s: SupervisorState, t: float, to: int, reason: str) -> None:
@@ -295,6 +315,8 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
                 s.rest_length = np.maximum(np.asarray(rest_length) - cfg.squeeze_depth, 0.005)
                 _restore_stiffness(s)
                 s.gait_end = t  # the refractory time after a gait holds for a cancelled one too
+            if s.proactive == 1:
+                s.proactive = 2  # a cancelled proactive gait is not retried
             s.gait[:] = (-1, 0, 0, 0)
             s.gait_plan[:] = (-1, 0, 0, 0)
             s.exhausted_since = np.inf  # unstable time before the dropout does not count afterwards
@@ -328,15 +350,21 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             elif t - s.phase_start > cfg.gait_timeout + cfg.gait_pregrip:
                 _end_gait(s, cfg, t, tips, rest_length, "timeout")
         return s
-    if decision == GAIT and cfg.adaptation == "force":
+    if decision == GAIT and (cfg.adaptation == "force" or not cfg.gait_reactive):
         decision = ADAPT
     tips = np.asarray(fingertips, float).reshape(3, 3)
     if s.phase == GAITING:
         return _gait_step(s, cfg, t, decision=decision, stability=stability, estimate=estimate, plan=plan,
                           tips=tips, rest_length=rest_length, tip_force=tip_force)
+    if s.proactive == 0 and np.isfinite(cfg.gait_proactive) and cfg.adaptation == "gait" \
+            and t >= cfg.monitor_start + cfg.gait_proactive:
+        if _proactive(s, cfg, t, plan=plan, tips=tips, stability=stability, estimate=estimate,
+                      rest_length=rest_length, tip_force=tip_force):
+            return s
 
     force_exhausted = np.max(s.stiffness) >= cfg.gait_when_stiffness * cfg.max_stiffness - 1e-9
-    if decision == ADAPT and cfg.adaptation == "gait" and force_exhausted:
+    reactive = cfg.adaptation == "gait" and cfg.gait_reactive
+    if decision == ADAPT and reactive and force_exhausted:
         # HFTS §V: gait "when stiffness adaptation is not enough" (an upper bound on the
         # force); within 2σ the regression has nothing more to give once K is at the bound.
         s.exhausted_since = min(s.exhausted_since, t)
@@ -344,7 +372,7 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             decision = GAIT
     elif decision != GAIT:
         s.exhausted_since = np.inf
-    if np.isfinite(cfg.gait_last_resort) and cfg.adaptation == "gait":
+    if np.isfinite(cfg.gait_last_resort) and reactive:
         # "unstable without a break": in the adapt phase, which a "stable" shorter than
         # stable_time does not end (the 2 s rule's samples, 0.05 s apart, miss such flickers)
         ready = force_exhausted and s.phase == ADAPTING and t - s.phase_start >= cfg.gait_last_resort
@@ -392,6 +420,36 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             s.request_target = np.asarray(estimate[3:6], float)
             s.last_request = t
     return s
+
+
+def _proactive(s: SupervisorState, cfg: SupervisorConfig, t: float, *, plan, tips, stability, estimate, rest_length,
+               tip_force) -> bool:
+    """The proactive gait's window (module docstring); True when a gait has started."""
+    if t >= cfg.monitor_start + cfg.gait_proactive + cfg.gait_proactive_window:
+        s.proactive = 2
+        s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "no proactive gait: window over"))
+        return False
+    answered = s.proactive_request > 0 and int(plan[0]) == s.proactive_request and s.refused_id != s.proactive_request
+    if answered and int(plan[1]) in (1, 2):
+        if two_fingers_hold(s, cfg, int(plan[1]), tips, tip_force):
+            _start_gait(s, cfg, t, plan, tips, stability, rest_length, tip_force)
+            s.gaits += 1
+            s.proactive = 1
+            _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle") + " (proactive)")
+            return True
+        s.refused_id = s.proactive_request
+        s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "proactive gait refused: load too high for two "
+                                                                      "fingertips"))
+    elif answered:  # the planner found nothing better
+        s.proactive = 2
+        s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "no proactive gait: no plan improves"))
+        return False
+    if s.proactive_request == 0 or (s.refused_id == s.proactive_request and t - s.last_request > cfg.gait_cooldown):
+        s.request_id += 1
+        s.proactive_request = s.request_id
+        s.request_target = np.asarray(estimate[3:6], float)
+        s.last_request = t
+    return False
 
 
 def two_fingers_hold(s: SupervisorState, cfg: SupervisorConfig, finger: int, tips, tip_force) -> bool:
@@ -461,11 +519,17 @@ def _end_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, tips, rest_le
     s.gait_end = t
     s.at_goal_since = np.inf
     s.exhausted_since = np.inf
+    if s.proactive == 1:
+        s.proactive = 2
     _switch(s, t, HOLD, reason)
 
 
 def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision, stability, estimate, plan, tips,
                rest_length, tip_force) -> SupervisorState:
+    proactive = s.proactive == 1
+    if proactive:  # not ended by "stable", no new requests, no redirection (module docstring)
+        decision = ADAPT
+        plan = np.r_[-1.0, plan[1:]]
     f = int(s.gait_plan[0])
     if int(plan[0]) == s.request_id and int(plan[1]) in (1, 2) and not np.allclose(plan[1:5], s.gait_plan) and (
             cfg.gait_switch_finger or int(plan[1]) == f):
@@ -496,7 +560,7 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
                                             < cfg.gait_abort_unload * s.gait_force0[others]):
         _end_gait(s, cfg, t, tips, rest_length, "aborted: a holding fingertip unloads")
         return s
-    if float(stability[0]) < s.gait_ll0 - cfg.gait_abort_drop:
+    if not proactive and float(stability[0]) < s.gait_ll0 - cfg.gait_abort_drop:
         s.fallen_since = min(s.fallen_since, t)
         if t - s.fallen_since >= cfg.gait_abort_time:
             _end_gait(s, cfg, t, tips, rest_length, "aborted: stability fell")

@@ -76,3 +76,70 @@ def test_workspace_residual_is_zero_inside_and_the_distance_outside():
     ws = FingertipWorkspace({1: box})
     assert ws.residual(1, [[0.05, 0.05, 0.0]])[0] == 0.0
     assert ws.residual(1, [[0.05, 0.05, 0.02]])[0] == pytest.approx(0.02, abs=0.006)
+
+
+@pytest.fixture(scope="module")
+def cylinder_search():
+    # Units on a cylinder (radius 3 cm, height 10 cm, axis z = up), normals radial; COM at
+    # the origin; every finger reaches the whole shell around it.
+    r = 0.03
+    ang = np.linspace(-np.pi, np.pi, 48, endpoint=False)
+    zs = np.linspace(-0.05, 0.05, 21)
+    pts = np.array([[r * np.cos(a), r * np.sin(a), z] for a in ang for z in zs])
+    normals = pts * [1, 1, 0] / r
+    h = build_hierarchy(pts, normals, max_leaf_units=4, top_partitions=4, branching=4, seed=0)
+    g = np.linspace(-0.06, 0.06, 25)
+    box = np.array([[x, y, z] for x in g for y in g for z in g])
+    ws = FingertipWorkspace({0: box, 1: box, 2: box})
+
+    def make(**kw):
+        return GaitSearch(h, pts, normals, ws, **{"com": np.zeros(3), **kw})
+    return make
+
+
+def _cyl_tips():
+    r, a = 0.03 + 0.012, np.pi / 6  # tip centres 12 mm off the surface
+    return np.array([[-r, 0, 0], [r * np.cos(a), r * np.sin(a), 0.02], [r * np.cos(a), -r * np.sin(a), -0.02]])
+
+
+def test_the_capacity_objective_moves_a_fingertip_to_a_grasp_that_carries_more(cylinder_search):
+    from drake_grasp.adaptation.load_capacity import gravity_capacity
+
+    search = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05)
+    tips, up = _cyl_tips(), np.array([0.0, 0.0, 1.0])
+    plan = search.plan(tips, RigidTransform(), np.full(3, 0.05), up)
+    assert plan.improves and plan.finger in (1, 2)
+    assert np.linalg.norm(plan.p_hat - tips[plan.finger]) <= 0.03 + 1e-9
+
+    def capacity(t):  # contacts: the tip centres pulled back onto the surface
+        p = t - 0.012 * (t * [1, 1, 0]) / np.linalg.norm(t[:, :2], axis=1, keepdims=True)
+        return gravity_capacity(p, p * [1, 1, 0] / 0.03, up, np.zeros(3))
+    moved = tips.copy()
+    moved[plan.finger] = plan.p_hat
+    assert capacity(moved) == pytest.approx(-plan.objective, rel=1e-6)
+    assert capacity(moved) > capacity(tips) + 0.05
+    with pytest.raises(InvalidInputError, match="up_O"):
+        search.plan(tips, RigidTransform(), np.full(3, 0.05))
+
+
+def test_a_fingertip_is_not_lifted_when_the_other_two_would_let_the_object_turn_over(cylinder_search):
+    tips, up = _cyl_tips(), np.array([0.0, 0.0, 1.0])
+    search = cylinder_search(min_margin=0.0)  # Alg. 2's objective, with the pendulum check
+    # index lifted: thumb (z 0) and middle (z -2 cm) hold, the axis passes under the COM
+    units = search.current_units(tips)
+    assert search.margin(1, units, up) < 0 < search.margin(2, units, up)
+    L_star = rest_lengths(tips) + [0.0, 0.01, 0.01]
+    index = search.plan_finger(1, tips, RigidTransform(), L_star, up)
+    assert not index.improves and index.objective == np.inf and index.nodes_explored == 0
+    assert search.plan(tips, RigidTransform(), L_star, up).finger == 2
+    # upside down, the roles swap
+    assert search.plan_finger(2, tips, RigidTransform(), L_star, -up).objective == np.inf
+
+
+def test_load_aware_options_are_validated(cylinder_search):
+    with pytest.raises(InvalidInputError, match="objective"):
+        cylinder_search(objective="fastest")
+    with pytest.raises(InvalidInputError, match="max_move"):
+        cylinder_search(max_move=0.0)
+    with pytest.raises(InvalidInputError, match="com"):
+        cylinder_search(objective="capacity", com=None)

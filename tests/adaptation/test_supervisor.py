@@ -476,3 +476,51 @@ def test_k0_above_the_bound_is_refused_when_force_adaptation_runs():
     SupervisorConfig(stiffness=(900.0, 150.0, 150.0), max_stiffness=600.0, adaptation="none").validate()
     with pytest.raises(InvalidInputError, match="gait_abort_unload"):
         SupervisorConfig(gait_abort_unload=1.5).validate()
+
+
+def test_a_proactive_gait_starts_early_runs_to_its_end_and_is_the_only_one():
+    cfg = dataclasses.replace(CFG, gait_proactive=0.1, gait_reactive=False, gait_when_stiffness=0.9)
+    s = _in_hold(cfg)
+    stable = np.array([5.0, 1.0, 0, STABLE])
+    s = step(s, cfg, 0.35, **_inputs(stability=stable, tip_force=np.ones(3)))
+    assert _phase(s) == "hold" and s.request_id == 1  # asked although the grasp is stable, K far from the bound
+    p_hat = TIPS.reshape(3, 3)[2] + [0, -0.01, 0]
+    plan = np.r_[1, 2, p_hat, -1.5, 200.0, 100]
+    s = step(s, cfg, 0.36, **_inputs(stability=stable, plan=plan, tip_force=np.ones(3)))
+    assert _phase(s) == "gait" and s.log[-1][3] == "gait middle (proactive)" and s.proactive == 1
+    t = 0.37
+    while t < 0.36 + cfg.gait_pregrip + 0.3:  # "stable" and a fallen score do not end it
+        s = step(s, cfg, t, **_inputs(stability=np.array([-500.0, 9.0, 0, STABLE]), plan=plan,
+                                      tip_force=np.ones(3)))
+        t += 0.01
+    assert _phase(s) == "gait" and s.gait[0] == 2
+    reached = TIPS.reshape(3, 3).copy()
+    reached[2] = p_hat
+    s = step(s, cfg, t, **_inputs(stability=stable, plan=plan, fingertips=reached.ravel()))
+    assert _phase(s) == "hold" and s.log[-1][3] == "reached" and s.proactive == 2
+    # later gaiting decisions adapt the force (gait_reactive=False): no request, no gait
+    beyond = np.array([-80.0, 9.0, 1, GAIT])
+    firm = np.r_[cfg.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    k0 = s.stiffness.copy()
+    for k in range(300):
+        t += 0.01
+        s = step(s, cfg, t, **_inputs(stability=beyond, estimate=firm, plan=np.r_[2, 1, p_hat, -2.0, 1.0, 1]))
+    assert _phase(s) == "adapt" and s.request_id == 1 and s.gaits == 1
+    assert s.stiffness[0] > k0[0]
+
+
+def test_the_proactive_window_closes_without_an_improving_plan_or_an_answer():
+    cfg = dataclasses.replace(CFG, gait_proactive=0.3, gait_proactive_window=0.2)  # from t = 0.3 to 0.5
+    s = _in_hold(cfg)
+    stable = np.array([5.0, 1.0, 0, STABLE])
+    s = step(s, cfg, 0.35, **_inputs(stability=stable))
+    s = step(s, cfg, 0.36, **_inputs(stability=stable, plan=np.r_[1, -1, np.zeros(6)]))
+    assert s.proactive == 2 and s.log[-1][3] == "no proactive gait: no plan improves" and _phase(s) == "hold"
+    s = _in_hold(cfg)
+    for k in range(30):  # never answered
+        s = step(s, cfg, 0.35 + 0.01 * k, **_inputs(stability=stable))
+    assert s.proactive == 2 and s.log[-1][3] == "no proactive gait: window over" and s.gaits == 0
+    with pytest.raises(Exception, match="gait_proactive"):
+        SupervisorConfig(gait_proactive=-1.0).validate()
+    with pytest.raises(Exception, match="gait_proactive"):
+        SupervisorConfig(gait_proactive_window=0.0).validate()
