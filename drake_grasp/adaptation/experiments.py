@@ -55,7 +55,10 @@ WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_las
 # pushes the object toward where that tip was (impedance module docstring).
 WEIGHT_GAIT_PINCH = True
 # The gait planner's options in this experiment (GaitSearch keyword arguments; none: Alg. 2 as
-# in the paper). Session 10 sets them below.
+# in the paper). Session 10 measured the load-aware ones (objective "capacity", min_margin,
+# max_move) with one proactive gait early in the hold: -45.9 g against force adaptation alone
+# on seeds 10-29 (95 % -75.4 .. -16.4); the pendulum check on the last-resort gaits: -17.3 g on
+# seeds 30-44 (-16.2 without). Not kept (docs/adaptation.md, "Session 10").
 WEIGHT_GAIT_SEARCH: dict = {}
 
 

@@ -31,8 +31,8 @@ represented by its unit nearest to the node mean, so p̂ is always on the surfac
 offset by r (the paper: "since p̂ is computed in the HFTS, the desired position is on
 the object surface"). Both fingers are planned; the lower weighted objective wins.
 
-**Load-aware options** (session 10, off by default; on in the weight experiment,
-:data:`~drake_grasp.adaptation.experiments.WEIGHT_GAIT_SEARCH`), from
+**Load-aware options** (session 10; off by default and in the weight experiment, where
+they were measured and not kept: docs/adaptation.md, "Session 10"), from
 :mod:`~drake_grasp.adaptation.load_capacity`; both need the object's COM (``com``) and the
 upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system passes it):
 

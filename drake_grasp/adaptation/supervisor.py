@@ -82,7 +82,9 @@ breaks its count and not this one: rivella seed 42 gaited at 344 g, docs/adaptat
 (``gait_friction``), a third of the true μ. Measured on 45 seeds: the gaits still cost weight
 on average (−7.2 g), no more than the rule above.
 
-``gait_proactive`` (s, session 10; off here, on in the weight experiment's settings): one
+``gait_proactive`` (s, session 10; off, also in the weight experiment: measured with
+``gait_reactive=False`` and the planner's capacity objective, the gaits cost 46 g against
+force adaptation alone on 20 fresh seeds, docs/adaptation.md "Session 10"): one
 *proactive* gait, planned while the object is still light. From ``monitor_start`` +
 ``gait_proactive`` for ``gait_proactive_window`` s the supervisor asks the planner for a
 plan (again ``gait_cooldown`` s after a refusal by :func:`two_fingers_hold`); the first

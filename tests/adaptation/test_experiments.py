@@ -57,6 +57,8 @@ def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_mode
     assert len(base) == 12 and base == settings_fingerprint(StabilityModel.load(None))  # deterministic
     assert settings_fingerprint(model, supervisor={"gait_friction": 0.5}) != base  # a controller setting
     assert settings_fingerprint(model, rate=0.05) != base  # the protocol
+    assert settings_fingerprint(model, gait_search={}) == base  # no planner options: rows made before stay valid
+    assert settings_fingerprint(model, gait_search={"min_margin": 0.01}) != base  # the planner's options
     other = StabilityModel.load(None)
     other.threshold += 1.0
     assert settings_fingerprint(other) != base  # the model

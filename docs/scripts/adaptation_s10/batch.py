@@ -1,0 +1,23 @@
+"""python batch.py OUT.jsonl SUPJSON SEARCHJSON obj:seed ...  — weight runs (condition env COND,
+default gait) with SupervisorConfig overrides SUPJSON and GaitSearch options SEARCHJSON on top of
+the committed weight experiment's settings. Each line: the run's JSON (without the per-plan
+lists), held_g, the gait-related switch log, the plans' CPU times (ms)."""
+import sys, json, os, time
+import drake_grasp.adaptation.experiments as ex
+from drake_grasp.adaptation.stability import StabilityModel
+out, sup, search = sys.argv[1], json.loads(sys.argv[2]), json.loads(sys.argv[3])
+done = set()
+if os.path.exists(out):
+    done = {(json.loads(l)["object"], json.loads(l)["seed"]) for l in open(out)}
+model = StabilityModel.load(os.environ.get("MODEL") or None)
+for job in sys.argv[4:]:
+    o, sd = job.split(":"); sd = int(sd)
+    if (o, sd) in done: continue
+    w = time.time(); recs = []
+    r = ex.weight_run(o, os.environ.get("COND", "gait"), sd, model=model, supervisor=sup, gait_search=search,
+                      record=recs.append)
+    d = {k: v for k, v in r.to_json().items() if k not in ("plan_times_ms", "nodes_explored")}
+    d["held_g"] = round(1000 * r.weight_held_kg); d["wall"] = round(time.time() - w, 1)
+    d["log"] = [e for e in recs[0].switch_log if "gait" in e[1] or "gait" in e[2] or "gait" in e[3]]
+    with open(out, "a") as f: f.write(json.dumps(d) + "\n")
+    print(o, sd, d["held_g"], d["reason"], d["gaits"], d["log"][:3], flush=True)
