@@ -143,3 +143,23 @@ def test_load_aware_options_are_validated(cylinder_search):
         cylinder_search(max_move=0.0)
     with pytest.raises(InvalidInputError, match="com"):
         cylinder_search(objective="capacity", com=None)
+
+
+def test_the_planner_system_gives_the_search_the_up_direction_from_the_object_pose(cylinder_search):
+    from pydrake.common.value import AbstractValue
+    from pydrake.math import RollPitchYaw
+
+    from drake_grasp.adaptation.gaiting import GaitingPlanner
+
+    tips = _cyl_tips()
+    L_star = rest_lengths(tips) + [0.0, 0.01, 0.01]
+    chosen = {}
+    for name, X in (("upright", RigidTransform()), ("upside down", RigidTransform(RollPitchYaw(np.pi, 0, 0), [0] * 3))):
+        planner = GaitingPlanner(cylinder_search(min_margin=0.0), object_body_index=1, hand_body_index=0)
+        ctx = planner.CreateDefaultContext()
+        planner.GetInputPort("gait_request").FixValue(ctx, np.r_[1.0, L_star])
+        planner.GetInputPort("fingertip_positions").FixValue(ctx, tips.ravel())
+        planner.GetInputPort("body_poses").FixValue(ctx, AbstractValue.Make([X, X]))  # hand and object turn together
+        planner.ExecuteForcedEvents(ctx)
+        chosen[name] = int(planner.GetOutputPort("gait_plan").Eval(ctx)[1])
+    assert chosen == {"upright": 2, "upside down": 1}
