@@ -6,9 +6,9 @@ closed-loop adaptation run.
 The gait queries follow the paper's Fig. 17 protocol: from a fingertip grasp like the
 simulated one, desired rest lengths L* are drawn uniformly in a 20 mm ball around the
 current L. Target: median plan time <= 5 ms (the paper: 19–39 ms in C++). Side by side, the
-load-aware planner of the weight experiment (``objective="capacity"``, an LP per candidate;
-:data:`drake_grasp.adaptation.experiments.WEIGHT_GAIT_SEARCH`) on the same grasps, the
-object upright.
+load-aware planner measured in session 10 (``objective="capacity"``, ``min_margin`` 10 mm,
+``max_move`` 30 mm: an LP per candidate; not used by any experiment now) on the same grasps,
+the object upright.
 
     python benchmarks/adaptation.py --out out/bench/adaptation.json
 """
@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     results = {"gait": {}}
-    from drake_grasp.adaptation.experiments import WEIGHT_GAIT_SEARCH
+    session10 = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03}  # docs/adaptation.md, "Session 10"
 
     print(f"{'object':>8} {'units':>6} {'build s':>8} {'median ms':>10} {'p90 ms':>7} {'nodes':>6} "
           f"{'|L-L*| before':>14} {'after':>7} {'improved':>9} {'capacity ms':>12} {'gain N/N':>9}")
@@ -86,7 +86,7 @@ def main(argv=None) -> int:
             after.append(np.linalg.norm(rest_lengths(moved) - L_star) if plan.improves else before[-1])
             improved += plan.improves
         all_times += times
-        cap_search = gait_search_for(obj, **{"objective": "capacity", **WEIGHT_GAIT_SEARCH})
+        cap_search = gait_search_for(obj, **session10)
         ctimes, gains = [], []
         for _ in range(max(3, args.queries // 10)):  # the LP plans take ~100x longer: fewer queries
             plan = cap_search.plan(tips, X_HO, L, np.array([0.0, 0.0, 1.0]))

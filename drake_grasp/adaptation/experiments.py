@@ -15,6 +15,7 @@ same placement.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from pathlib import Path
 
 import numpy as np
@@ -93,8 +94,9 @@ def settings_fingerprint(model: StabilityModel, *, rate: float = 0.1, max_time: 
                          supervisor: dict | None = None, max_stiffness: float = MAX_STIFFNESS,
                          gait_search: dict | None = None) -> str:
     """12 hex digits naming everything a weight run's result depends on besides the code
-    of the simulation itself: the controller (:func:`weight_controller`), the protocol's
-    rate, time and friction, and the stability model's numbers. A rerun into a folder
+    of the simulation itself: the controller (:func:`weight_controller`), the gait planner's
+    options (:data:`WEIGHT_GAIT_SEARCH` and ``gait_search``; not named when there are none), the
+    protocol's rate, time and friction, and the stability model's numbers. A rerun into a folder
     skips only runs with the same fingerprint (a run made with other settings is made
     again, and the report uses the new one)."""
     import hashlib
@@ -103,7 +105,7 @@ def settings_fingerprint(model: StabilityModel, *, rate: float = 0.1, max_time: 
     impedance, settings = weight_controller(max_stiffness, supervisor)
     named = {"impedance": dataclasses.asdict(impedance), "supervisor": settings, "rate": rate, "max_time": max_time,
              "friction": friction}
-    search = {**WEIGHT_GAIT_SEARCH, **(gait_search or {})}
+    search = gait_search_options(gait_search)
     if search:  # absent when empty, so runs made before the planner had options keep their fingerprint
         named["gait_search"] = search
     h = hashlib.sha1(json.dumps(named, sort_keys=True, default=str).encode())
@@ -145,7 +147,7 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
     m0 = get_object(name).mass
     planners = []
 
-    search = {**WEIGHT_GAIT_SEARCH, **(gait_search or {})}
+    search = gait_search_options(gait_search)
 
     def factory(station):
         planners.append(gaiting_planner_for(station, **search))
@@ -189,6 +191,22 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
                      settings=settings_fingerprint(model, rate=rate, max_time=max_time, friction=friction,
                                                    gait_search=gait_search,
                                                    supervisor=supervisor, max_stiffness=max_stiffness), **stats)
+
+
+def gait_search_options(gait_search: dict | None = None) -> dict:
+    """:data:`WEIGHT_GAIT_SEARCH` with ``gait_search`` on top, checked against
+    :class:`~drake_grasp.adaptation.gaiting.GaitSearch`'s options (an unknown one raises
+    InvalidInputError here, before any run, not inside the gait condition's episode)."""
+    from drake_grasp.adaptation.gaiting import GaitSearch
+    from drake_grasp.errors import InvalidInputError
+
+    search = {**WEIGHT_GAIT_SEARCH, **(gait_search or {})}
+    valid = set(inspect.signature(GaitSearch).parameters) - {"hierarchy", "unit_points", "unit_normals", "workspace",
+                                                              "com"}
+    unknown = sorted(set(search) - valid)
+    if unknown:
+        raise InvalidInputError(f"unknown gait planner option(s) {unknown}; valid: {sorted(valid)}")
+    return search
 
 
 UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable" this long (HFTS §VI-B.1)
@@ -237,8 +255,8 @@ def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5
             raise UnknownNameError("condition", c, ADAPTATION_MODES)
     jobs = [(o, c, s) for o in objects for c in conditions for s in seeds]
     log = RunLog(out_dir, "weight_runs.jsonl", WeightRun, lambda r: (r.object, r.condition, r.seed))
-    fingerprint = settings_fingerprint(model, **{k: v for k, v in kwargs.items()
-                                                 if k in ("rate", "max_time", "friction", "supervisor", "max_stiffness")})
+    named = set(inspect.signature(settings_fingerprint).parameters) - {"model"}  # every setting it names
+    fingerprint = settings_fingerprint(model, **{k: v for k, v in kwargs.items() if k in named})
     done = log.done(lambda r: r.settings == fingerprint)  # a run made with other settings is made again
     keep = set(records or ())
     todo = [(job, job in keep, model, kwargs) for job in jobs if job not in done]

@@ -44,9 +44,14 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
   The candidates are the level-0 units inside Alg. 2's bounds (R ≤ R(λ_g) + ε_R, clear of
   the other fingertips) and within ``max_move`` of the fingertip, thinned to about
   ``max_evaluations`` per finger (every k-th, k = ⌊n / max_evaluations⌋); an LP each
-  (~1 ms), so this objective costs ~0.1–0.3 s per plan against Alg. 2's ~2 ms. A plan
-  improves when its capacity beats the current grasp's by ``capacity_gain`` (N per N);
-  its ``objective`` is −capacity.
+  (1–2.5 ms), so a plan costs ~0.1–0.25 s with ``max_move`` = 30 mm (``benchmarks/adaptation.py``:
+  median 156 ms against Alg. 2's 1.66 ms; the weight runs of session 10: 176 ms CPU) and
+  ~0.3–0.6 s without a limit. A plan improves when its capacity beats the current
+  grasp's by ``capacity_gain`` (N per N); its ``objective`` is −capacity. The cones have
+  ``capacity_edges`` edges (8, as measured); their phase follows the contacts, so with 8
+  edges a candidate's capacity is ~0.1 N/N (median; up to ~0.3) below the 64-edge value, the
+  size of ``capacity_gain`` (a review's measurement on spray): part of a plan's "gain" can be
+  the linearisation.
 """
 
 from __future__ import annotations
@@ -165,23 +170,36 @@ class GaitSearch:
         beta: β of Eq. 19 (1: R and L are both metres).
         eps_r: ε_R, m.
         max_nodes: a cap on explored nodes per finger (400: the paper explores 140–280, Fig. 21).
-        objective, com, min_margin, max_move, capacity_mu, capacity_gain, max_evaluations:
-            the load-aware options of the module docstring (``com`` (3,), m, in O).
+        objective, com, min_margin, max_move, capacity_mu, capacity_gain, max_evaluations, capacity_edges:
+            the load-aware options of the module docstring (``com`` (3,), m, in O); ``max_move``,
+            ``capacity_*`` and ``max_evaluations`` act only with ``objective="capacity"``.
     """
 
     def __init__(self, hierarchy: Hierarchy, unit_points, unit_normals, workspace: FingertipWorkspace, *,
                  beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400, objective: str = "eq19",
                  com=None, min_margin: float = -np.inf, max_move: float = np.inf, capacity_mu: float = 1.0,
-                 capacity_gain: float = 0.2, max_evaluations: int = 120):
+                 capacity_gain: float = 0.2, max_evaluations: int = 120, capacity_edges: int = 8):
+        def number(name, v):
+            try:
+                return float(v)
+            except (TypeError, ValueError):
+                raise InvalidInputError(f"gaiting {name} must be a number, got {v!r}") from None
+        beta, eps_r, capacity_mu, capacity_gain, min_margin, max_move = (
+            number(n, v) for n, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
+                                      ("capacity_gain", capacity_gain), ("min_margin", min_margin),
+                                      ("max_move", max_move)))
         for name, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
                         ("capacity_gain", capacity_gain)):
             if not (np.isfinite(v) and v >= 0):
                 raise InvalidInputError(f"gaiting {name} must be >= 0, got {v}")
         if objective not in GAIT_OBJECTIVES:
             raise InvalidInputError(f"gaiting objective must be one of {GAIT_OBJECTIVES}, got {objective!r}")
-        if not (max_move > 0) or np.isnan(min_margin) or int(max_evaluations) < 1:
-            raise InvalidInputError(f"gaiting max_move must be > 0 (m; inf: no limit), min_margin a number (m; -inf: "
-                                    f"off) and max_evaluations >= 1; got {max_move}, {min_margin}, {max_evaluations}")
+        if not (max_move > 0) or np.isnan(min_margin) or min_margin == np.inf:
+            raise InvalidInputError(f"gaiting max_move must be > 0 (m; inf: no limit) and min_margin a finite number "
+                                    f"(m; -inf: off); got {max_move}, {min_margin}")
+        for name, v, lo in (("max_evaluations", max_evaluations, 1), ("capacity_edges", capacity_edges, 3)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                raise InvalidInputError(f"gaiting {name} must be an integer >= {lo}, got {v!r}")
         self.load_aware = objective == "capacity" or np.isfinite(min_margin)
         com = np.asarray(com if com is not None else np.full(3, np.nan), float)
         if self.load_aware and (com.shape != (3,) or not np.all(np.isfinite(com))):
@@ -190,7 +208,7 @@ class GaitSearch:
         self.beta, self.eps_r, self.max_nodes = float(beta), float(eps_r), int(max_nodes)
         self.objective, self.com, self.min_margin, self.max_move = objective, com, float(min_margin), float(max_move)
         self.capacity_mu, self.capacity_gain = float(capacity_mu), float(capacity_gain)
-        self.max_evaluations = int(max_evaluations)
+        self.max_evaluations, self.capacity_edges = int(max_evaluations), int(capacity_edges)
         units = np.asarray(unit_points, float)
         normals = np.asarray(unit_normals, float)
         self._units, self._normals = units, normals
@@ -231,6 +249,8 @@ class GaitSearch:
         """Pendulum margin (m) of the two contacts left when ``finger`` lifts (``units``: the
         current level-0 unit per fingertip)."""
         a, b = [int(units[i]) for i in range(3) if i != finger]
+        if a == b or np.allclose(self._units[a], self._units[b]):  # both tips on one unit: no pinch to judge
+            return -np.inf
         return pendulum_margin(self._units[a], self._units[b], self.com, up_O)
 
     def plan_finger(self, finger: int, tips_H: np.ndarray, X_HO: RigidTransform, L_star, up_O=None) -> GaitPlan:
@@ -303,7 +323,8 @@ class GaitSearch:
         """The ``capacity`` objective (module docstring)."""
         R_HO, p_HO = X_HO.rotation().matrix(), X_HO.translation()
         others = [i for i in range(3) if i != finger]
-        current = gravity_capacity(self._units[units], self._normals[units], up_O, self.com, mu=self.capacity_mu)
+        current = gravity_capacity(self._units[units], self._normals[units], up_O, self.com, mu=self.capacity_mu,
+                                   num_edges=self.capacity_edges)
         cand_H = self._unit_tips @ R_HO.T + p_HO
         R = self.workspace.residual(finger, cand_H)
         R0 = float(self.workspace.residual(finger, tips_H[finger][None])[0])
@@ -319,7 +340,7 @@ class GaitSearch:
         pts = np.repeat(self._units[units][None], len(ok), axis=0)
         nrm = np.repeat(self._normals[units][None], len(ok), axis=0)
         pts[:, finger], nrm[:, finger] = self._units[ok], self._normals[ok]
-        cap = gravity_capacity(pts, nrm, up_O, self.com, mu=self.capacity_mu)
+        cap = gravity_capacity(pts, nrm, up_O, self.com, mu=self.capacity_mu, num_edges=self.capacity_edges)
         k = int(np.argmax(cap))
         return GaitPlan(finger=finger, node=(0, int(self.h.labels[0][ok[k]])), p_hat=np.asarray(cand_H[ok[k]]),
                         objective=-float(cap[k]), start_objective=-current - self.capacity_gain,

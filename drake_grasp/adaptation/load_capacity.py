@@ -12,8 +12,8 @@ force (m). One linear programme per grasp (scipy HiGHS, ~1 ms):
     max t   s.t.  Σ_ik λ_ik w_ik = t (u, 0),   Σ_k λ_ik ≤ 1 per contact i,   λ ≥ 0,
 
 with w_ik the edge wrenches about the COM and u the upward unit vector. A grasp whose
-capacity is 0 cannot carry any weight without turning (the COM's torque is outside what
-friction can balance). On eight scripted grasps of the weight experiment (μ = 1; one per
+capacity is 0 cannot carry any weight without turning within the linearised cones (the
+COM's torque is outside what they can balance; the true cone may hold a little). On eight scripted grasps of the weight experiment (μ = 1; one per
 object, two more of bottle1 and rivella) the capacity at the start of the hold ranked the
 weight the force condition went on to hold with Spearman ρ = 0.81 (docs/adaptation.md,
 "Session 10"); it leaves out the fingers' strength (joint torque limits).
@@ -42,10 +42,20 @@ from drake_grasp.synthesis.quality import contact_wrenches
 __all__ = ["gravity_capacity", "pendulum_margin"]
 
 
+def _vector(v, name: str) -> np.ndarray:
+    try:
+        v = np.asarray(v, float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be a finite 3-vector, got {v!r}") from None
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise InvalidInputError(f"{name} must be a finite 3-vector, got {v}")
+    return v
+
+
 def _unit(v, name: str) -> np.ndarray:
-    v = np.asarray(v, float)
+    v = _vector(v, name)
     n = np.linalg.norm(v)
-    if v.shape != (3,) or not np.isfinite(n) or n < 1e-12:
+    if n < 1e-12:
         raise InvalidInputError(f"{name} must be a finite non-zero 3-vector, got {v}")
     return v / n
 
@@ -66,12 +76,14 @@ def gravity_capacity(points, normals, up, center, *, mu: float = 1.0, num_edges:
     Returns:
         (B,) capacities (a float for (m, 3) input); 0 where no load can be carried.
     """
+    try:
+        torsion = float(torsion)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"torsion must be a number >= 0 (m), got {torsion!r}") from None
     if not (np.isfinite(torsion) and torsion >= 0):
         raise InvalidInputError(f"torsion must be >= 0 m, got {torsion}")
     up = _unit(up, "up")
-    center = np.asarray(center, float)
-    if center.shape != (3,) or not np.all(np.isfinite(center)):
-        raise InvalidInputError(f"center must be a finite 3-vector, got {center}")
+    center = _vector(center, "center")
     p = np.asarray(points, float)
     single = p.ndim == 2
     w = contact_wrenches(points, normals, mu=mu, num_edges=num_edges, torque_scale=1.0, center=center)
@@ -102,7 +114,7 @@ def gravity_capacity(points, normals, up, center, *, mu: float = 1.0, num_edges:
 
 def pendulum_margin(pa, pb, center, up) -> float:
     """The COM's hang below the axis through contacts ``pa``, ``pb`` (m; module docstring)."""
-    pa, pb, center = (np.asarray(x, float) for x in (pa, pb, center))
+    pa, pb, center = (_vector(x, n) for x, n in ((pa, "pa"), (pb, "pb"), (center, "center")))
     up = _unit(up, "up")
     axis = pb - pa
     length = np.linalg.norm(axis)

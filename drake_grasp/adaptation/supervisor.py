@@ -91,7 +91,10 @@ plan (again ``gait_cooldown`` s after a refusal by :func:`two_fingers_hold`); th
 plan that improves starts a gait, a plan that does not ends the window. A proactive gait
 is not ended by a "stable" decision (the grasp usually is stable then: the gait is there to
 raise what it can carry, with the planner's ``capacity`` objective, not to recover it) nor by
-the score's fall; it ends on reaching p̂, on ``gait_timeout`` or on a dropout.
+the score's fall, and it is not redirected; it ends on reaching p̂, on ``gait_timeout``, on
+a dropout (not retried), without stability estimates for ``gait_abort_time`` s, or with
+``gait_abort_unload``. It waits ``gait_refractory`` s after an earlier gait, and a dropout
+before it starts discards the plan asked for (a new one is asked after the recovery).
 ``gait_reactive=False`` turns the estimator's gaiting decisions into force adaptation, as
 in the ``force`` condition, so the proactive gait is the only one.
 
@@ -203,6 +206,8 @@ class SupervisorConfig:
                                                     and self.gait_proactive_window > 0):
             raise InvalidInputError(f"supervisor gait_proactive must be >= 0 (s; inf: off) and gait_proactive_window "
                                     f"> 0 s, got {self.gait_proactive}, {self.gait_proactive_window}")
+        if not isinstance(self.gait_reactive, (bool, np.bool_)):
+            raise InvalidInputError(f"supervisor gait_reactive must be True or False, got {self.gait_reactive!r}")
         if not (self.gait_last_resort > 0):  # inf (off) is valid
             raise InvalidInputError(f"supervisor gait_last_resort must be > 0 (s; inf: off), got {self.gait_last_resort}")
         if not (np.isnan(self.gait_touch_depth) or (np.isfinite(self.gait_touch_depth) and self.gait_touch_depth >= 0)):
@@ -319,6 +324,8 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
                 s.gait_end = t  # the refractory time after a gait holds for a cancelled one too
             if s.proactive == 1:
                 s.proactive = 2  # a cancelled proactive gait is not retried
+            elif s.proactive == 0:
+                s.proactive_request = 0  # a plan asked for before the dropout is stale: ask again afterwards
             s.gait[:] = (-1, 0, 0, 0)
             s.gait_plan[:] = (-1, 0, 0, 0)
             s.exhausted_since = np.inf  # unstable time before the dropout does not count afterwards
@@ -427,11 +434,15 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
 def _proactive(s: SupervisorState, cfg: SupervisorConfig, t: float, *, plan, tips, stability, estimate, rest_length,
                tip_force) -> bool:
     """The proactive gait's window (module docstring); True when a gait has started."""
-    if t >= cfg.monitor_start + cfg.gait_proactive + cfg.gait_proactive_window:
-        s.proactive = 2
-        s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "no proactive gait: window over"))
+    if t - s.gait_end < cfg.gait_refractory:
         return False
     answered = s.proactive_request > 0 and int(plan[0]) == s.proactive_request and s.refused_id != s.proactive_request
+    if t >= cfg.monitor_start + cfg.gait_proactive + cfg.gait_proactive_window:
+        s.proactive = 2
+        if s.proactive_request > 0:
+            s.refused_id = s.proactive_request  # its plan, answered or not, starts no gait afterwards
+        s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "no proactive gait: window over"))
+        return False
     if answered and int(plan[1]) in (1, 2):
         if two_fingers_hold(s, cfg, int(plan[1]), tips, tip_force):
             _start_gait(s, cfg, t, plan, tips, stability, rest_length, tip_force)

@@ -122,3 +122,30 @@ def test_an_episode_refuses_a_supervisor_bound_the_controller_does_not_apply():
         run_episode(Scenario(), duration=1.0, adaptation="force", supervisor={"max_stiffness": 1000.0})
     with pytest.raises(InvalidInputError, match="differs from the impedance controller"):
         run_episode(Scenario(), duration=1.0, adaptation="gait", impedance=ImpedanceParams(max_stiffness=1000.0))
+
+
+def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, monkeypatch):
+    import drake_grasp.adaptation.experiments as ex
+    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.errors import InvalidInputError
+
+    model = StabilityModel.load(None)
+    calls = []
+
+    def fake(name, condition, seed, *, model, gait_search=None, record=None, **kw):  # a row with its fingerprint
+        calls.append(gait_search)
+        return _run(obj=name, condition=condition, seed=seed,
+                    settings=ex.settings_fingerprint(model, gait_search=gait_search, **kw))
+    monkeypatch.setattr(ex, "weight_run", fake)
+
+    def run(**kw):
+        calls.clear()
+        ex.run_weight_experiment(["jug"], conditions=["gait"], seeds=[0], model=model, out_dir=tmp_path,
+                                 progress=False, **kw)
+        return len(calls)
+    assert run() == 1 and run() == 0
+    assert run(gait_search={"min_margin": 0.01}) == 1  # other options: made again, not the old row reused
+    assert run(gait_search={"min_margin": 0.01}) == 0
+    with pytest.raises(InvalidInputError, match="unknown gait planner option"):
+        run(gait_search={"min_margn": 0.01})
+    assert calls == []

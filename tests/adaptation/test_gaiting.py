@@ -143,6 +143,12 @@ def test_load_aware_options_are_validated(cylinder_search):
         cylinder_search(max_move=0.0)
     with pytest.raises(InvalidInputError, match="com"):
         cylinder_search(objective="capacity", com=None)
+    for bad in ({"min_margin": float("nan")}, {"min_margin": float("inf")}, {"max_move": "a"},
+                {"max_evaluations": 0}, {"max_evaluations": 1.5}, {"capacity_mu": None}, {"capacity_edges": 2}):
+        with pytest.raises(InvalidInputError):
+            cylinder_search(**bad)
+    with pytest.raises(InvalidInputError, match="up_O"):  # the pendulum check alone needs it too
+        cylinder_search(min_margin=0.0).plan(_cyl_tips(), RigidTransform(), np.full(3, 0.05))
 
 
 def test_the_planner_system_gives_the_search_the_up_direction_from_the_object_pose(cylinder_search):

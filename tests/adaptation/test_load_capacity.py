@@ -45,6 +45,14 @@ def test_bad_input_is_refused():
         gravity_capacity(PINCH, OUTWARD, UP, [0.0, np.nan, 0.0])
     with pytest.raises(InvalidInputError, match="distinct"):
         pendulum_margin(PINCH[0], PINCH[0], np.zeros(3), UP)
+    with pytest.raises(InvalidInputError, match="torsion"):
+        gravity_capacity(PINCH, OUTWARD, UP, np.zeros(3), torsion=None)
+    with pytest.raises(InvalidInputError, match="up"):
+        gravity_capacity(PINCH, OUTWARD, "up", np.zeros(3))
+    with pytest.raises(InvalidInputError, match="pa"):
+        pendulum_margin([0.0, 0.0], PINCH[1], np.zeros(3), UP)
+    with pytest.raises(InvalidInputError, match="center"):
+        pendulum_margin(PINCH[0], PINCH[1], [np.nan, 0, 0], UP)
 
 
 def test_the_pendulum_margin_is_positive_when_the_com_hangs_below_the_pinch():

@@ -10,7 +10,7 @@ from drake_grasp.adaptation.impedance import impedance_forces
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, grasp_stiffness,
                                                step)
-from drake_grasp.errors import UnknownNameError
+from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0, gait_when_stiffness=0.0)
 TIPS = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]]).ravel()
@@ -520,7 +520,56 @@ def test_the_proactive_window_closes_without_an_improving_plan_or_an_answer():
     for k in range(30):  # never answered
         s = step(s, cfg, 0.35 + 0.01 * k, **_inputs(stability=stable))
     assert s.proactive == 2 and s.log[-1][3] == "no proactive gait: window over" and s.gaits == 0
-    with pytest.raises(Exception, match="gait_proactive"):
+    with pytest.raises(InvalidInputError, match="gait_proactive"):
         SupervisorConfig(gait_proactive=-1.0).validate()
-    with pytest.raises(Exception, match="gait_proactive"):
+    with pytest.raises(InvalidInputError, match="gait_proactive"):
         SupervisorConfig(gait_proactive_window=0.0).validate()
+    with pytest.raises(InvalidInputError, match="gait_reactive"):
+        SupervisorConfig(gait_reactive="false").validate()
+
+
+def _proactive_gait(cfg, plan_finger=2):
+    s = _in_hold(cfg)
+    stable = np.array([5.0, 1.0, 0, STABLE])
+    s = step(s, cfg, 0.35, **_inputs(stability=stable, tip_force=np.ones(3)))
+    p_hat = TIPS.reshape(3, 3)[plan_finger] + [0, -0.01, 0]
+    plan = np.r_[s.request_id, plan_finger, p_hat, -1.5, 200.0, 100]
+    s = step(s, cfg, 0.36, **_inputs(stability=stable, plan=plan, tip_force=np.ones(3)))
+    assert _phase(s) == "gait" and s.proactive == 1
+    return s, plan
+
+
+def test_a_proactive_gait_is_not_redirected_asks_nothing_and_a_dropout_ends_it_for_good():
+    cfg = dataclasses.replace(CFG, gait_proactive=0.1)  # reactive gaits on
+    s, plan = _proactive_gait(cfg)
+    beyond = np.array([-80.0, 9.0, 1, GAIT])
+    moved = np.r_[plan[0], 2, plan[2:5] + [0, -0.02, 0], -3.0, 1.0, 1]  # an answer to its id with a new p̂
+    for k in range(60):
+        s = step(s, cfg, 0.37 + 0.01 * k, **_inputs(stability=beyond, plan=moved, tip_force=np.ones(3)))
+    assert _phase(s) == "gait" and s.request_id == 1  # no request from the gaiting decisions
+    np.testing.assert_allclose(s.gait_plan[1:], plan[2:5])  # still the first p̂
+    s = step(s, cfg, 1.0, **_inputs(tactile_valid=np.array([1.0, 0.0, 1.0])))
+    assert _phase(s) == "safe_hold" and s.proactive == 2
+    for k in range(40):
+        s = step(s, cfg, 1.01 + 0.01 * k, **_inputs(stability=np.array([5.0, 1.0, 0, STABLE]), tip_force=np.ones(3)))
+    assert s.gaits == 1 and s.request_id == 1  # not retried
+
+
+def test_a_refused_proactive_plan_is_asked_again_after_the_cooldown():
+    cfg = dataclasses.replace(CFG, gait_proactive=0.1, gait_proactive_window=2.0)
+    s = _in_hold(cfg)
+    assert s.centre[0] > 0.5  # the grasp centre was taken at contact: the load check is on
+    sagged = (TIPS.reshape(3, 3) + [0, -0.02, 0]).ravel()  # the centroid 2 cm under the centre: ~24 N of load
+    stable = np.array([5.0, 1.0, 0, STABLE])
+    s = step(s, cfg, 0.35, **_inputs(stability=stable, tip_force=np.ones(3), fingertips=sagged))
+    plan = np.r_[1, 1, TIPS.reshape(3, 3)[1], -1.5, 200.0, 100]
+    s = step(s, cfg, 0.36, **_inputs(stability=stable, tip_force=np.ones(3), fingertips=sagged, plan=plan))
+    assert _phase(s) == "hold" and "refused" in s.log[-1][3] and s.refused_id == 1
+    t = 0.37
+    while t < 0.35 + cfg.gait_cooldown - 0.005:  # the cooldown counts from the request (as for reactive gaits)
+        s = step(s, cfg, t, **_inputs(stability=stable, tip_force=np.ones(3), fingertips=sagged, plan=plan))
+        t += 0.01
+    assert s.request_id == 1
+    s = step(s, cfg, 0.35 + cfg.gait_cooldown + 0.02, **_inputs(stability=stable, tip_force=np.ones(3),
+                                                                 fingertips=sagged, plan=plan))
+    assert s.request_id == 2 and s.proactive_request == 2  # asked again
