@@ -79,6 +79,11 @@ GAIT_OBJECTIVES = ("eq19", "capacity")
 FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
 
 
+def _clear_of(candidates, fixed) -> np.ndarray:
+    """Whether each candidate tip centre (m, 3) stays 2r + 5 mm from every fixed one (spheres cannot overlap)."""
+    return np.min(np.linalg.norm(candidates[:, None] - fixed[None], axis=2), axis=1) > 2 * TIP_RADIUS + 0.005
+
+
 class FingertipWorkspace:
     """Sampled fingertip-centre workspaces (hand frame H) and their distance fields.
 
@@ -289,7 +294,7 @@ class GaitSearch:
             L = np.linalg.norm(tips - tips.mean(axis=1, keepdims=True), axis=2)
             w = np.minimum(self._penalty[nodes], w_fixed)
             theta = (np.linalg.norm(L - L_star, axis=1) + self.beta * R) / w
-            clear = np.min(np.linalg.norm(cand[:, None] - fixed_H[None], axis=2), axis=1) > 2 * TIP_RADIUS + 0.005
+            clear = _clear_of(cand, fixed_H)
             return theta, R, clear, cand
 
         start = int(nodes0[finger])  # level 0 starts at global id 0
@@ -328,7 +333,7 @@ class GaitSearch:
         cand_H = self._unit_tips @ R_HO.T + p_HO
         R = self.workspace.residual(finger, cand_H)
         R0 = float(self.workspace.residual(finger, tips_H[finger][None])[0])
-        clear = np.min(np.linalg.norm(cand_H[:, None] - tips_H[others][None], axis=2), axis=1) > 2 * TIP_RADIUS + 0.005
+        clear = _clear_of(cand_H, tips_H[others])
         near = np.linalg.norm(cand_H - tips_H[finger], axis=1) <= self.max_move
         ok = np.flatnonzero((R <= R0 + self.eps_r) & clear & near)
         ok = ok[:: max(1, len(ok) // self.max_evaluations)]  # every k-th: about max_evaluations (at most 2x)
