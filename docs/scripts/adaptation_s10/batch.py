@@ -1,11 +1,18 @@
 """python batch.py OUT.jsonl SUPJSON SEARCHJSON obj:seed ...  — weight runs (condition env COND,
 default gait) with SupervisorConfig overrides SUPJSON and GaitSearch options SEARCHJSON on top of
-the committed weight experiment's settings. Each line: the run's JSON (without the per-plan
+the committed weight experiment's settings (env GAIN: the gait spring's Γ, env MODEL: the estimator). Each line: the run's JSON (without the per-plan
 lists), held_g, the gait-related switch log, the plans' CPU times (ms)."""
 import sys, json, os, time
+import dataclasses
 import drake_grasp.adaptation.experiments as ex
 from drake_grasp.adaptation.stability import StabilityModel
 out, sup, search = sys.argv[1], json.loads(sys.argv[2]), json.loads(sys.argv[3])
+if os.environ.get("GAIN"):  # env GAIN: ImpedanceParams.gait_gain (Γ, N/m²) instead of the committed 2000
+    _wc = ex.weight_controller
+    def _gain(max_stiffness=ex.MAX_STIFFNESS, supervisor=None):
+        imp, settings = _wc(max_stiffness, supervisor)
+        return dataclasses.replace(imp, gait_gain=float(os.environ["GAIN"])), settings
+    ex.weight_controller = _gain
 done = set()
 if os.path.exists(out):
     done = {(json.loads(l)["object"], json.loads(l)["seed"]) for l in open(out)}
