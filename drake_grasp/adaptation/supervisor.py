@@ -425,10 +425,16 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
             s.gaits += 1
             _switch(s, t, GAITING, "gait " + ("index" if int(plan[1]) == 1 else "middle"))
         elif t - s.last_request > cfg.gait_cooldown:
-            s.request_id += 1
-            s.request_target = np.asarray(estimate[3:6], float)
-            s.last_request = t
+            _request(s, t, estimate)
     return s
+
+
+def _request(s: SupervisorState, t: float, estimate) -> int:
+    """Asks the planner for a plan toward the estimator's L* (``estimate[3:6]``); returns its id."""
+    s.request_id += 1
+    s.request_target = np.asarray(estimate[3:6], float)
+    s.last_request = t
+    return s.request_id
 
 
 def _proactive(s: SupervisorState, cfg: SupervisorConfig, t: float, *, plan, tips, stability, estimate, rest_length,
@@ -458,10 +464,7 @@ def _proactive(s: SupervisorState, cfg: SupervisorConfig, t: float, *, plan, tip
         s.log.append((round(t, 4), PHASES[s.phase], PHASES[s.phase], "no proactive gait: no plan improves"))
         return False
     if s.proactive_request == 0 or (s.refused_id == s.proactive_request and t - s.last_request > cfg.gait_cooldown):
-        s.request_id += 1
-        s.proactive_request = s.request_id
-        s.request_target = np.asarray(estimate[3:6], float)
-        s.last_request = t
+        s.proactive_request = _request(s, t, estimate)
     return False
 
 
@@ -584,9 +587,7 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         _end_gait(s, cfg, t, tips, rest_length, "reached" if reached else ("timeout" if timeout else "stable"))
         return s
     if decision == GAIT and t - s.last_request > cfg.gait_cooldown:
-        s.request_id += 1  # a new request while gaiting: redirect or switch when answered
-        s.request_target = np.asarray(estimate[3:6], float)
-        s.last_request = t
+        _request(s, t, estimate)  # a new request while gaiting: redirect or switch when answered
     return s
 
 
