@@ -6,9 +6,11 @@ closed-loop adaptation run.
 The gait queries follow the paper's Fig. 17 protocol: from a fingertip grasp like the
 simulated one, desired rest lengths L* are drawn uniformly in a 20 mm ball around the
 current L. Target: median plan time <= 5 ms (the paper: 19–39 ms in C++). Side by side, the
-load-aware planner measured in session 10 (``objective="capacity"``, ``min_margin`` 10 mm,
-``max_move`` 30 mm: an LP per candidate; not used by any experiment now) on the same grasps,
-the object upright.
+load-aware planner of session 10 (``objective="capacity"``, ``min_margin`` 10 mm,
+``max_move`` 30 mm: an LP per candidate) on the same grasps, the object upright. The weight
+experiment uses it since session 11 with ``capacity_below`` 1.2, which skips the LPs for grasps
+already above 1.2 N/N (jug, milk, most rivella grasps); timed here without it, so every plan
+searches.
 
     python benchmarks/adaptation.py --out out/bench/adaptation.json
 """

@@ -17,8 +17,8 @@ import numpy as np
 
 def main(argv=None) -> int:
     from drake_grasp.adaptation.episode import run_episode
-    from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, UNSTABLE_STOP, plot_time_series, score_label,
-                                                    weight_controller)
+    from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, UNSTABLE_STOP, gait_search_options,
+                                                    plot_time_series, score_label, weight_controller)
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -60,10 +60,14 @@ def main(argv=None) -> int:
             station.visualizer.StartRecording(False)
 
     impedance, settings = weight_controller(args.max_stiffness)  # the weight experiment's controller
+    search = gait_search_options()  # and its gait planner's options
+
+    def planner(st):
+        return gaiting_planner_for(st, **search)
     rec = run_episode(scenario, duration=args.duration, model=model, adaptation=args.condition, station=station,
                       mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=UNSTABLE_STOP,
                       on_start=start, impedance=impedance, supervisor=settings, tactile_noise=noise,
-                      planner_factory=gaiting_planner_for if args.condition == "gait" else None)
+                      planner_factory=planner if args.condition == "gait" else None)
     plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
                             model.threshold, score_label(model))
     result = {"object": scenario.object.name, "condition": args.condition, "dropped": rec.dropped,

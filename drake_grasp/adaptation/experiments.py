@@ -41,26 +41,26 @@ MAX_STIFFNESS = 1000.0
 # 240 -> 278 (bottle1) and 240 -> 300 N/m (spray) before the drop (389 / 188 g held). At
 # 3000 N/m/s after 0.05 s K reaches the bound within 0.3 s of the first unstable sample
 # and the same runs held 804 / 363 g.
-# Gaiting (session 9, docs/adaptation.md "Session 9"): a gait only as the last resort, after
-# 1.5 s in "adapt" with force adaptation exhausted (the 2 s rule usually, not always, ends
-# the run soon after), and only when the two other fingertips carry the load with μ = 0.35,
-# a third of the true μ = 1. Chosen on seeds 0-14 (rivella, bottle1, bottle2, spray, with
-# μ = 1 in the check): the 17 runs whose first gait needed μ <= 0.34 gained 465 g in all
-# against force adaptation alone, the 33 that needed 0.40-0.99 lost 1605 g. On seeds 15-29,
-# not used to choose, it lost 7.8 g on average (with the pinch below 2.4 g, on 30-44 16.2 g):
-# gaiting still costs weight; kept as the paper's order (force first), no worse than before.
+# Gaiting (session 11, docs/adaptation.md "Session 11"): one proactive gait, planned 0.3 s into
+# the hold (the object still light), only for a grasp whose gravity-load capacity (LP, mu = 1) is
+# below 1.2 N per N and that a fingertip move of <= 30 mm raises by >= 0.2 (capacity objective,
+# the pendulum check of 10 mm), executed on a lifted path (8 mm, 0.6 s) and ended where the tip
+# touches again; the gait spring 20000 N/m^2 (the package's 2000 pulls 0.03 N at 4 mm, so gaits
+# stalled short of p-hat); no reactive gaits (the estimator's gaiting decisions adapt the force:
+# every last-resort gait of sessions 9-10 started with the object 8-15 mm out in the hand and
+# cost weight on average). Chosen on seeds 10-19 (probes), checked on seeds 20-49, not used to
+# choose: gait - force +19.2 g (95 % -3.8 .. +42.2), 39 of 180 runs gaited. gait_last_resort and
+# gait_friction stay (the friction check refuses a proactive gait the two holding tips could
+# not carry; gait_last_resort is inert without reactive gaits).
 WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,
-                     "gait_friction": 0.35}
+                     "gait_friction": 0.35, "gait_proactive": 0.3, "gait_reactive": False, "gait_lift": 0.008}
 # During a gait the squeeze is balanced between the two holding fingertips
 # (ImpedanceParams.gait_pinch, session 9): without it the lifted tip's squeeze command
 # pushes the object toward where that tip was (impedance module docstring).
 WEIGHT_GAIT_PINCH = True
-# The gait planner's options in this experiment (GaitSearch keyword arguments; none: Alg. 2 as
-# in the paper). Session 10 measured the load-aware ones (objective "capacity", min_margin,
-# max_move) with one proactive gait early in the hold: -45.9 g against force adaptation alone
-# on seeds 10-29 (95 % -75.4 .. -16.4); the pendulum check on the last-resort gaits: -17.3 g on
-# seeds 30-44 (-16.2 without). Not kept (docs/adaptation.md, "Session 10").
-WEIGHT_GAIT_SEARCH: dict = {}
+WEIGHT_GAIT_GAIN = 20000.0  # N/m^2, the gait spring's Gamma (ImpedanceParams.gait_gain; package default 2000)
+# The gait planner's options in this experiment (GaitSearch keyword arguments): above.
+WEIGHT_GAIT_SEARCH: dict = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03, "capacity_below": 1.2}
 
 
 @dataclasses.dataclass
@@ -159,7 +159,7 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
         samples["t"].append(t)
         samples["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
             ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
-        samples["gait_target"].append(ad.supervisor.GetOutputPort("gait_target").Eval(
+        samples["gait_target"].append(ad.supervisor.GetOutputPort("gait_goal").Eval(
             ad.supervisor.GetMyContextFromRoot(root)).copy())
 
     impedance, settings = weight_controller(max_stiffness, supervisor)
@@ -214,11 +214,13 @@ UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable"
 
 def weight_controller(max_stiffness: float = MAX_STIFFNESS, supervisor: dict | None = None):
     """(ImpedanceParams, SupervisorConfig overrides) of the weight experiment: force
-    adaptation bounded at ``max_stiffness`` N/m, the gait pinch (:data:`WEIGHT_GAIT_PINCH`)
-    and :data:`WEIGHT_SUPERVISOR`, then ``supervisor``. Used by :func:`weight_run` and ``diagrams/adaptation_weight.py``."""
+    adaptation bounded at ``max_stiffness`` N/m, the gait pinch (:data:`WEIGHT_GAIT_PINCH`), the
+    gait spring (:data:`WEIGHT_GAIT_GAIN`) and :data:`WEIGHT_SUPERVISOR`, then ``supervisor``.
+    Used by :func:`weight_run`, :func:`settings_fingerprint`, ``diagrams/adaptation_weight.py``
+    and training design 4 (which pins its own gait rule and gain over these)."""
     from drake_grasp.adaptation.impedance import ImpedanceParams
 
-    return (ImpedanceParams(max_stiffness=max_stiffness, gait_pinch=WEIGHT_GAIT_PINCH),
+    return (ImpedanceParams(max_stiffness=max_stiffness, gait_pinch=WEIGHT_GAIT_PINCH, gait_gain=WEIGHT_GAIT_GAIN),
             {"max_stiffness": max_stiffness, **WEIGHT_SUPERVISOR, **(supervisor or {})})
 
 

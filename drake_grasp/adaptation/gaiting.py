@@ -31,8 +31,8 @@ represented by its unit nearest to the node mean, so p̂ is always on the surfac
 offset by r (the paper: "since p̂ is computed in the HFTS, the desired position is on
 the object surface"). Both fingers are planned; the lower weighted objective wins.
 
-**Load-aware options** (session 10; off by default and in the weight experiment, where
-they were measured and not kept: docs/adaptation.md, "Session 10"), from
+**Load-aware options** (session 10; off by default; the weight experiment uses them since
+session 11 with ``capacity_below``: docs/adaptation.md, "Session 11"), from
 :mod:`~drake_grasp.adaptation.load_capacity`; both need the object's COM (``com``) and the
 upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system passes it):
 
@@ -52,6 +52,11 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
   edges a candidate's capacity is ~0.1 N/N (median; up to ~0.3) below the 64-edge value, the
   size of ``capacity_gain`` (a review's measurement on spray): part of a plan's "gain" can be
   the linearisation.
+* ``capacity_below`` (N per N, session 11; inf: off): with the capacity objective, a grasp whose
+  capacity is already at least this is not relocated (no plan improves). Relocations of strong
+  grasps lost weight: the jug's grasps (1.25–1.51 N/N on 40 seeds) hold 1.6 kg with force
+  adaptation alone, and a relocated jug grasp fell at 0.85–1.5 kg in 9 of 10 runs
+  (docs/adaptation.md, "Session 11").
 """
 
 from __future__ import annotations
@@ -175,24 +180,30 @@ class GaitSearch:
         beta: β of Eq. 19 (1: R and L are both metres).
         eps_r: ε_R, m.
         max_nodes: a cap on explored nodes per finger (400: the paper explores 140–280, Fig. 21).
-        objective, com, min_margin, max_move, capacity_mu, capacity_gain, max_evaluations, capacity_edges:
-            the load-aware options of the module docstring (``com`` (3,), m, in O); ``max_move``,
-            ``capacity_*`` and ``max_evaluations`` act only with ``objective="capacity"``.
+        objective, com, min_margin, max_move, capacity_mu, capacity_gain, capacity_below, max_evaluations,
+            capacity_edges: the load-aware options of the module docstring (``com`` (3,), m, in O);
+            ``max_move``, ``capacity_*`` and ``max_evaluations`` act only with ``objective="capacity"``.
     """
 
     def __init__(self, hierarchy: Hierarchy, unit_points, unit_normals, workspace: FingertipWorkspace, *,
                  beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400, objective: str = "eq19",
                  com=None, min_margin: float = -np.inf, max_move: float = np.inf, capacity_mu: float = 1.0,
-                 capacity_gain: float = 0.2, max_evaluations: int = 120, capacity_edges: int = 8):
+                 capacity_gain: float = 0.2, max_evaluations: int = 120, capacity_edges: int = 8,
+                 capacity_below: float = np.inf):
         def number(name, v):
             try:
                 return float(v)
             except (TypeError, ValueError):
                 raise InvalidInputError(f"gaiting {name} must be a number, got {v!r}") from None
-        beta, eps_r, capacity_mu, capacity_gain, min_margin, max_move = (
+        beta, eps_r, capacity_mu, capacity_gain, min_margin, max_move, capacity_below = (
             number(n, v) for n, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
                                       ("capacity_gain", capacity_gain), ("min_margin", min_margin),
-                                      ("max_move", max_move)))
+                                      ("max_move", max_move), ("capacity_below", capacity_below)))
+        if not (capacity_below > 0):  # inf (off) is valid
+            raise InvalidInputError(f"gaiting capacity_below must be > 0 (N per N; inf: off), got {capacity_below}")
+        if np.isfinite(capacity_below) and objective != "capacity":
+            raise InvalidInputError("gaiting capacity_below acts only with objective='capacity' (Eq. 19 knows no "
+                                    f"capacity), got objective {objective!r}")
         for name, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
                         ("capacity_gain", capacity_gain)):
             if not (np.isfinite(v) and v >= 0):
@@ -212,7 +223,8 @@ class GaitSearch:
         self.h, self.workspace = hierarchy, workspace
         self.beta, self.eps_r, self.max_nodes = float(beta), float(eps_r), int(max_nodes)
         self.objective, self.com, self.min_margin, self.max_move = objective, com, float(min_margin), float(max_move)
-        self.capacity_mu, self.capacity_gain = float(capacity_mu), float(capacity_gain)
+        self.capacity_mu, self.capacity_gain, self.capacity_below = (float(capacity_mu), float(capacity_gain),
+                                                                     float(capacity_below))
         self.max_evaluations, self.capacity_edges = int(max_evaluations), int(capacity_edges)
         units = np.asarray(unit_points, float)
         normals = np.asarray(unit_normals, float)
@@ -338,7 +350,7 @@ class GaitSearch:
         ok = np.flatnonzero((R <= R0 + self.eps_r) & clear & near)
         ok = ok[:: max(1, len(ok) // self.max_evaluations)]  # every k-th: about max_evaluations (at most 2x)
         node0 = (0, int(self.h.labels[0][units[finger]]))
-        if not len(ok):
+        if not len(ok) or current >= self.capacity_below:  # nowhere to go, or strong enough already
             return GaitPlan(finger=finger, node=node0, p_hat=tips_H[finger], objective=-current,
                             start_objective=-current - self.capacity_gain, nodes_explored=0,
                             plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)

@@ -137,7 +137,8 @@ def _fit_amplitude(t, x, w) -> float:
 
 def gait_statistics(record, samples: dict) -> dict:
     """Fig. 21's per-gait statistics from an EpisodeRecord and the shake's own samples
-    (``t``, ``tips`` (n, 3, 3) m in H, ``gait_target`` (n, 4)); see the module docstring."""
+    (``t``, ``tips`` (n, 3, 3) m in H, ``gait_target`` (n, 4): the supervisor's ``gait_goal``, the engaged
+    fingertip and p̂, not the lifted path's anchor); see the module docstring."""
     from drake_grasp.adaptation.virtual_frame import rest_lengths
 
     log = record.switch_log
@@ -253,7 +254,7 @@ def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal",
         rows["a"].append(acc.translational().copy())
         rows["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
             ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
-        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_target").Eval(
+        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_goal").Eval(
             ad.supervisor.GetMyContextFromRoot(root)).copy())
 
     wall = time.perf_counter()

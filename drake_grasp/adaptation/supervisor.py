@@ -70,8 +70,9 @@ commanded ℓ (no re-set, no extra squeeze) and the gaiting tip's ℓ ramps over
 to L − this depth and then tracks its measured L, so it slides on the surface with a
 light touch (the paper: "slid towards p̂ while keeping the contact").
 
-``gait_last_resort`` (s, session 9; off here, on in the weight experiment's settings,
-``experiments.WEIGHT_SUPERVISOR``): a gait starts only once the supervisor has been in
+``gait_last_resort`` (s, session 9; off here; in the weight experiment's settings,
+``experiments.WEIGHT_SUPERVISOR``, but inert there since session 11, whose ``gait_reactive=False``
+leaves no reactive gait): a gait starts only once the supervisor has been in
 ``adapt`` this long (a "stable" shorter than ``stable_time`` does not end that phase; a
 dropout or a gait's end restarts the count) and K is at the bound at that sample; until then
 every gaiting decision adapts the force, and from then on every unstable decision asks for a
@@ -82,9 +83,10 @@ breaks its count and not this one: rivella seed 42 gaited at 344 g, docs/adaptat
 (``gait_friction``), a third of the true μ. Measured on 45 seeds: the gaits still cost weight
 on average (−7.2 g), no more than the rule above.
 
-``gait_proactive`` (s, session 10; off, also in the weight experiment: measured with
-``gait_reactive=False`` and the planner's capacity objective, the gaits cost 46 g against
-force adaptation alone on 20 fresh seeds, docs/adaptation.md "Session 10"): one
+``gait_proactive`` (s, session 10; off here. In session 10, with ``gait_reactive=False`` and the
+planner's capacity objective, the gaits cost 46 g against force adaptation alone on 20 fresh
+seeds; since session 11 the weight experiment uses it (0.3 s) with ``gait_lift``, a stiffer gait
+spring and the planner's ``capacity_below``: docs/adaptation.md "Session 11"): one
 *proactive* gait, planned while the object is still light. From ``monitor_start`` +
 ``gait_proactive`` for ``gait_proactive_window`` s the supervisor asks the planner for a
 plan (again ``gait_cooldown`` s after a refusal by :func:`two_fingers_hold`); the first
@@ -97,6 +99,15 @@ a dropout (not retried), without stability estimates for ``gait_abort_time`` s, 
 before it starts discards the plan asked for (a new one is asked after the recovery).
 ``gait_reactive=False`` turns the estimator's gaiting decisions into force adaptation, as
 in the ``force`` condition, so the proactive gait is the only one.
+
+``gait_lift`` (m, session 11; 0 = off, the straight pull toward p̂): the gait spring's anchor
+follows a lifted path (:func:`lifted_target`) over ``gait_transit`` s instead of sitting at p̂,
+and past the path's peak the gaiting tip's first touch (its tactile sum ≥ ``contact_force``) ends
+the gait ("placed"). p̂ is fixed in the hand frame, so once the object has moved a tip pulled on
+toward it pushes the object further: bottle2 seed 14 slid 11 mm in the hand during a straight
+gait that timed out 3.7 mm short of p̂, and fell 0.3 s later at 269 g (force alone: 854 g); with
+an 8 mm lift the tip was placed 0.58 s after it left, the object had moved 1.6 mm, and it held
+819 g (docs/adaptation.md, "Session 11").
 
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
@@ -122,7 +133,7 @@ from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
 from drake_grasp.errors import InvalidInputError
 
 __all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "close_to_contact",
-           "grasp_stiffness", "step", "two_fingers_hold"]
+           "gait_goal", "grasp_stiffness", "lifted_target", "step", "two_fingers_hold"]
 
 PHASES = ("approach", "close", "hold", "adapt", "gait", "safe_hold")
 APPROACH, CLOSE, HOLD, ADAPTING, GAITING, SAFE_HOLD = range(6)
@@ -174,6 +185,8 @@ class SupervisorConfig:
     gait_proactive: float = float("inf")  # s after monitor_start; finite: one proactive gait (module docstring)
     gait_proactive_window: float = 0.7  # s during which the proactive gait may start
     gait_reactive: bool = True  # False: the estimator's gaiting decisions adapt the force (only the proactive gait)
+    gait_lift: float = 0.0  # m; > 0: the gaiting tip follows a lifted path to p̂ (module docstring), 0: straight pull
+    gait_transit: float = 0.6  # s the lifted path takes from the old location to p̂
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -210,6 +223,13 @@ class SupervisorConfig:
             raise InvalidInputError(f"supervisor gait_reactive must be True or False, got {self.gait_reactive!r}")
         if not (self.gait_last_resort > 0):  # inf (off) is valid
             raise InvalidInputError(f"supervisor gait_last_resort must be > 0 (s; inf: off), got {self.gait_last_resort}")
+        if not (np.isfinite(self.gait_lift) and self.gait_lift >= 0) or not (
+                np.isfinite(self.gait_transit) and self.gait_transit > 0):
+            raise InvalidInputError(f"supervisor gait_lift must be >= 0 m (0: off) and gait_transit > 0 s, got "
+                                    f"{self.gait_lift}, {self.gait_transit}")
+        if self.gait_lift > 0 and np.isfinite(self.gait_touch_depth):
+            raise InvalidInputError("supervisor gait_lift (a lifted gait) and gait_touch_depth (a sliding gait that keeps "
+                                    "the contact) exclude each other: set one, gait_lift 0 or gait_touch_depth NaN")
         if not (np.isnan(self.gait_touch_depth) or (np.isfinite(self.gait_touch_depth) and self.gait_touch_depth >= 0)):
             raise InvalidInputError(f"supervisor gait_touch_depth must be NaN (off) or >= 0 m, got "
                                     f"{self.gait_touch_depth}")
@@ -237,6 +257,10 @@ class SupervisorState:
     gait_plan: np.ndarray = dataclasses.field(default_factory=lambda: np.r_[-1.0, 0.0, 0.0, 0.0])  # finger, p̂
     gait_tip0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # its tip when it began
     gait_centre0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # centre ref then
+    gait_origin0: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # the tips' centroid then
+    gait_path_from: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))  # the lifted path's start
+    gait_path_t0: float = 0.0  # when the lifted path starts (s)
+    gait_left: bool = False  # the gaiting tip has let go of the object (its tactile sum < contact_force)
     gait_ll0: float = 0.0  # log-likelihood then
     gait_end: float = -np.inf
     at_goal_since: float = np.inf  # unstable with K at E[K | L, S] since
@@ -481,6 +505,31 @@ def two_fingers_hold(s: SupervisorState, cfg: SupervisorConfig, finger: int, tip
     return bool(load <= cfg.gait_friction * float(np.sum(np.asarray(tip_force)[others])))
 
 
+def lifted_target(tip0, p_hat, origin, lift: float, u: float) -> np.ndarray:
+    """The gait spring's anchor on a lifted path (``gait_lift``), m, frame of the inputs.
+
+    Around the fingertips' centroid ``origin`` (inside the object) the path turns from the old
+    location's direction to p̂'s (normalised blend) while its distance from ``origin`` blends
+    from the old one to p̂'s, plus ``lift · sin(π σ)``; σ = 10u³ − 15u⁴ + 6u⁵ (minimum-jerk
+    timing) at progress ``u`` (0 … 1, clipped). So it starts at the old contact, stays about
+    ``lift`` outside a round surface through the two points half way (a straight line between
+    them would cut 3.4 mm into a 35 mm radius over a 30 mm move) and meets p̂ from outside: the
+    tip leaves and meets the surface instead of being pulled along (and into) it, which dragged
+    the object. A point at ``origin`` or directions more than ~154° apart (cos < −0.9) give the
+    straight line for the whole path; a non-finite input gives p̂ (the plain gait spring)."""
+    tip0, p_hat, origin = (np.asarray(v, float) for v in (tip0, p_hat, origin))
+    if not (np.all(np.isfinite(tip0)) and np.all(np.isfinite(origin)) and np.isfinite(lift) and np.isfinite(u)):
+        return p_hat.copy()  # no path to follow: the plain gait spring toward p̂
+    u = float(np.clip(u, 0.0, 1.0))
+    sigma = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    d0, d1 = tip0 - origin, p_hat - origin
+    r0, r1 = np.linalg.norm(d0), np.linalg.norm(d1)
+    if min(r0, r1) < 1e-9 or float(d0 @ d1) < -0.9 * r0 * r1:  # decided once per path: no flip half way
+        return tip0 + sigma * (p_hat - tip0)
+    blend = (1.0 - sigma) * d0 / r0 + sigma * d1 / r1
+    return origin + ((1.0 - sigma) * r0 + sigma * r1 + lift * np.sin(np.pi * sigma)) * blend / np.linalg.norm(blend)
+
+
 def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips, stability, rest_length,
                 tip_force) -> None:
     """Begins (or switches to) gaiting fingertip plan[1] toward plan[2:5]: the other two
@@ -496,12 +545,17 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     s.gait_plan[:] = plan[1:5]
     s.gait_tip0 = tips[f].copy()
     s.gait_centre0 = s.centre[1:].copy()
+    if previous not in (1, 2):  # on a switch the old tip is lifted: the centroid from the gait's start stays
+        s.gait_origin0 = np.asarray(tips, float).mean(axis=0)
+    s.gait_path_from, s.gait_path_t0, s.gait_left = tips[f].copy(), t + cfg.gait_pregrip, False
     s.gait_ll0 = float(stability[0])
     if previous < 0:  # on a switch the old tip is lifted: its force before the gait stays its reference
         s.gait_force0 = np.asarray(tip_force, float).copy()
     s.gait_previous = previous
     s.fallen_since = np.inf
     s.gait[:] = (-1, 0, 0, 0) if cfg.gait_pregrip > 0 else s.gait_plan
+    if cfg.gait_pregrip <= 0 and cfg.gait_lift > 0:
+        s.gait[1:] = tips[f]  # the lifted path starts at the tip, not with a pull straight at p̂
     if np.isfinite(cfg.gait_touch_depth):  # sliding gait: ℓ ramps in _gait_step
         s.gait_ell0 = s.rest_length.copy()
         return
@@ -509,6 +563,11 @@ def _start_gait(s: SupervisorState, cfg: SupervisorConfig, t: float, plan, tips,
     others = [i for i in range(3) if i != f]
     ell[others] = np.maximum(ell[others] - cfg.gait_extra_squeeze, 0.005)
     s.rest_length = ell
+
+
+def gait_goal(s: SupervisorState) -> np.ndarray:
+    """(finger, p̂) of the engaged gait (the ``gait_goal`` port); finger -1 when none is engaged."""
+    return np.r_[s.gait_plan[0] if s.gait[0] >= 0 else -1.0, s.gait_plan[1:]]
 
 
 def grasp_stiffness(s: SupervisorState) -> np.ndarray:
@@ -556,6 +615,8 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         else:  # redirect the same fingertip
             s.gait_plan[:] = plan[1:5]
             if s.gait[0] >= 0:
+                if cfg.gait_lift > 0:  # a new lifted path from where the anchor is now
+                    s.gait_path_from, s.gait_path_t0 = s.gait[1:].copy(), t
                 s.gait[:] = s.gait_plan
         f = int(s.gait_plan[0])
     engaged = s.gait[0] >= 0
@@ -566,6 +627,16 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
     if not engaged and t - s.phase_start >= cfg.gait_pregrip:
         s.gait[:] = s.gait_plan
         engaged = True
+    placed = False
+    if engaged and cfg.gait_lift > 0:
+        progress = (t - s.gait_path_t0) / cfg.gait_transit
+        s.gait[1:] = lifted_target(s.gait_path_from, s.gait_plan[1:], s.gait_origin0, cfg.gait_lift, progress)
+        touching = float(np.asarray(tip_force, float)[f]) >= cfg.contact_force
+        s.gait_left = s.gait_left or not touching
+        # Past the path's peak, the tip's first touch after letting go ends the gait where it meets the
+        # object: p̂ is fixed in H, so once the object has moved a tip pulled on toward p̂ pushes it
+        # further (bottle2 seed 14). A tip that never let go is not "placed" (it runs to p̂ or the timeout).
+        placed = progress >= 0.5 and s.gait_left and touching
     if s.centre[0] > 0.5:
         s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0
     reached = engaged and np.linalg.norm(tips[f] - s.gait_plan[1:]) < cfg.gait_tolerance
@@ -583,8 +654,9 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
             return s
     else:
         s.fallen_since = np.inf
-    if reached or timeout or decision == STABLE:
-        _end_gait(s, cfg, t, tips, rest_length, "reached" if reached else ("timeout" if timeout else "stable"))
+    if reached or placed or timeout or decision == STABLE:
+        _end_gait(s, cfg, t, tips, rest_length, "reached" if reached else "placed" if placed else
+                  ("timeout" if timeout else "stable"))
         return s
     if decision == GAIT and t - s.last_request > cfg.gait_cooldown:
         _request(s, t, estimate)  # a new request while gaiting: redirect or switch when answered
@@ -603,6 +675,9 @@ class Supervisor(LeafSystem):
         input ``gait_plan`` (8): request id, fingertip (1 index, 2 middle, -1 none), p̂
             (3, m, H), objective, plan time (ms), nodes explored.
         output ``hand_state_desired`` (32): joint targets and zero velocities.
+        output ``gait_goal`` (4): the gaiting fingertip (-1 while none is engaged) and its p̂
+            (3, m, H): ``gait_target`` without the lifted path's moving anchor (``gait_lift``),
+            for the gaiting statistics.
         output ``stiffness`` (3, N/m), ``rest_length`` (3, m), ``gait_target`` (4),
             ``impedance_enabled`` (1), ``grasp_centre`` (4: on, c (3, m, H)): the impedance
             controller's commands.
@@ -638,6 +713,8 @@ class Supervisor(LeafSystem):
             self._s(c).rest_length), ticket)
         self.DeclareVectorOutputPort("gait_target", BasicVector(4), lambda c, o: o.SetFromVector(
             self._s(c).gait), ticket)
+        self.DeclareVectorOutputPort("gait_goal", BasicVector(4), lambda c, o: o.SetFromVector(
+            gait_goal(self._s(c))), ticket)
         self.DeclareVectorOutputPort("impedance_enabled", BasicVector(1), lambda c, o: o.SetFromVector(
             [1.0 if self._s(c).phase >= HOLD else 0.0]), ticket)
         self.DeclareVectorOutputPort("grasp_centre", BasicVector(4), lambda c, o: o.SetFromVector(

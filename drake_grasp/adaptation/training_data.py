@@ -173,8 +173,23 @@ def _design4_parameters(rng) -> dict:
 
 
 # Design 4's gaiting rule, fixed: the supervisor's defaults before session 9's last-resort
-# rule entered experiments.WEIGHT_SUPERVISOR (so the design-4 cache stays reproducible).
-DESIGN4_GAIT_RULE = {"gait_last_resort": float("inf"), "gait_friction": 0.5}
+# rule and session 11's proactive lifted gait entered experiments.WEIGHT_SUPERVISOR (so the
+# design-4 cache stays reproducible); the gait spring as then (experiments.WEIGHT_GAIT_GAIN).
+DESIGN4_GAIT_RULE = {"gait_last_resort": float("inf"), "gait_friction": 0.5, "gait_proactive": float("inf"),
+                     "gait_reactive": True, "gait_lift": 0.0}
+DESIGN4_GAIT_GAIN = 2000.0
+
+
+def design4_controller(p: dict):
+    """(ImpedanceParams, SupervisorConfig overrides) of a design-4 episode with parameters ``p``: the
+    weight experiment's controller with the gaiting rule and gait spring as when the cache was made
+    (sessions 9 and 11 changed the experiment's), so the cached episodes stay reproducible."""
+    from drake_grasp.adaptation.experiments import weight_controller
+
+    impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
+                                                                 "escalate_after": p["escalate_after"],
+                                                                 **DESIGN4_GAIT_RULE})
+    return dataclasses.replace(impedance, gait_pinch=False, gait_gain=DESIGN4_GAIT_GAIN), settings
 
 
 def _design5_parameters(rng) -> dict:
@@ -240,18 +255,13 @@ def _run_one(args) -> tuple[int, dict]:
     overrides = {"object.name": p["object"], "plant.friction": p["friction"]}
     extra: dict = {}
     if design == 4:
-        from drake_grasp.adaptation.experiments import weight_controller
         from drake_grasp.adaptation.gaiting import gaiting_planner_for
         from drake_grasp.adaptation.stability import StabilityModel
 
         base = Scenario()
         overrides["object.position"] = list(np.asarray(base.object.position) + np.r_[p["offset"], 0.0])
         overrides["object.yaw"] = p["yaw"]
-        # the gaiting rule as when the cache was made (session 9 changed the weight experiment's)
-        impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
-                                                                     "escalate_after": p["escalate_after"],
-                                                                     **DESIGN4_GAIT_RULE})
-        impedance = dataclasses.replace(impedance, gait_pinch=False)  # as when the cache was made
+        impedance, settings = design4_controller(p)
         extra = {"model": StabilityModel.load(Path(__file__).parent / "data" / p["model"]),
                  "adaptation": p["adaptation"], "supervisor": settings,
                  "planner_factory": gaiting_planner_for if p["adaptation"] == "gait" else None}

@@ -57,8 +57,8 @@ def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_mode
     assert len(base) == 12 and base == settings_fingerprint(StabilityModel.load(None))  # deterministic
     assert settings_fingerprint(model, supervisor={"gait_friction": 0.5}) != base  # a controller setting
     assert settings_fingerprint(model, rate=0.05) != base  # the protocol
-    assert settings_fingerprint(model, gait_search={}) == base  # no planner options: rows made before stay valid
-    assert settings_fingerprint(model, gait_search={"min_margin": 0.01}) != base  # the planner's options
+    assert settings_fingerprint(model, gait_search={}) == base  # nothing on top of the experiment's options
+    assert settings_fingerprint(model, gait_search={"min_margin": 0.02}) != base  # the planner's options
     other = StabilityModel.load(None)
     other.threshold += 1.0
     assert settings_fingerprint(other) != base  # the model
@@ -66,8 +66,11 @@ def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_mode
 
 
 def test_one_controller_for_every_condition():
+    from drake_grasp.adaptation.experiments import WEIGHT_GAIT_GAIN, WEIGHT_GAIT_PINCH
+
     impedance, settings = weight_controller()
     assert impedance.max_stiffness == MAX_STIFFNESS and settings["max_stiffness"] == MAX_STIFFNESS
+    assert impedance.gait_gain == WEIGHT_GAIT_GAIN and impedance.gait_pinch == WEIGHT_GAIT_PINCH
     cfg = SupervisorConfig(**settings).validate()
     for name, value in WEIGHT_SUPERVISOR.items():
         assert getattr(cfg, name) == value
@@ -144,8 +147,19 @@ def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, mo
                                  progress=False, **kw)
         return len(calls)
     assert run() == 1 and run() == 0
-    assert run(gait_search={"min_margin": 0.01}) == 1  # other options: made again, not the old row reused
-    assert run(gait_search={"min_margin": 0.01}) == 0
+    assert run(gait_search={"min_margin": 0.02}) == 1  # other options: made again, not the old row reused
+    assert run(gait_search={"min_margin": 0.02}) == 0
     with pytest.raises(InvalidInputError, match="unknown gait planner option"):
         run(gait_search={"min_margn": 0.01})
     assert calls == []
+
+
+def test_without_planner_options_the_fingerprint_of_earlier_rows_is_kept(monkeypatch):
+    import drake_grasp.adaptation.experiments as ex
+    from drake_grasp.adaptation.stability import StabilityModel
+
+    model = StabilityModel.load(None)
+    with_options = ex.settings_fingerprint(model)
+    monkeypatch.setattr(ex, "WEIGHT_GAIT_SEARCH", {})
+    bare = ex.settings_fingerprint(model)
+    assert bare != with_options and ex.settings_fingerprint(model, gait_search={}) == bare

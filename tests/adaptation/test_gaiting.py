@@ -122,6 +122,26 @@ def test_the_capacity_objective_moves_a_fingertip_to_a_grasp_that_carries_more(c
         search.plan(tips, RigidTransform(), np.full(3, 0.05))
 
 
+def test_a_grasp_that_already_carries_enough_is_not_relocated(cylinder_search):
+    tips, up = _cyl_tips(), np.array([0.0, 0.0, 1.0])
+    free = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05)
+    plan = free.plan(tips, RigidTransform(), np.full(3, 0.05), up)
+    current = -plan.start_objective - 0.05  # the grasp's capacity now (N per N)
+    assert plan.improves and current > 0
+    above = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05, capacity_below=current + 1e-6)
+    same = above.plan(tips, RigidTransform(), np.full(3, 0.05), up)
+    assert same.improves and np.allclose(same.p_hat, plan.p_hat)  # below the bound: the same plan
+    gated = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05, capacity_below=current - 1e-6)
+    g = gated.plan(tips, RigidTransform(), np.full(3, 0.05), up)
+    assert not g.improves and g.nodes_explored == 0 and g.objective == pytest.approx(-current)
+    np.testing.assert_allclose(g.p_hat, tips[g.finger])  # stays where it is
+    for bad in (0.0, -1.0, float("nan"), "x"):
+        with pytest.raises(InvalidInputError, match="capacity_below"):
+            cylinder_search(objective="capacity", capacity_below=bad)
+    with pytest.raises(InvalidInputError, match="capacity_below acts only"):
+        cylinder_search(capacity_below=1.2)  # Eq. 19's objective
+
+
 def test_a_fingertip_is_not_lifted_when_the_other_two_would_let_the_object_turn_over(cylinder_search):
     tips, up = _cyl_tips(), np.array([0.0, 0.0, 1.0])
     search = cylinder_search(min_margin=0.0)  # Alg. 2's objective, with the pendulum check

@@ -8,8 +8,8 @@ import pytest
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
 from drake_grasp.adaptation.impedance import impedance_forces
 from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
-from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, grasp_stiffness,
-                                               step)
+from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, gait_goal,
+                                               grasp_stiffness, lifted_target, step)
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0, gait_when_stiffness=0.0)
@@ -211,7 +211,7 @@ def test_invalid_tactile_degrades_to_a_safe_hold_and_recovers():
 def test_system_ports_and_config_checks():
     sup = Supervisor(CFG)
     names = [sup.get_output_port(i).get_name() for i in range(sup.num_output_ports())]
-    assert names == ["hand_state_desired", "stiffness", "grasp_stiffness", "rest_length", "gait_target",
+    assert names == ["hand_state_desired", "stiffness", "grasp_stiffness", "rest_length", "gait_target", "gait_goal",
                      "impedance_enabled", "grasp_centre", "gait_request", "phase", "switch_log"]
     with pytest.raises(UnknownNameError, match="valid: force, gait, none"):
         SupervisorConfig(adaptation="always").validate()
@@ -573,3 +573,99 @@ def test_a_refused_proactive_plan_is_asked_again_after_the_cooldown():
     s = step(s, cfg, 0.35 + cfg.gait_cooldown + 0.02, **_inputs(stability=stable, tip_force=np.ones(3),
                                                                  fingertips=sagged, plan=plan))
     assert s.request_id == 2 and s.proactive_request == 2  # asked again
+
+
+def test_the_lifted_path_leaves_the_old_contact_peaks_off_the_line_and_meets_p_hat_from_outside():
+    origin = np.zeros(3)
+    tip0, p_hat = np.array([0.04, 0.0, 0.0]), np.array([0.0, 0.04, 0.0])  # a quarter turn on a 4 cm circle
+    np.testing.assert_allclose(lifted_target(tip0, p_hat, origin, 0.008, 0.0), tip0)
+    np.testing.assert_allclose(lifted_target(tip0, p_hat, origin, 0.008, -1.0), tip0)  # clipped
+    np.testing.assert_allclose(lifted_target(tip0, p_hat, origin, 0.008, 1.0), p_hat)
+    np.testing.assert_allclose(lifted_target(tip0, p_hat, origin, 0.008, 3.0), p_hat)
+    mid = lifted_target(tip0, p_hat, origin, 0.008, 0.5)
+    np.testing.assert_allclose(mid, 0.048 * np.array([1.0, 1.0, 0.0]) / np.sqrt(2))  # on the bisector, 8 mm out
+    path = np.array([lifted_target(tip0, p_hat, origin, 0.008, u) for u in np.linspace(0, 1, 41)])
+    radius = np.linalg.norm(path, axis=1)
+    assert np.all(radius[1:-1] > 0.04) and np.all(np.isfinite(path))  # never inside the 4 cm circle
+    sigma = np.array([u ** 3 * (10 - 15 * u + 6 * u * u) for u in np.linspace(0, 1, 41)])
+    np.testing.assert_allclose(radius, 0.04 + 0.008 * np.sin(np.pi * sigma), atol=1e-12)
+    # the same spot: straight out and back; degenerate inputs: the straight line, no NaN
+    np.testing.assert_allclose(lifted_target(tip0, tip0, origin, 0.008, 0.5), tip0 + [0.008, 0, 0])
+    np.testing.assert_allclose(lifted_target(origin, p_hat, origin, 0.008, 0.5), p_hat / 2)
+    # (nearly) opposite directions: the straight line for the whole path, no flip across the object
+    opposite = np.array([-0.04, 0.002, 0.0])
+    path = np.array([lifted_target(tip0, opposite, origin, 0.008, u) for u in np.linspace(0, 1, 201)])
+    assert np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)) < 0.0015  # 8 cm in 200 steps, smooth
+    np.testing.assert_allclose(path[100], (tip0 + opposite) / 2)
+    np.testing.assert_allclose(lifted_target([np.nan, 0, 0], p_hat, origin, 0.008, 0.5), p_hat)  # no NaN out
+
+
+def test_a_lifted_gait_follows_the_path_and_ends_where_the_tip_touches_past_the_peak():
+    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6)
+    s, plan = _gaiting(cfg)  # index toward p-hat 2 cm along y, plan at t = 0.41
+    engage = 0.41 + cfg.gait_pregrip
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    p = TIPS.reshape(3, 3)
+    origin = p.mean(axis=0)
+    for t, force in ((engage, 1.0), (engage + 0.15, 1.0), (engage + 0.3, 0.0)):
+        touch = np.ones(3)
+        touch[1] = force  # the index still feels its old contact early on: that does not end the gait
+        s = step(s, cfg, t, **_inputs(stability=unstable, plan=plan, tip_force=touch))
+        assert _phase(s) == "gait" and s.gait[0] == 1
+        np.testing.assert_allclose(s.gait[1:], lifted_target(p[1], plan[2:5], origin, 0.008, (t - engage) / 0.6),
+                                   atol=1e-12)
+    assert np.linalg.norm(s.gait[1:] - (p[1] + plan[2:5]) / 2) > 0.0079  # 8 mm off the straight line at the peak
+    np.testing.assert_allclose(gait_goal(s), np.r_[1, plan[2:5]])  # the statistics' goal stays p-hat
+    touch = np.ones(3)
+    s = step(s, cfg, engage + 0.4, **_inputs(stability=unstable, plan=plan, tip_force=touch))
+    assert _phase(s) == "hold" and s.log[-1][3] == "placed" and s.gait[0] == -1 and gait_goal(s)[0] == -1
+    # without the lift the same touch does not end the gait: it pulls on toward p-hat
+    s, plan = _gaiting()
+    for t in (engage, engage + 0.4):
+        s = step(s, CFG, t, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3)))
+    assert _phase(s) == "gait"
+    np.testing.assert_allclose(s.gait[1:], plan[2:5])
+    for bad in (dict(gait_lift=-0.001), dict(gait_lift=np.inf), dict(gait_transit=0.0), dict(gait_transit=np.nan)):
+        with pytest.raises(InvalidInputError, match="gait_lift"):
+            dataclasses.replace(CFG, **bad).validate()
+
+
+def test_a_lifted_gait_whose_tip_never_lets_go_is_not_placed():
+    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6)
+    s, plan = _gaiting(cfg)
+    engage = 0.41 + cfg.gait_pregrip
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    for t in np.arange(engage, engage + 0.8, 0.05):  # pressed the whole way (e.g. no gait pinch)
+        s = step(s, cfg, t, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3)))
+        assert _phase(s) == "gait"
+    np.testing.assert_allclose(s.gait[1:], plan[2:5])  # the path is over: the spring pulls at p-hat
+    with pytest.raises(InvalidInputError, match="exclude each other"):
+        dataclasses.replace(cfg, gait_touch_depth=0.002).validate()
+
+
+def test_a_redirected_lifted_gait_starts_a_new_path_from_its_anchor():
+    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6)
+    s, plan = _gaiting(cfg)
+    engage = 0.41 + cfg.gait_pregrip
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    lifted = np.r_[1.0, 0.0, 1.0]  # the index has let go
+    s = step(s, cfg, engage + 0.45, **_inputs(stability=unstable, plan=plan, tip_force=lifted))
+    anchor = s.gait[1:].copy()
+    s = step(s, cfg, engage + 0.46, **_inputs(stability=np.array([-80.0, 9.0, 1, GAIT]), plan=plan, tip_force=lifted))
+    s = step(s, cfg, engage + 0.5, **_inputs(stability=unstable, plan=plan, tip_force=lifted))
+    new_target = TIPS.reshape(3, 3)[1] + [0, 0.02, 0.01]
+    redirect = np.r_[s.request_id, 1, new_target, 0.01, 2.0, 100]
+    before = s.gait[1:].copy()
+    s = step(s, cfg, engage + 0.55, **_inputs(stability=unstable, plan=redirect, tip_force=lifted))
+    assert _phase(s) == "gait" and np.allclose(s.gait_plan[1:], new_target)
+    # the new path starts where the anchor was (no jump to the new p-hat) and the old tip is not "placed"
+    assert np.linalg.norm(s.gait[1:] - before) < 1e-9 and np.linalg.norm(anchor) > 0
+    s = step(s, cfg, engage + 0.55 + 0.35, **_inputs(stability=unstable, plan=redirect, tip_force=np.ones(3)))
+    assert _phase(s) == "hold" and s.log[-1][3] == "placed"
+
+
+def test_a_lifted_gait_without_pre_grip_starts_at_the_tip():
+    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_pregrip=0.0)
+    s, plan = _gaiting(cfg)
+    assert _phase(s) == "gait" and s.gait[0] == 1
+    np.testing.assert_allclose(s.gait[1:], TIPS.reshape(3, 3)[1])  # not a pull straight at p-hat
