@@ -11,6 +11,10 @@ import drake_grasp.adaptation.experiments as ex
 import drake_grasp.adaptation.gaiting as ga
 from drake_grasp.adaptation.stability import StabilityModel
 from drake_grasp.synthesis.quality import contact_wrenches
+import drake_grasp.adaptation.experiments as _ex  # the weight experiment's settings of sessions 9-10 (session 11
+_ex.WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,  # changed
+                         "gait_friction": 0.35}  # them: docs/adaptation.md "Session 11"), so these rows reproduce
+_ex.WEIGHT_GAIT_SEARCH, _ex.WEIGHT_GAIT_GAIN = {}, 2000.0
 
 MU = float(os.environ.get("MU", "1.0")); MOVE = float(os.environ.get("MOVE", "0.03"))
 GAIN_MIN = float(os.environ.get("GAIN_MIN", "0.2"))

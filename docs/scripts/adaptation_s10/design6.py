@@ -11,6 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.adaptation import training_data as td
+import drake_grasp.adaptation.experiments as _ex  # the weight experiment's settings of sessions 9-10 (session 11
+_ex.WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,  # changed
+                         "gait_friction": 0.35}  # them: docs/adaptation.md "Session 11"), so these rows reproduce
+_ex.WEIGHT_GAIT_SEARCH, _ex.WEIGHT_GAIT_GAIN = {}, 2000.0
 
 out, n, part, parts = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 folder = out / "episodes"

@@ -10,6 +10,10 @@ import drake_grasp.adaptation.experiments as ex
 from drake_grasp.adaptation.gaiting import gait_search_for
 from drake_grasp.adaptation.stability import StabilityModel
 from drake_grasp.synthesis import fingertip_space
+import drake_grasp.adaptation.experiments as _ex  # the weight experiment's settings of sessions 9-10 (session 11
+_ex.WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,  # changed
+                         "gait_friction": 0.35}  # them: docs/adaptation.md "Session 11"), so these rows reproduce
+_ex.WEIGHT_GAIT_SEARCH, _ex.WEIGHT_GAIT_GAIN = {}, 2000.0
 from drake_grasp.synthesis.quality import contact_wrenches
 
 snap = []

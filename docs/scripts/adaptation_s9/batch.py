@@ -5,6 +5,10 @@ import sys, json, os, time, dataclasses
 import numpy as np
 import drake_grasp.adaptation.experiments as ex
 from drake_grasp.adaptation.stability import StabilityModel
+import drake_grasp.adaptation.experiments as _ex  # the weight experiment's settings of sessions 9-10 (session 11
+_ex.WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,  # changed
+                         "gait_friction": 0.35}  # them: docs/adaptation.md "Session 11"), so these rows reproduce
+_ex.WEIGHT_GAIT_SEARCH, _ex.WEIGHT_GAIT_GAIN = {}, 2000.0
 out, sup = sys.argv[1], json.loads(sys.argv[2])
 gain = float(os.environ.get("GAIN", "2000"))
 _wc = ex.weight_controller
