@@ -57,6 +57,11 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
   grasps lost weight: the jug's grasps (1.25–1.51 N/N on 40 seeds) hold 1.6 kg with force
   adaptation alone, and a relocated jug grasp fell at 0.85–1.5 kg in 9 of 10 runs
   (docs/adaptation.md, "Session 11").
+* ``squeeze_cone`` (degrees, session 11; inf: off, also in the weight experiment): with the capacity
+  objective, a candidate is considered only if at all three contacts the impedance law's squeeze
+  (toward the centroid of the three tip centres) is within this angle of the inward normal.
+  Measured at 45° / 50° on the 39 gaited validation jobs: it did not stop the relocated objects
+  from falling (11 of 39, as without it) and held less (−170 / +160 g against +2980 g in all).
 """
 
 from __future__ import annotations
@@ -180,8 +185,8 @@ class GaitSearch:
         beta: β of Eq. 19 (1: R and L are both metres).
         eps_r: ε_R, m.
         max_nodes: a cap on explored nodes per finger (400: the paper explores 140–280, Fig. 21).
-        objective, com, min_margin, max_move, capacity_mu, capacity_gain, capacity_below, max_evaluations,
-            capacity_edges: the load-aware options of the module docstring (``com`` (3,), m, in O);
+        objective, com, min_margin, max_move, capacity_mu, capacity_gain, capacity_below, squeeze_cone,
+            max_evaluations, capacity_edges: the load-aware options of the module docstring (``com`` (3,), m, in O);
             ``max_move``, ``capacity_*`` and ``max_evaluations`` act only with ``objective="capacity"``.
     """
 
@@ -189,7 +194,7 @@ class GaitSearch:
                  beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400, objective: str = "eq19",
                  com=None, min_margin: float = -np.inf, max_move: float = np.inf, capacity_mu: float = 1.0,
                  capacity_gain: float = 0.2, max_evaluations: int = 120, capacity_edges: int = 8,
-                 capacity_below: float = np.inf):
+                 capacity_below: float = np.inf, squeeze_cone: float = np.inf):
         def number(name, v):
             try:
                 return float(v)
@@ -199,6 +204,11 @@ class GaitSearch:
             number(n, v) for n, v in (("beta", beta), ("eps_r", eps_r), ("capacity_mu", capacity_mu),
                                       ("capacity_gain", capacity_gain), ("min_margin", min_margin),
                                       ("max_move", max_move), ("capacity_below", capacity_below)))
+        squeeze_cone = number("squeeze_cone", squeeze_cone)
+        if not (squeeze_cone > 0) or (np.isfinite(squeeze_cone) and squeeze_cone > 90):
+            raise InvalidInputError(f"gaiting squeeze_cone must be in (0, 90] degrees (inf: off), got {squeeze_cone}")
+        if np.isfinite(squeeze_cone) and objective != "capacity":
+            raise InvalidInputError(f"gaiting squeeze_cone acts only with objective='capacity', got {objective!r}")
         if not (capacity_below > 0):  # inf (off) is valid
             raise InvalidInputError(f"gaiting capacity_below must be > 0 (N per N; inf: off), got {capacity_below}")
         if np.isfinite(capacity_below) and objective != "capacity":
@@ -225,6 +235,7 @@ class GaitSearch:
         self.objective, self.com, self.min_margin, self.max_move = objective, com, float(min_margin), float(max_move)
         self.capacity_mu, self.capacity_gain, self.capacity_below = (float(capacity_mu), float(capacity_gain),
                                                                      float(capacity_below))
+        self.squeeze_cone = float(squeeze_cone)
         self.max_evaluations, self.capacity_edges = int(max_evaluations), int(capacity_edges)
         units = np.asarray(unit_points, float)
         normals = np.asarray(unit_normals, float)
@@ -348,6 +359,8 @@ class GaitSearch:
         clear = _clear_of(cand_H, tips_H[others])
         near = np.linalg.norm(cand_H - tips_H[finger], axis=1) <= self.max_move
         ok = np.flatnonzero((R <= R0 + self.eps_r) & clear & near)
+        if np.isfinite(self.squeeze_cone):
+            ok = ok[self._squeeze_angle(finger, units, ok) <= self.squeeze_cone]
         ok = ok[:: max(1, len(ok) // self.max_evaluations)]  # every k-th: about max_evaluations (at most 2x)
         node0 = (0, int(self.h.labels[0][units[finger]]))
         if not len(ok) or current >= self.capacity_below:  # nowhere to go, or strong enough already
@@ -363,6 +376,17 @@ class GaitSearch:
                         objective=-float(cap[k]), start_objective=-current - self.capacity_gain,
                         nodes_explored=len(ok), plan_time=time.perf_counter() - start_time,
                         cpu_time=time.process_time() - start_cpu)
+
+    def _squeeze_angle(self, finger: int, units, candidates) -> np.ndarray:
+        """(m,) degrees: for each candidate unit of ``finger``, the largest angle over the three
+        contacts between the impedance law's squeeze (toward the centroid of the three tip centres)
+        and the inward surface normal (``squeeze_cone``)."""
+        tips = np.repeat(self._unit_tips[units][None], len(candidates), axis=0)  # (m, 3, 3), O
+        normals = np.repeat(self._normals[units][None], len(candidates), axis=0)
+        tips[:, finger], normals[:, finger] = self._unit_tips[candidates], self._normals[candidates]
+        d = tips.mean(axis=1, keepdims=True) - tips
+        cos = -np.sum(normals * d, axis=2) / np.maximum(np.linalg.norm(d, axis=2), 1e-12)
+        return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max(axis=1)
 
     def plan(self, tips_H, X_HO, L_star, up_O=None) -> GaitPlan:
         """Plans index and middle and keeps the lower weighted objective (HFTS §V)."""
