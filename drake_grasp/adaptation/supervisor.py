@@ -102,8 +102,8 @@ in the ``force`` condition, so the proactive gait is the only one.
 
 ``gait_lift`` (m, session 11; 0 = off, the straight pull toward p̂): the gait spring's anchor
 follows a lifted path (:func:`lifted_target`) over ``gait_transit`` s instead of sitting at p̂,
-and past the path's peak the gaiting tip's first touch (its tactile sum ≥ ``contact_force``) ends
-the gait ("placed"). p̂ is fixed in the hand frame, so once the object has moved a tip pulled on
+and past the path's peak the gaiting tip's first touch after it has let go (its tactile sum back
+≥ ``contact_force``) ends the gait ("placed"; a tip that never let go runs on to p̂ or the timeout). p̂ is fixed in the hand frame, so once the object has moved a tip pulled on
 toward it pushes the object further: bottle2 seed 14 slid 11 mm in the hand during a straight
 gait that timed out 3.7 mm short of p̂, and fell 0.3 s later at 269 g (force alone: 854 g); with
 an 8 mm lift the tip was placed 0.58 s after it left, the object had moved 1.6 mm, and it held
