@@ -48,8 +48,10 @@ MAX_STIFFNESS = 1000.0
 # touches again; the gait spring 20000 N/m^2 (the package's 2000 pulls 0.03 N at 4 mm, so gaits
 # stalled short of p-hat); no reactive gaits (the estimator's gaiting decisions adapt the force:
 # every last-resort gait of sessions 9-10 started with the object 8-15 mm out in the hand and
-# cost weight on average). Chosen on seeds 10-19 (probes), checked on seeds 20-49, not used to
-# choose: gait - force +19.2 g (95 % -3.8 .. +42.2), 39 of 180 runs gaited. gait_last_resort and
+# cost weight on average). Chosen on seeds 10-19 (probes), checked on seeds 20-79, not used to
+# choose: gait - force +19.2 g (95 % +3.1 .. +35.2; 20-49 +16.6, 50-79 +21.8), a fifth of the runs
+# gaited. Without the 2 s rule the same gaits cost 26.0 / 7.2 g: the gain is mostly the rule's false
+# alarms in the force runs, and about a quarter of the gaits drop the object. gait_last_resort and
 # gait_friction stay (the friction check refuses a proactive gait the two holding tips could
 # not carry; gait_last_resort is inert without reactive gaits).
 WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,
