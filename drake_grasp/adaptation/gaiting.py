@@ -353,6 +353,14 @@ class GaitSearch:
         others = [i for i in range(3) if i != finger]
         current = gravity_capacity(self._units[units], self._normals[units], up_O, self.com, mu=self.capacity_mu,
                                    num_edges=self.capacity_edges)
+        node0 = (0, int(self.h.labels[0][units[finger]]))
+
+        def stay() -> GaitPlan:  # no relocation improves: the fingertip stays
+            return GaitPlan(finger=finger, node=node0, p_hat=tips_H[finger], objective=-current,
+                            start_objective=-current - self.capacity_gain, nodes_explored=0,
+                            plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)
+        if current >= self.capacity_below:  # strong enough already: no candidate is screened
+            return stay()
         cand_H = self._unit_tips @ R_HO.T + p_HO
         R = self.workspace.residual(finger, cand_H)
         R0 = float(self.workspace.residual(finger, tips_H[finger][None])[0])
@@ -362,11 +370,8 @@ class GaitSearch:
         if np.isfinite(self.squeeze_cone):
             ok = ok[self._squeeze_angle(finger, units, ok) <= self.squeeze_cone]
         ok = ok[:: max(1, len(ok) // self.max_evaluations)]  # every k-th: about max_evaluations (at most 2x)
-        node0 = (0, int(self.h.labels[0][units[finger]]))
-        if not len(ok) or current >= self.capacity_below:  # nowhere to go, or strong enough already
-            return GaitPlan(finger=finger, node=node0, p_hat=tips_H[finger], objective=-current,
-                            start_objective=-current - self.capacity_gain, nodes_explored=0,
-                            plan_time=time.perf_counter() - start_time, cpu_time=time.process_time() - start_cpu)
+        if not len(ok):  # nowhere to go
+            return stay()
         pts = np.repeat(self._units[units][None], len(ok), axis=0)
         nrm = np.repeat(self._normals[units][None], len(ok), axis=0)
         pts[:, finger], nrm[:, finger] = self._units[ok], self._normals[ok]
