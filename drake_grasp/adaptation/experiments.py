@@ -62,7 +62,9 @@ WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_las
 WEIGHT_GAIT_PINCH = True
 WEIGHT_GAIT_GAIN = 20000.0  # N/m^2, the gait spring's Gamma (ImpedanceParams.gait_gain; package default 2000)
 # The gait planner's options in this experiment (GaitSearch keyword arguments): above.
-WEIGHT_GAIT_SEARCH: dict = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03, "capacity_below": 1.2}
+# Only the middle fingertip is relocated (session 12): every index gait of seeds 20-109 dropped the object.
+WEIGHT_GAIT_SEARCH: dict = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03, "capacity_below": 1.2,
+                            "fingers": (2,)}
 
 
 @dataclasses.dataclass

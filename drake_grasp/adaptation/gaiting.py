@@ -62,6 +62,16 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
   (toward the centroid of the three tip centres) is within this angle of the inward normal.
   Measured at 45° / 50° on the 39 gaited validation jobs: it did not stop the relocated objects
   from falling (11 of 39, as without it) and held less (−170 / +160 g against +2980 g in all).
+  That test was confounded: those gaits ended "placed" 9–21 mm short of p̂ (session 12), so the
+  filter judged locations the tips never reached. With the tips placed within 6 mm of p̂
+  (``SupervisorConfig.gait_place_radius``) it still did not help (session 12: −4.6 g per gated job
+  against force on seeds 80–96, the shipped settings +6.1).
+
+**Which fingertips** (``fingers``, session 12; default both, as the paper): the weight experiment
+relocates only the middle fingertip. With the capacity objective and the pendulum check the planner
+chose the index in 7 of 108 gaits on seeds 20–109, and all 7 dropped the object at 109–238 g
+(session 10, before the pendulum check: 38 of 41); planned for the middle instead, the two on seeds
+80–109 held 839 and 639 g (force alone 864 and 609). docs/adaptation.md, "Session 12".
 """
 
 from __future__ import annotations
@@ -188,13 +198,15 @@ class GaitSearch:
         objective, com, min_margin, max_move, capacity_mu, capacity_gain, capacity_below, squeeze_cone,
             max_evaluations, capacity_edges: the load-aware options of the module docstring (``com`` (3,), m, in O);
             ``max_move``, ``capacity_*`` and ``max_evaluations`` act only with ``objective="capacity"``.
+        fingers: the fingertips :meth:`plan` may relocate, a subset of (1, 2) (default both, as the paper;
+            the weight experiment relocates only the middle since session 12: docs/adaptation.md).
     """
 
     def __init__(self, hierarchy: Hierarchy, unit_points, unit_normals, workspace: FingertipWorkspace, *,
                  beta: float = 1.0, eps_r: float = 0.01, max_nodes: int = 400, objective: str = "eq19",
                  com=None, min_margin: float = -np.inf, max_move: float = np.inf, capacity_mu: float = 1.0,
                  capacity_gain: float = 0.2, max_evaluations: int = 120, capacity_edges: int = 8,
-                 capacity_below: float = np.inf, squeeze_cone: float = np.inf):
+                 capacity_below: float = np.inf, squeeze_cone: float = np.inf, fingers=RELOCATABLE):
         def number(name, v):
             try:
                 return float(v)
@@ -226,6 +238,15 @@ class GaitSearch:
         for name, v, lo in (("max_evaluations", max_evaluations, 1), ("capacity_edges", capacity_edges, 3)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise InvalidInputError(f"gaiting {name} must be an integer >= {lo}, got {v!r}")
+        try:
+            fingers = tuple(sorted({int(f) for f in fingers}))
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"gaiting fingers must be a non-empty subset of {RELOCATABLE} (1 index, 2 middle), "
+                                    f"got {fingers!r}") from None
+        if not fingers or not set(fingers) <= set(RELOCATABLE):
+            raise InvalidInputError(f"gaiting fingers must be a non-empty subset of {RELOCATABLE} (1 index, 2 middle; "
+                                    f"never the thumb), got {fingers!r}")
+        self.fingers = fingers
         self.load_aware = objective == "capacity" or np.isfinite(min_margin)
         com = np.asarray(com if com is not None else np.full(3, np.nan), float)
         if self.load_aware and (com.shape != (3,) or not np.all(np.isfinite(com))):
@@ -394,9 +415,9 @@ class GaitSearch:
         return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max(axis=1)
 
     def plan(self, tips_H, X_HO, L_star, up_O=None) -> GaitPlan:
-        """Plans index and middle and keeps the lower weighted objective (HFTS §V)."""
+        """Plans index and middle (``fingers``) and keeps the lower weighted objective (HFTS §V)."""
         t0, c0 = time.perf_counter(), time.process_time()
-        plans = [self.plan_finger(f, tips_H, X_HO, L_star, up_O) for f in RELOCATABLE]
+        plans = [self.plan_finger(f, tips_H, X_HO, L_star, up_O) for f in self.fingers]
         best = min(plans, key=lambda p: p.objective)
         return dataclasses.replace(best, nodes_explored=sum(p.nodes_explored for p in plans),
                                    plan_time=time.perf_counter() - t0, cpu_time=time.process_time() - c0)
@@ -451,7 +472,8 @@ def gait_search_for(grasp_object, *, model_set: str = "local", num_samples: int 
     """The :class:`GaitSearch` of an object (fingertip space, hierarchy), cached per process."""
     from drake_grasp.synthesis import build_hierarchy, fingertip_space
 
-    key = (grasp_object.name, model_set, num_samples, seed, tuple(sorted(search_args.items())))
+    key = (grasp_object.name, model_set, num_samples, seed,
+           tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in search_args.items())))
     if key not in _SEARCH_CACHE:
         fs = fingertip_space(grasp_object.mesh, num_samples=num_samples, seed=seed)
         h = build_hierarchy(fs.points, fs.normals, fs.penalty, seed=seed)

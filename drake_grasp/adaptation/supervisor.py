@@ -107,7 +107,12 @@ and past the path's peak the gaiting tip's first touch after it has let go (its 
 toward it pushes the object further: bottle2 seed 14 slid 11 mm in the hand during a straight
 gait that timed out 3.7 mm short of p̂, and fell 0.3 s later at 269 g (force alone: 854 g); with
 an 8 mm lift the tip was placed 0.58 s after it left, the object had moved 1.6 mm, and it held
-819 g (docs/adaptation.md, "Session 11").
+819 g (docs/adaptation.md, "Session 11"). ``gait_place_radius`` (m, session 12; inf = off, also in the
+weight experiment): "placed" only within this distance of p̂, farther out the gait goes on. Measured:
+the experiment's gaits ended "placed" 9–21 mm short of p̂ (the tip drags along the surface and touches
+just past the path's peak); with 6 mm they ended within 6.3 mm but held no more (session 12, gait −
+force per gated job: alone −81.3 g on 15 jobs where the shipped settings gave −10.7; with
+``GaitSearch(squeeze_cone=45)`` −4.6 g on 37 jobs where they gave +6.1).
 
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
@@ -187,6 +192,7 @@ class SupervisorConfig:
     gait_reactive: bool = True  # False: the estimator's gaiting decisions adapt the force (only the proactive gait)
     gait_lift: float = 0.0  # m; > 0: the gaiting tip follows a lifted path to p̂ (module docstring), 0: straight pull
     gait_transit: float = 0.6  # s the lifted path takes from the old location to p̂
+    gait_place_radius: float = float("inf")  # m: a lifted gait ends "placed" only this close to p̂ (inf: anywhere)
 
     def validate(self) -> "SupervisorConfig":
         if self.adaptation not in ADAPTATION_MODES:
@@ -227,6 +233,9 @@ class SupervisorConfig:
                 np.isfinite(self.gait_transit) and self.gait_transit > 0):
             raise InvalidInputError(f"supervisor gait_lift must be >= 0 m (0: off) and gait_transit > 0 s, got "
                                     f"{self.gait_lift}, {self.gait_transit}")
+        if not (self.gait_place_radius > 0):  # inf (anywhere) is valid
+            raise InvalidInputError(f"supervisor gait_place_radius must be > 0 m (inf: anywhere), got "
+                                    f"{self.gait_place_radius}")
         if self.gait_lift > 0 and np.isfinite(self.gait_touch_depth):
             raise InvalidInputError("supervisor gait_lift (a lifted gait) and gait_touch_depth (a sliding gait that keeps "
                                     "the contact) exclude each other: set one, gait_lift 0 or gait_touch_depth NaN")
@@ -636,7 +645,8 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         # Past the path's peak, the tip's first touch after letting go ends the gait where it meets the
         # object: p̂ is fixed in H, so once the object has moved a tip pulled on toward p̂ pushes it
         # further (bottle2 seed 14). A tip that never let go is not "placed" (it runs to p̂ or the timeout).
-        placed = progress >= 0.5 and s.gait_left and touching
+        near = np.linalg.norm(tips[f] - s.gait_plan[1:]) <= cfg.gait_place_radius
+        placed = progress >= 0.5 and s.gait_left and touching and near
     if s.centre[0] > 0.5:
         s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0
     reached = engaged and np.linalg.norm(tips[f] - s.gait_plan[1:]) < cfg.gait_tolerance

@@ -53,6 +53,20 @@ def test_both_fingers_planned_and_the_better_kept(plane_search):
     assert best.objective == pytest.approx(min(p.objective for p in singles))
 
 
+def test_the_fingers_option_plans_only_the_fingertips_it_names(plane_search):
+    search, pts = plane_search
+    tips = _tips([[0.0, -0.03, 0], [0.03, 0.02, 0], [-0.03, 0.02, 0]])
+    L_star = rest_lengths(tips) + [0.0, 0.012, 0.0]  # the index would be the better move
+    assert search.plan(tips, RigidTransform(), L_star).finger == 1
+    middle_only = GaitSearch(search.h, pts, np.tile([0, 0, 1.0], (len(pts), 1)), search.workspace, max_nodes=400,
+                             fingers=[2])
+    plan = middle_only.plan(tips, RigidTransform(), L_star)
+    assert plan.finger == 2 and middle_only.fingers == (2,)
+    for bad in ((), (0, 2), (3,), "x", None):
+        with pytest.raises(InvalidInputError, match="fingers"):
+            GaitSearch(search.h, pts, np.tile([0, 0, 1.0], (len(pts), 1)), search.workspace, fingers=bad)
+
+
 def test_reachability_bound_prunes_unreachable_nodes(plane_search):
     search, pts = plane_search
     tips = _tips([[0.0, -0.03, 0], [0.03, 0.02, 0], [-0.03, 0.02, 0]])

@@ -630,6 +630,31 @@ def test_a_lifted_gait_follows_the_path_and_ends_where_the_tip_touches_past_the_
             dataclasses.replace(CFG, **bad).validate()
 
 
+def test_with_a_place_radius_a_touch_far_from_p_hat_does_not_end_the_gait():
+    """gait_place_radius: the first touch past the peak ends the gait only within the radius of p-hat
+    (the tips touched 9-21 mm short of it, docs/adaptation.md "Session 12"); further out the gait goes on."""
+    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6, gait_place_radius=0.006)
+    s, plan = _gaiting(cfg)  # index toward p-hat 2 cm along y
+    engage = 0.41 + cfg.gait_pregrip
+    unstable = np.array([-80.0, 9.0, 1, GAIT])
+    lifted = np.r_[1.0, 0.0, 1.0]
+    s = step(s, cfg, engage + 0.2, **_inputs(stability=unstable, plan=plan, tip_force=lifted))  # it let go
+    p = TIPS.reshape(3, 3).copy()
+    far = p.copy()
+    far[1] = plan[2:5] + [0.0, -0.01, 0.0]  # touching 10 mm short of p-hat, past the peak
+    s = step(s, cfg, engage + 0.4, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
+                                             fingertips=far.ravel()))
+    assert _phase(s) == "gait" and s.gait[0] == 1
+    near = p.copy()
+    near[1] = plan[2:5] + [0.0, -0.005, 0.0]  # 5 mm short: placed
+    s = step(s, cfg, engage + 0.45, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
+                                              fingertips=near.ravel()))
+    assert _phase(s) == "hold" and s.log[-1][3] == "placed"
+    for bad in (0.0, -0.001, np.nan):
+        with pytest.raises(InvalidInputError, match="gait_place_radius"):
+            dataclasses.replace(CFG, gait_place_radius=bad).validate()
+
+
 def test_a_lifted_gait_whose_tip_never_lets_go_is_not_placed():
     cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6)
     s, plan = _gaiting(cfg)
