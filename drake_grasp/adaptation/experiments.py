@@ -50,7 +50,9 @@ MAX_STIFFNESS = 1000.0
 # every last-resort gait of sessions 9-10 started with the object 8-15 mm out in the hand and
 # cost weight on average). Chosen on seeds 10-19 (probes), checked on seeds 20-79, not used to
 # choose: gait - force +19.2 g (95 % +3.1 .. +35.2; 20-49 +16.6, 50-79 +21.8), a fifth of the runs
-# gaited. Without the 2 s rule the same gaits cost 26.0 / 7.2 g: the gain is mostly the rule's false
+# gaited; session 12 added two fresh blocks (80-109 +14.2, 110-139 +11.7; 20-139: +16.1 g, 95 % +4.6 ..
+# +27.6), all with session 11's settings (both fingers; the middle-only setting below equals them on
+# seeds 110-139, which had no index gait). Without the 2 s rule the same gaits cost 26.0 / 7.2 g: the gain is mostly the rule's false
 # alarms in the force runs, and about a quarter of the gaits drop the object. gait_last_resort and
 # gait_friction stay (the friction check refuses a proactive gait the two holding tips could
 # not carry; gait_last_resort is inert without reactive gaits).
@@ -210,6 +212,10 @@ def gait_search_options(gait_search: dict | None = None) -> dict:
     unknown = sorted(set(search) - valid)
     if unknown:
         raise InvalidInputError(f"unknown gait planner option(s) {unknown}; valid: {sorted(valid)}")
+    if "fingers" in search:  # checked here, before any run; [2], (2,) and {2} name the same settings
+        from drake_grasp.adaptation.gaiting import relocatable_fingers
+
+        search["fingers"] = relocatable_fingers(search["fingers"])
     return search
 
 

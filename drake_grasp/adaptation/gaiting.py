@@ -29,7 +29,8 @@ with a Euclidean distance transform), 0 inside it.
 **Output.** p̂ is the fingertip centre of the chosen node; a node above level 0 is
 represented by its unit nearest to the node mean, so p̂ is always on the surface
 offset by r (the paper: "since p̂ is computed in the HFTS, the desired position is on
-the object surface"). Both fingers are planned; the lower weighted objective wins.
+the object surface"). Each fingertip of ``fingers`` is planned (default both, index and
+middle, as the paper); the lower weighted objective wins.
 
 **Load-aware options** (session 10; off by default; the weight experiment uses them since
 session 11 with ``capacity_below``: docs/adaptation.md, "Session 11"), from
@@ -65,7 +66,7 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
   That test was confounded: those gaits ended "placed" 9–21 mm short of p̂ (session 12), so the
   filter judged locations the tips never reached. With the tips placed within 6 mm of p̂
   (``SupervisorConfig.gait_place_radius``) it still did not help (session 12: −4.6 g per gated job
-  against force on seeds 80–96, the shipped settings +6.1).
+  against force on seeds 80–96, session 11's settings +6.1).
 
 **Which fingertips** (``fingers``, session 12; default both, as the paper): the weight experiment
 relocates only the middle fingertip. With the capacity objective and the pendulum check the planner
@@ -91,10 +92,25 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis.hierarchy import Hierarchy
 
 __all__ = ["FingertipWorkspace", "GaitPlan", "GaitSearch", "GaitingPlanner", "fingertip_workspace", "gait_search_for",
-           "gaiting_planner_for"]
+           "gaiting_planner_for", "relocatable_fingers"]
 
 TIP_RADIUS = 0.012
 RELOCATABLE = (1, 2)  # index, middle (thumb = 0 stays)
+
+
+def relocatable_fingers(fingers) -> tuple:
+    """``fingers`` as a sorted tuple of distinct fingertips the planner may relocate: a non-empty
+    collection of the integers 1 (index) and 2 (middle), never the thumb (0). Raises
+    InvalidInputError for anything else (a string, a float, a bool, another fingertip)."""
+    message = (f"gaiting fingers must be a non-empty list of the fingertips 1 (index) and 2 (middle), never the "
+               f"thumb (0); got {fingers!r}")
+    if isinstance(fingers, (str, bytes)) or not hasattr(fingers, "__iter__"):
+        raise InvalidInputError(message)
+    items = list(fingers)
+    if not items or any(isinstance(f, (bool, np.bool_)) or not isinstance(f, (int, np.integer)) or int(f) not in
+                        RELOCATABLE for f in items):
+        raise InvalidInputError(message)
+    return tuple(sorted({int(f) for f in items}))
 GAIT_OBJECTIVES = ("eq19", "capacity")
 FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
 
@@ -238,15 +254,7 @@ class GaitSearch:
         for name, v, lo in (("max_evaluations", max_evaluations, 1), ("capacity_edges", capacity_edges, 3)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise InvalidInputError(f"gaiting {name} must be an integer >= {lo}, got {v!r}")
-        try:
-            fingers = tuple(sorted({int(f) for f in fingers}))
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"gaiting fingers must be a non-empty subset of {RELOCATABLE} (1 index, 2 middle), "
-                                    f"got {fingers!r}") from None
-        if not fingers or not set(fingers) <= set(RELOCATABLE):
-            raise InvalidInputError(f"gaiting fingers must be a non-empty subset of {RELOCATABLE} (1 index, 2 middle; "
-                                    f"never the thumb), got {fingers!r}")
-        self.fingers = fingers
+        self.fingers = relocatable_fingers(fingers)
         self.load_aware = objective == "capacity" or np.isfinite(min_margin)
         com = np.asarray(com if com is not None else np.full(3, np.nan), float)
         if self.load_aware and (com.shape != (3,) or not np.all(np.isfinite(com))):
@@ -415,7 +423,8 @@ class GaitSearch:
         return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max(axis=1)
 
     def plan(self, tips_H, X_HO, L_star, up_O=None) -> GaitPlan:
-        """Plans index and middle (``fingers``) and keeps the lower weighted objective (HFTS §V)."""
+        """Plans each fingertip of ``fingers`` (default index and middle) and keeps the lower weighted
+        objective (HFTS §V)."""
         t0, c0 = time.perf_counter(), time.process_time()
         plans = [self.plan_finger(f, tips_H, X_HO, L_star, up_O) for f in self.fingers]
         best = min(plans, key=lambda p: p.objective)
@@ -472,8 +481,9 @@ def gait_search_for(grasp_object, *, model_set: str = "local", num_samples: int 
     """The :class:`GaitSearch` of an object (fingertip space, hierarchy), cached per process."""
     from drake_grasp.synthesis import build_hierarchy, fingertip_space
 
-    key = (grasp_object.name, model_set, num_samples, seed,
-           tuple(sorted((k, tuple(v) if isinstance(v, (list, tuple)) else v) for k, v in search_args.items())))
+    if "fingers" in search_args:  # one cache entry for [2], (2,), {2}
+        search_args = {**search_args, "fingers": relocatable_fingers(search_args["fingers"])}
+    key = (grasp_object.name, model_set, num_samples, seed, tuple(sorted(search_args.items())))
     if key not in _SEARCH_CACHE:
         fs = fingertip_space(grasp_object.mesh, num_samples=num_samples, seed=seed)
         h = build_hierarchy(fs.points, fs.normals, fs.penalty, seed=seed)

@@ -111,8 +111,8 @@ an 8 mm lift the tip was placed 0.58 s after it left, the object had moved 1.6 m
 weight experiment): "placed" only within this distance of p̂, farther out the gait goes on. Measured:
 the experiment's gaits ended "placed" 9–21 mm short of p̂ (the tip drags along the surface and touches
 just past the path's peak); with 6 mm they ended within 6.3 mm but held no more (session 12, gait −
-force per gated job: alone −81.3 g on 15 jobs where the shipped settings gave −10.7; with
-``GaitSearch(squeeze_cone=45)`` −4.6 g on 37 jobs where they gave +6.1).
+force per gated job: alone −81.3 g on 15 jobs where session 11's settings gave −10.7; with
+``GaitSearch(squeeze_cone=45)`` −4.6 g on 37 jobs where they gave +6.1). It needs ``gait_lift``.
 
 A switch of fingertip during a gait is not checked by :func:`two_fingers_hold`: the old
 tip has just been lifted, so its tactile sum says nothing about what it carries once it
@@ -236,6 +236,9 @@ class SupervisorConfig:
         if not (self.gait_place_radius > 0):  # inf (anywhere) is valid
             raise InvalidInputError(f"supervisor gait_place_radius must be > 0 m (inf: anywhere), got "
                                     f"{self.gait_place_radius}")
+        if np.isfinite(self.gait_place_radius) and not self.gait_lift > 0:
+            raise InvalidInputError("supervisor gait_place_radius acts only on a lifted gait (gait_lift > 0): without "
+                                    "the lift a gait is never 'placed'")
         if self.gait_lift > 0 and np.isfinite(self.gait_touch_depth):
             raise InvalidInputError("supervisor gait_lift (a lifted gait) and gait_touch_depth (a sliding gait that keeps "
                                     "the contact) exclude each other: set one, gait_lift 0 or gait_touch_depth NaN")
@@ -645,7 +648,8 @@ def _gait_step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, decision,
         # Past the path's peak, the tip's first touch after letting go ends the gait where it meets the
         # object: p̂ is fixed in H, so once the object has moved a tip pulled on toward p̂ pushes it
         # further (bottle2 seed 14). A tip that never let go is not "placed" (it runs to p̂ or the timeout).
-        near = np.linalg.norm(tips[f] - s.gait_plan[1:]) <= cfg.gait_place_radius
+        near = not np.isfinite(cfg.gait_place_radius) or np.linalg.norm(tips[f] - s.gait_plan[1:]) <= \
+            cfg.gait_place_radius
         placed = progress >= 0.5 and s.gait_left and touching and near
     if s.centre[0] > 0.5:
         s.centre[1:] = s.gait_centre0 + (tips[f] - s.gait_tip0) / 3.0

@@ -8,6 +8,7 @@ import pytest
 from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, WEIGHT_SUPERVISOR, WeightRun, gait_summary,
                                                 summarise, weight_controller)
 from drake_grasp.adaptation.supervisor import SupervisorConfig
+from drake_grasp.errors import InvalidInputError
 
 
 def _run(obj="jug", condition="gait", seed=0, held=0.5, **kw):
@@ -59,6 +60,12 @@ def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_mode
     assert settings_fingerprint(model, rate=0.05) != base  # the protocol
     assert settings_fingerprint(model, gait_search={}) == base  # nothing on top of the experiment's options
     assert settings_fingerprint(model, gait_search={"min_margin": 0.02}) != base  # the planner's options
+    # the experiment relocates only the middle; the same fingertips however they are written
+    assert settings_fingerprint(model, gait_search={"fingers": [2]}) == base
+    assert settings_fingerprint(model, gait_search={"fingers": {2}}) == base
+    assert settings_fingerprint(model, gait_search={"fingers": [1, 2]}) != base
+    with pytest.raises(InvalidInputError, match="fingers"):
+        settings_fingerprint(model, gait_search={"fingers": [0]})
     other = StabilityModel.load(None)
     other.threshold += 1.0
     assert settings_fingerprint(other) != base  # the model

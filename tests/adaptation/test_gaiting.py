@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from drake_grasp.adaptation.gaiting import FingertipWorkspace, GaitSearch
+from drake_grasp.adaptation.gaiting import FingertipWorkspace, GaitSearch, relocatable_fingers
 from drake_grasp.adaptation.virtual_frame import rest_lengths
 from drake_grasp.errors import InvalidInputError
 from drake_grasp.synthesis import build_hierarchy
@@ -62,9 +62,13 @@ def test_the_fingers_option_plans_only_the_fingertips_it_names(plane_search):
                              fingers=[2])
     plan = middle_only.plan(tips, RigidTransform(), L_star)
     assert plan.finger == 2 and middle_only.fingers == (2,)
-    for bad in ((), (0, 2), (3,), "x", None):
+    # only the middle is searched (not both planned and the index filtered out afterwards)
+    assert plan.nodes_explored == middle_only.plan_finger(2, tips, RigidTransform(), L_star).nodes_explored
+    assert search.plan(tips, RigidTransform(), L_star).nodes_explored > plan.nodes_explored
+    for bad in ((), (0, 2), (3,), "x", "12", [1.9], [True], None, 2):
         with pytest.raises(InvalidInputError, match="fingers"):
             GaitSearch(search.h, pts, np.tile([0, 0, 1.0], (len(pts), 1)), search.workspace, fingers=bad)
+    assert relocatable_fingers({2, 1}) == relocatable_fingers([1, 2, 2]) == (1, 2)
 
 
 def test_reachability_bound_prunes_unreachable_nodes(plane_search):

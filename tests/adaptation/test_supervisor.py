@@ -652,7 +652,9 @@ def test_with_a_place_radius_a_touch_far_from_p_hat_does_not_end_the_gait():
     assert _phase(s) == "hold" and s.log[-1][3] == "placed"
     for bad in (0.0, -0.001, np.nan):
         with pytest.raises(InvalidInputError, match="gait_place_radius"):
-            dataclasses.replace(CFG, gait_place_radius=bad).validate()
+            dataclasses.replace(cfg, gait_place_radius=bad).validate()
+    with pytest.raises(InvalidInputError, match="lifted gait"):  # without the lift nothing is ever "placed"
+        dataclasses.replace(CFG, gait_place_radius=0.006).validate()
 
 
 def test_a_lifted_gait_whose_tip_never_lets_go_is_not_placed():

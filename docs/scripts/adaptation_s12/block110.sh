@@ -1,7 +1,7 @@
 #!/bin/bash
 # block 110-139: committed gait and force on the jobs whose capacity at the plan was below 1.3 N/N
 cd /work/main
-while [ $(wc -l < out/s12/cap110.jsonl) -lt 180 ]; do sleep 10; done
+while [ "$(wc -l < out/s12/cap110.jsonl 2>/dev/null || echo 0)" -lt 180 ]; do sleep 10; done
 J=$(python3 -c "
 import json
 rows=[json.loads(l) for l in open('out/s12/cap110.jsonl')]

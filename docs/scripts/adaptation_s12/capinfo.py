@@ -1,7 +1,8 @@
 """python capinfo.py OUT.jsonl obj:seed ... — the LP load capacity (N/N) of the grasp when the weight
 experiment's proactive gait is planned (committed settings; the hold cut at 0.8 s, so a run costs a few
-seconds; up to the plan the simulation is the full run's), and of each finger's best new location (when
-the capacity gate lets it search). Used to pick the jobs that can gait (capacity below the gate).
+seconds; up to the plan the simulation is the full run's), and each planned finger's best new location
+(when the capacity gate lets it search; since session 12 the experiment plans only the middle; a finger
+the pendulum check refuses has objective inf). Used to pick the jobs that can gait (capacity below the gate).
 Read-only probe."""
 import sys, json
 import drake_grasp.adaptation.experiments as ex
