@@ -70,7 +70,7 @@ upward direction in O (:meth:`GaitSearch.plan`'s ``up_O``; the planner system pa
 
 **Which fingertips** (``fingers``, session 12; default both, as the paper): the weight experiment
 relocates only the middle fingertip. With the capacity objective and the pendulum check the planner
-chose the index in 7 of 108 gaits on seeds 20–109, and all 7 dropped the object at 109–238 g
+chose the index in 7 of 108 gaits on seeds 20–109, and all 7 dropped the object below 300 g
 (session 10, before the pendulum check: 38 of 41); planned for the middle instead, the two on seeds
 80–109 held 839 and 639 g (force alone 864 and 609). docs/adaptation.md, "Session 12".
 """

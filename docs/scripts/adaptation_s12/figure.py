@@ -39,6 +39,7 @@ colors = ["tab:blue"] * 5 + ["tab:gray"]
 colors[4] = "tab:green"
 ax.bar(x, [r[1] for r in rows], yerr=[r[2] for r in rows], color=colors, capsize=4)
 ax.axhline(0, color="k", lw=0.8)
+ax.set_ylim(min(r[1] - r[2] for r in rows) - 8, max(r[1] + r[2] for r in rows) + 12)
 ax.set_xticks(x, [r[0] for r in rows])
 ax.set_ylabel("gait − force, g (mean over six objects)")
 ax.set_title("Weight experiment: force + gaiting minus force alone, paired by seed (95 %)")
