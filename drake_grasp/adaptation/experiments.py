@@ -52,8 +52,9 @@ MAX_STIFFNESS = 1000.0
 # choose: gait - force +19.2 g (95 % +3.1 .. +35.2; 20-49 +16.6, 50-79 +21.8), a fifth of the runs
 # gaited; session 12 added two fresh blocks (80-109 +14.2, 110-139 +11.7; 20-139: +16.1 g, 95 % +4.6 ..
 # +27.6), all with session 11's settings (both fingers; the middle-only setting below equals them on
-# seeds 110-139, which had no index gait). Without the 2 s rule the same gaits cost 26.0 / 7.2 g: the gain is mostly the rule's false
-# alarms in the force runs, and about a quarter of the gaits drop the object. gait_last_resort and
+# seeds 110-139, which had no index gait). Without the 2 s rule the same gaits cost 26.0 / 7.2 / 16.6 g
+# (seeds 20-49 / 50-79 / 110-139): the gain is mostly the rule's false alarms in the force runs, and
+# about a quarter of the gaits drop the object. gait_last_resort and
 # gait_friction stay (the friction check refuses a proactive gait the two holding tips could
 # not carry; gait_last_resort is inert without reactive gaits).
 WEIGHT_SUPERVISOR = {"stiffness_rate": 3000.0, "escalate_after": 0.05, "gait_last_resort": 1.5,

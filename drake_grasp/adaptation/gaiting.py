@@ -97,6 +97,9 @@ __all__ = ["FingertipWorkspace", "GaitPlan", "GaitSearch", "GaitingPlanner", "fi
 TIP_RADIUS = 0.012
 RELOCATABLE = (1, 2)  # index, middle (thumb = 0 stays)
 
+GAIT_OBJECTIVES = ("eq19", "capacity")
+FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
+
 
 def relocatable_fingers(fingers) -> tuple:
     """``fingers`` as a sorted tuple of distinct fingertips the planner may relocate: a non-empty
@@ -111,8 +114,6 @@ def relocatable_fingers(fingers) -> tuple:
                         RELOCATABLE for f in items):
         raise InvalidInputError(message)
     return tuple(sorted({int(f) for f in items}))
-GAIT_OBJECTIVES = ("eq19", "capacity")
-FINGER_JOINTS = {0: slice(12, 16), 1: slice(0, 4), 2: slice(4, 8)}
 
 
 def _clear_of(candidates, fixed) -> np.ndarray:
