@@ -138,9 +138,9 @@ def main(argv=None) -> int:
     print(f"impedance update {results['impedance_update_us']} us, estimator update {results['estimator_update_us']} us")
     # Side by side: the shipped model and the previous one (v7: 8 + 5 components, 24 features),
     # each with the cached factorisations and refactorised on every update.
-    from drake_grasp.adaptation import stability as st
+    from drake_grasp.experiments import training_data as td
 
-    rows = {"shipped": model, "v7": StabilityModel.load(Path(st.__file__).parent / "data" / "stability_model_v7.npz")}
+    rows = {"shipped": model, "v7": StabilityModel.load(Path(td.__file__).parent / "data" / "stability_model_v7.npz")}
     results["estimator"] = {}
     print(f"{'model':<8} {'dim':>4} {'comp.':>6} {'cached us':>10} {'refactorised us':>16}")
     for name, m in rows.items():
@@ -150,7 +150,7 @@ def main(argv=None) -> int:
         print(f"{name:<8} {row['dim']:>4} {row['components']:>6} {row['cached_us']:>10} {row['refactorised_us']:>16}")
 
     if args.sim:
-        from drake_grasp.adaptation.episode import run_episode
+        from drake_grasp.experiments.episode import run_episode
         from drake_grasp.station import Scenario
 
         rec = run_episode(Scenario(), duration=3.0, model=model, adaptation="force")

@@ -7,7 +7,7 @@ planning time per finger per plan — side by side with a baseline git revision.
         [--preshapes pinch,fingertip,cylindrical,hook] [--baseline-ref HEAD] [--no-station] [--no-planning]
 
 ``--baseline-ref REF`` extracts ``drake_grasp/`` at ``REF`` with ``git archive`` (read-only)
-into a temporary folder and times :func:`~drake_grasp.tasks.enclose.planning_times` there
+into a temporary folder and times :func:`~drake_grasp.experiments.enclose.planning_times` there
 and in the working tree, alternating the two in subprocesses so that both see the same
 machine load. The JSON's ``planning`` table holds the medians per preshape: the knot plan's
 wall time (the target's measure), its CPU time (this process only: under load the wall time
@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.enclose.hand_plan import PRESHAPE_TYPES, PROFILES
-from drake_grasp.tasks.enclose import format_table, run_table, summarize
+from drake_grasp.experiments.enclose import format_table, run_table, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
-_TIMER = ("import json, sys; from drake_grasp.tasks.enclose import planning_times; "
+_TIMER = ("import json, sys; from drake_grasp.experiments.enclose import planning_times; "
           "print(json.dumps(planning_times(int(sys.argv[1]))))")
 
 

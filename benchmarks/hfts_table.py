@@ -8,7 +8,7 @@ robust to other processes on a shared machine), the time per stable grasp (total
 successes), the descents per run and the share of runs that succeeded with their first
 descent (when that is well above half, the median run is a one-descent run), the success rate (stable = force closure, fingertips on the contacts, hand
 clear of object and table along the approach, no crossed fingers (the planner's finger
-check, :func:`~drake_grasp.tasks.synthesize.make_planner`), arm IK found: every check the
+check, :func:`~drake_grasp.synthesis.planning.make_planner`), arm IK found: every check the
 CLI applies) and the mean θ of the successes; the time to
 the first stable grasp (runs repeated until one succeeds, median over
 ``max(5, runs / 5)`` attempts) for HFTS and for the uniform random contact sampler with
@@ -20,7 +20,7 @@ the same objective, screens, realisation and arm check
 
 The arm check is ``--arm-ik numpy`` (default: :meth:`ArmReach.check`, the batched numpy
 iiwa IK at the grasp, pre-grasp and lift poses, seeded from the arm map and verified
-with Drake's FK) or ``--arm-ik drake`` (:func:`drake_grasp.tasks.synthesize.arm_checker`,
+with Drake's FK) or ``--arm-ik drake`` (:func:`drake_grasp.synthesis.planning.arm_checker`,
 Drake's ``InverseKinematics`` from the nominal arm). For T_p = 10, the first
 ``--sim-runs`` stable grasps per object are executed in the station (approach, close,
 lift, six-direction test) at mu = 0.6 and 1.0 (``--sim-runs 0``: none).
@@ -42,7 +42,7 @@ import numpy as np
 
 def first_success_times(planner, rng, arm_check, attempts: int, max_runs: int = 50) -> tuple[list[float], list[float]]:
     """Wall and CPU seconds to the first stable grasp (runs repeated until one succeeds), per attempt."""
-    from drake_grasp.tasks.synthesize import synthesize
+    from drake_grasp.synthesis.planning import synthesize
 
     wall, cpu = [], []
     for _ in range(attempts):
@@ -87,7 +87,8 @@ def main() -> None:
     from drake_grasp.synthesis.arm_reach import ArmReach
     from drake_grasp.synthesis.random_planner import RandomContactPlanner
     from drake_grasp.synthesis.reachability import load_or_build_table
-    from drake_grasp.tasks.synthesize import arm_checker, execute_grasp, make_planner
+    from drake_grasp.synthesis.planning import arm_checker, make_planner
+    from drake_grasp.experiments.grasp_execution import execute_grasp
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=100)

@@ -42,7 +42,7 @@ def measure(overrides: dict, object_name: str, hold: float, dt: float = 0.01) ->
     from drake_grasp.station import Scenario, make_station
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
-    from drake_grasp.tasks.demo import DemoTiming, build_demo_diagram, plan_demo
+    from drake_grasp.experiments.station_check import DemoTiming, build_demo_diagram, plan_demo
 
     scenario = apply_overrides(Scenario(), {"object.name": object_name, **overrides})
     station = make_station(scenario=scenario)

@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     if not args.no_sim:
         from drake_grasp.reach.classifier import default_classifier as _warm
         from drake_grasp.reach.scene import load_scene
-        from drake_grasp.tasks.reach import run_reach
+        from drake_grasp.experiments.reach import run_reach
 
         _warm()  # prototypes are built once per process; not part of a reach
         from drake_grasp.reach.scene import SCENE_DIR

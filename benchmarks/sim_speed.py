@@ -32,7 +32,7 @@ def _held_state(scenario):
 
     from drake_grasp.station import make_station
     from drake_grasp.station.kinematics import RobotKinematics
-    from drake_grasp.tasks.demo import DemoTiming, build_demo_diagram, plan_demo
+    from drake_grasp.experiments.station_check import DemoTiming, build_demo_diagram, plan_demo
 
     station = make_station(scenario=scenario)
     timing = DemoTiming()
@@ -50,7 +50,7 @@ def _station_run(scenario, x_held, q_arm, q_hand):
     """The full station diagram, commands held constant at the hold's values."""
     from drake_grasp.station import make_station
     from drake_grasp.station.trajectories import constant_trajectory
-    from drake_grasp.tasks.demo import build_demo_diagram
+    from drake_grasp.experiments.station_check import build_demo_diagram
 
     station = make_station(scenario=scenario)
     diagram = build_demo_diagram(station, constant_trajectory(q_arm), constant_trajectory(q_hand))

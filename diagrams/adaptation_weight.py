@@ -16,8 +16,8 @@ import numpy as np
 
 
 def main(argv=None) -> int:
-    from drake_grasp.adaptation.episode import run_episode
-    from drake_grasp.adaptation.experiments import (MAX_STIFFNESS, UNSTABLE_STOP, gait_search_options,
+    from drake_grasp.experiments.episode import run_episode
+    from drake_grasp.experiments.weight import (MAX_STIFFNESS, UNSTABLE_STOP, gait_search_options,
                                                     plot_time_series, score_label, weight_controller)
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability import StabilityModel
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     scenario = load_scenario(args.scenario)
     noise = None
     if args.object:
-        from drake_grasp.adaptation.experiments import _scenario
+        from drake_grasp.experiments.weight import _scenario
         from drake_grasp.adaptation.tactile import TactileNoise
 
         scenario = _scenario(args.object, args.seed, scenario.plant.friction)

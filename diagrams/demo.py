@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     from drake_grasp.errors import InvalidInputError
     from drake_grasp.station import load_scenario, make_station
     from drake_grasp.station.replay import save_diagram
-    from drake_grasp.tasks.demo import run_demo
+    from drake_grasp.experiments.station_check import run_demo
 
     try:
         scenario = load_scenario(args.scenario, overrides={"object.name": args.object} if args.object else None)

@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     from drake_grasp.station import load_scenario, make_station
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.replay import start_meshcat
-    from drake_grasp.tasks.enclose import enclose_setup, run_enclose
+    from drake_grasp.experiments.enclose import enclose_setup, run_enclose
 
     scenario = load_scenario(args.scenario, overrides={"object.name": args.object})
     kin = RobotKinematics(scenario.models)

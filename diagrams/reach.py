@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from drake_grasp.reach.scene import load_scene
-from drake_grasp.tasks.reach import run_reach
+from drake_grasp.experiments.reach import run_reach
 
 
 def main(argv=None) -> int:

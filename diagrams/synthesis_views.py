@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
     from drake_grasp.synthesis.allegro_fk import FINGER_SLICES, SYNTHESIS_FINGERS, TIP_RADIUS, finger_fk
-    from drake_grasp.tasks.synthesize import arm_checker, make_planner, synthesize
+    from drake_grasp.synthesis.planning import arm_checker, make_planner, synthesize
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--object", default="bottle1")

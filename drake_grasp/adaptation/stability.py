@@ -24,7 +24,7 @@ likelihood ratio they did (``docs/stability.md``, "Session 7").
 
 **Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
 units, so its values and threshold are ours, not the paper's -100: the threshold is
-calibrated on labelled simulated grasps (:func:`drake_grasp.adaptation.training.train`).
+calibrated on labelled simulated grasps (:func:`drake_grasp.experiments.stability_training.train`).
 
 **Stability score, and Θ_u (session 6).** A model may carry a second mixture Θ_u fitted
 on the *unstable* training samples, in the same standardised units. Its score is then

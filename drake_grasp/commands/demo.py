@@ -23,7 +23,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.tasks.demo import DemoTiming, run_demo
+    from drake_grasp.experiments.station_check import DemoTiming, run_demo
 
     scenario = scenario_from(args)
     timing = DemoTiming()

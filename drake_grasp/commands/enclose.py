@@ -31,7 +31,7 @@ def run(args) -> int:
     from drake_grasp.errors import InvalidInputError
     from drake_grasp.station import make_station
     from drake_grasp.station.kinematics import RobotKinematics
-    from drake_grasp.tasks.enclose import enclose_setup, format_table, run_enclose, summarize
+    from drake_grasp.experiments.enclose import enclose_setup, format_table, run_enclose, summarize
 
     if not args.duration > 0:
         raise InvalidInputError(f"--duration must be > 0 s, got {args.duration}")

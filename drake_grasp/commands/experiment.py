@@ -41,9 +41,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.adaptation.experiments import (check_runs, plot_time_series, plot_weights, run_weight_experiment,
+    from drake_grasp.experiments.weight import (check_runs, plot_time_series, plot_weights, run_weight_experiment,
                                                    score_label)
-    from drake_grasp.adaptation.experiments import gait_summary, report, summarise, weight_run
+    from drake_grasp.experiments.weight import gait_summary, report, summarise, weight_run
     from drake_grasp.adaptation.stability import StabilityModel
 
     args.out = args.out or Path("out") / args.which
@@ -92,8 +92,8 @@ def run(args) -> int:
 
 
 def _run_shake(args) -> int:
-    from drake_grasp.adaptation.shake import ShakeProfile, check_runs, plot_max_accelerations, run_shake_experiment
-    from drake_grasp.adaptation.shake import summarise
+    from drake_grasp.experiments.shake import ShakeProfile, check_runs, plot_max_accelerations, run_shake_experiment
+    from drake_grasp.experiments.shake import summarise
     from drake_grasp.adaptation.stability import StabilityModel
 
     if args.seeds < 1:

@@ -20,7 +20,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from drake_grasp.reach.scene import load_scene
-    from drake_grasp.tasks.reach import run_reach
+    from drake_grasp.experiments.reach import run_reach
 
     scene = load_scene(args.scene)
     result = run_reach(scene, seed=args.seed, out_dir=args.out, replay=args.replay)

@@ -45,7 +45,8 @@ def run(args) -> int:
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
     from drake_grasp.station.station import object_for
-    from drake_grasp.tasks.synthesize import arm_checker, attach_arm_map, make_planner, result_record, synthesize
+    from drake_grasp.synthesis.planning import arm_checker, attach_arm_map, make_planner, synthesize
+    from drake_grasp.experiments.synthesize import result_record
 
     if args.trials < 1 or args.max_runs < 1:
         raise InvalidInputError(f"--trials and --max-runs must be >= 1; got {args.trials}, {args.max_runs}")
@@ -104,11 +105,11 @@ def run(args) -> int:
 
 
 def simulate_trial(scenario, grasp, kin, *, replay=None, squeeze: float = 2.0) -> dict:
-    """:func:`~drake_grasp.tasks.synthesize.execute_grasp`, and with ``replay`` (a path) a
+    """:func:`~drake_grasp.experiments.grasp_execution.execute_grasp`, and with ``replay`` (a path) a
     standalone Meshcat replay there, the camera on the object; its path goes into the result."""
     import numpy as np
 
-    from drake_grasp.tasks.synthesize import execute_grasp
+    from drake_grasp.experiments.grasp_execution import execute_grasp
 
     if replay is None:
         return execute_grasp(scenario, grasp, kin=kin, squeeze=squeeze)

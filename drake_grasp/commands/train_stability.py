@@ -32,7 +32,7 @@ def _int_list(text: str, option: str = "--components", minimum: int = 1) -> list
 
 def candidates_of(args, histories, components, unstable) -> list:
     """The model configurations the command chooses among (every history × Θ size × Θ_u size)."""
-    from drake_grasp.adaptation.training import ModelConfig
+    from drake_grasp.experiments.stability_training import ModelConfig
 
     return [ModelConfig(n_components=c, n_tactile=args.tactile_components, tactile_kind=args.tactile_features,
                         history=h, unstable_components=u, held_grasps_only=not args.all_stable_samples,
@@ -95,7 +95,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from drake_grasp.adaptation.stability import StabilityModel, parse_history
-    from drake_grasp.adaptation.training import (DESIGN, collect, cross_validate, labelled_samples, score_on,
+    from drake_grasp.experiments.stability_training import (DESIGN, collect, cross_validate, labelled_samples, score_on,
                                                  train_selected)
 
     for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):

@@ -94,7 +94,7 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     from drake_grasp.reach.scene import make_reach_station, object_pose
     from drake_grasp.reach.system import P_HC_DEFAULT, ReachFieldController
     from drake_grasp.station.kinematics import RobotKinematics
-    from drake_grasp.tasks.reach import arm_clearance
+    from drake_grasp.reach.clearance import arm_clearance
 
     scenario.validate()
     scene, timing = scenario.scene, scenario.timing
@@ -137,7 +137,7 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     b.Connect(palm.get_output_port(), perception.GetInputPort("palm_pose_measured"))
     b.Connect(palm.get_output_port(), field.GetInputPort("palm_pose_measured"))
     b.Connect(perception.GetOutputPort("reach_targets"), field.GetInputPort("reach_targets"))
-    clearance = arm_clearance(scene, station, hand_q)  # obstacles, then the target (last)
+    clearance = arm_clearance(scene, station, hand_q, period=CONTROL_PERIOD)  # obstacles, then the target (last)
     n_clear = len(clearance.names) if clearance is not None else 0
     command = b.AddNamedSystem("palm_command", PalmCommand(
         X_pre, X_grasp, X_lift, approach=timing.approach, lift=timing.lift, n_clearance=n_clear,

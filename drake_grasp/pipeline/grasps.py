@@ -3,7 +3,7 @@
 * ``fingertip`` (default): the adaptation module's scripted three-fingertip grasp
   (:mod:`drake_grasp.adaptation.grasp`), the grasp the supervisor and the GMM stability
   model were built and trained on.
-* ``hfts``: Alg. 1 of the HFTS paper for the target (``drake_grasp.tasks.synthesize``:
+* ``hfts``: Alg. 1 of the HFTS paper for the target (``drake_grasp.synthesis.planning``:
   reachability table, arm map, finger check): of the first ``candidates`` stable,
   collision-free, arm-reachable grasps (runs of Alg. 1), the one whose palm orientation
   is nearest the arm's start orientation (turns beyond ``turn_threshold_deg`` are made by
@@ -174,7 +174,7 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     from pydrake.math import RotationMatrix
 
     from drake_grasp.reach.scene import object_pose
-    from drake_grasp.tasks.synthesize import attach_arm_map, make_planner, synthesize
+    from drake_grasp.synthesis.planning import attach_arm_map, make_planner, synthesize
 
     planner = make_planner(station.grasp_object, scenario=station.scenario, progress=False, seed=seed)
     arm_check = attach_arm_map(planner, station.scenario, kin, seed=seed)

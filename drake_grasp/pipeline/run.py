@@ -93,7 +93,7 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         replay: write a standalone Meshcat replay (HTML) here.
         dot: write the rendered diagram (Graphviz .dot, .svg where ``dot`` is installed) here.
         record: a callable that receives the run's
-            :class:`~drake_grasp.adaptation.episode.EpisodeRecord`, sampled every
+            :class:`~drake_grasp.pipeline.hold_record.EpisodeRecord`, sampled every
             ``record_period`` s from the start (K, L, S, decisions, mass, the object's
             displacement in the hand since the hold began, fingertips in contact), with
             ``hold_start`` the pipeline's and ``drop_time`` when the object was lost in the hold
@@ -223,11 +223,11 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
 
 
 class _PipelineHold:
-    """:class:`~drake_grasp.adaptation.episode.HoldSampler` for :func:`run_pipeline`: the
+    """:class:`~drake_grasp.pipeline.hold_record.HoldSampler` for :func:`run_pipeline`: the
     hold begins when the sequencer says so; the mass schedule runs on the hold's clock."""
 
     def __init__(self, pd, root, seq_ctx, mass_schedule, slip_distance: float, contact_loss_time: float):
-        from drake_grasp.adaptation.episode import HoldSampler
+        from drake_grasp.pipeline.hold_record import HoldSampler
 
         self.pd, self.root, self.seq_ctx, self.mass_schedule = pd, root, seq_ctx, mass_schedule
         self.sampler = HoldSampler(root, pd.station, tactile=pd.tactile, impedance=pd.impedance,

@@ -215,3 +215,34 @@ class ArmClearance:
         return ClearanceRows(
             np.reshape(A, (-1, 7)), np.asarray(b, float), np.asarray(dist, float), np.asarray(owner, int), mins
         )
+
+
+def arm_clearance(scene, station, hand_q, *, period: float = 0.01):
+    """The diff IK's :class:`~drake_grasp.reach.clearance.ArmClearance`: obstacles and target.
+
+    None when ``scene.arm_clearance.enabled`` is false. The target is held at its initial
+    pose (it is free in the station, but a reach that moves it has failed anyway).
+
+    Args:
+        scene: the :class:`~drake_grasp.reach.scene.ReachScene` (its ``arm_clearance`` settings).
+        station: the station holding the obstacles (``extra_bodies``) and the target.
+        hand_q: the hand's joint angles (16, rad) the arm carries while it reaches.
+        period: the diff IK's control period (s).
+    """
+
+    c = scene.arm_clearance
+    if not c.enabled:
+        return None
+    target = station.object_body
+    obstacles = obstacles_from_station(
+        station, [*station.extra_bodies, target], safety_distance={target.name(): c.target_safety_distance}
+    )
+    return ArmClearance(
+        obstacles,
+        hand_q,
+        model_set=station.scenario.models,
+        influence_distance=c.influence_distance,
+        safety_distance=c.safety_distance,
+        gain=c.gain,
+        period=period,
+    )

@@ -22,7 +22,7 @@ palm's z axis pointing back at the arm base). :class:`ArmReach` moves that test 
   candidate's exact grasp pose from the nearest map solutions and the nominal arm (one
   batched call), then at the pre-grasp (``approach_distance`` back along x_H) and the
   lift pose (``lift_height`` up), each seeded with the grasp solution: the same three
-  poses as :func:`drake_grasp.tasks.synthesize.arm_checker`, which solves them with
+  poses as :func:`drake_grasp.synthesis.planning.arm_checker`, which solves them with
   Drake's ``InverseKinematics`` from the nominal arm. With ``kin`` given, the grasp
   solution is verified with Drake's own FK (``CalcPoseInWorld``) before it is returned.
 
@@ -43,7 +43,7 @@ from drake_grasp.synthesis.arm_ik import ArmChain, rotation_error
 __all__ = ["NOMINAL_ARM", "ArmReach", "random_rotations"]
 
 SCREEN_CAP = 0.4  # rad, largest excess the arm screen resolves (module doc)
-NOMINAL_ARM = np.array([0.0, 1.3, 0.0, -1.6, 0.0, 1.2, 0.0])  # rad, as drake_grasp.tasks.synthesize
+NOMINAL_ARM = np.array([0.0, 1.3, 0.0, -1.6, 0.0, 1.2, 0.0])  # rad, the arm posture the IK starts from
 
 
 def random_rotations(count: int, rng: np.random.Generator) -> np.ndarray:

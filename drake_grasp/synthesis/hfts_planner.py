@@ -180,7 +180,7 @@ class HFTSPlanner:
         """Reject candidates whose fingers interpenetrate (None: no check).
 
         ``overlap(hand_q)`` gives (deepest finger-versus-finger penetration in m, a label),
-        e.g. :meth:`drake_grasp.tasks.synthesize.FingerClearance.overlap` on the station's
+        e.g. :meth:`drake_grasp.synthesis.planning.FingerClearance.overlap` on the station's
         collision geometry; a candidate is rejected in realisation (reason "fingers cross")
         when it exceeds ``max_finger_overlap`` at contact or in the opened hand.
         """

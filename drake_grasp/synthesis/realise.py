@@ -16,13 +16,13 @@ are tried in lookup order (:meth:`Realiser.realise_with`):
    (:mod:`drake_grasp.synthesis.hand_collision`);
 3. the opened (``open_distance``) and closed (``squeeze_distance``) hand configurations;
 4. with a finger check attached (:meth:`~drake_grasp.synthesis.hfts_planner.HFTSPlanner.set_finger_check`,
-   e.g. by :func:`drake_grasp.tasks.synthesize.make_planner`): no two fingers
+   e.g. by :func:`drake_grasp.synthesis.planning.make_planner`): no two fingers
    interpenetrating by more than ``max_finger_overlap`` at contact or in the opened hand;
 5. the approach with the opened hand (at 1, 0.5 and 0 times ``approach_distance``) clear
    of object and table;
 6. an optional ``arm_check`` supplied by the caller (the iiwa IK:
    :meth:`~drake_grasp.synthesis.arm_reach.ArmReach.check` or
-   :func:`drake_grasp.tasks.synthesize.arm_checker`); when it fails, the triple's next
+   :func:`drake_grasp.synthesis.planning.arm_checker`); when it fails, the triple's next
    table configurations are tried too (up to 1 + ``arm_alternatives`` arm checks per triple).
 
 Every rejection has a reason (the text before " (" is the key counted in the planner's

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_grasp.adaptation.episode import run_episode
+from drake_grasp.experiments.episode import run_episode
 from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
 from drake_grasp.adaptation.stability import StabilityModel
 from drake_grasp.adaptation.tactile import TactileNoise

@@ -294,9 +294,7 @@ def test_the_score_with_an_unstable_mixture_is_the_likelihood_ratio(tmp_path):
     # Files written before Θ_u existed (no unstable_* keys) load as Eq. 18 models.
     from pathlib import Path
 
-    import drake_grasp.adaptation.stability as st
-
-    v6_file = Path(st.__file__).parent / "data" / "stability_model_v6.npz"
+    v6_file = Path(__file__).parent / "data" / "stability_model_v6_no_unstable.npz"
     with np.load(v6_file) as f:
         assert not any(k.startswith("unstable") for k in f.files)
     v6 = StabilityModel.load(v6_file)

@@ -218,7 +218,7 @@ def test_system_ports_and_config_checks():
 
 
 def test_the_weight_experiments_escalation_reaches_the_bound_within_a_third_of_a_second():
-    from drake_grasp.adaptation.experiments import weight_controller
+    from drake_grasp.experiments.weight import weight_controller
 
     _, settings = weight_controller()
     cfg = dataclasses.replace(CFG, **settings)

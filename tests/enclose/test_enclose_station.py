@@ -10,7 +10,7 @@ import pytest
 def runs(kinematics):
     from drake_grasp.enclose.hand_plan import PROFILES
     from drake_grasp.station import load_scenario, make_station
-    from drake_grasp.tasks.enclose import enclose_setup, run_enclose
+    from drake_grasp.experiments.enclose import enclose_setup, run_enclose
 
     scenario = load_scenario(overrides={"object.name": "cylinder"})
     setup = enclose_setup(make_station(scenario=scenario), kinematics, "cylindrical")
@@ -30,7 +30,7 @@ def test_every_profile_touches_with_a_converged_plan(runs):
 
 
 def test_the_master_touches_first_and_the_object_was_not_pushed(runs):
-    from drake_grasp.tasks.enclose import SQUEEZE
+    from drake_grasp.experiments.enclose import SQUEEZE
 
     setup, trials = runs
     assert setup.remaining <= 3 * SQUEEZE + 1e-9  # aimed at where its path meets the surface
@@ -51,7 +51,7 @@ def test_min_momentum_arrives_with_less_than_half_of_linear(runs):
 def test_arrival_cosine_is_the_chord_over_the_last_millimetres():
     from drake_grasp.enclose import allegro_finger
     from drake_grasp.enclose.master_slave import solve_ik
-    from drake_grasp.tasks.enclose import ARRIVAL_LENGTH, arrival_cosine
+    from drake_grasp.experiments.enclose import ARRIVAL_LENGTH, arrival_cosine
 
     index = allegro_finger("index")
     q_c = np.array([0.0, 0.85, 0.7, 0.6])
@@ -66,7 +66,7 @@ def test_arrival_cosine_is_the_chord_over_the_last_millimetres():
 @pytest.mark.slow
 def test_fingertip_grasp_of_the_box_uses_the_front_palm_pose(kinematics):
     from drake_grasp.station import load_scenario, make_station
-    from drake_grasp.tasks.enclose import enclose_setup, run_enclose
+    from drake_grasp.experiments.enclose import enclose_setup, run_enclose
 
     scenario = load_scenario(overrides={"object.name": "box"})
     setup = enclose_setup(make_station(scenario=scenario), kinematics, "fingertip")

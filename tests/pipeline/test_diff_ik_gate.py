@@ -8,7 +8,7 @@ from pydrake.math import RigidTransform
 from drake_grasp.errors import InvalidInputError
 from drake_grasp.reach.clearance import ArmClearance, ObstacleGeometry
 from drake_grasp.reach.diff_ik import PalmDiffIK
-from drake_grasp.tasks.demo import PRESHAPE
+from drake_grasp.experiments.station_check import PRESHAPE
 
 Q = np.array([0.579, 1.01, 0.038, -1.945, -0.978, 1.706, -1.714])
 

@@ -7,7 +7,7 @@ from drake_grasp.errors import InvalidInputError
 from drake_grasp.reach.clearance import ArmClearance, obstacles_from_station
 from drake_grasp.reach.diff_ik import CONSTRAINED, SOLVED, solve_arm_velocity
 from drake_grasp.reach.scene import load_scene, make_reach_station
-from drake_grasp.tasks.demo import PRESHAPE
+from drake_grasp.experiments.station_check import PRESHAPE
 
 Q = np.array([0.579, 1.01, 0.038, -1.945, -0.978, 1.706, -1.714])  # cluttered.yaml's start
 

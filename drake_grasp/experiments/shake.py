@@ -1,0 +1,433 @@
+"""The shaking experiment of HFTS §VI-B.2 (Figs. 19–21).
+
+The arm motion (shaking pose, stroke profile, arm trajectory with inverse-dynamics
+feedforward) is :mod:`~drake_grasp.experiments.shake_motion`.
+
+The object (with a ``payload`` added to its mass, the paper's 10–50 g of pepper beans) is
+grasped and lifted as in the weight experiment (:mod:`~drake_grasp.experiments.weight`,
+same seeds, conditions and tactile noise), brought to the shaking pose, held still for
+``settle`` s, and then the arm shakes it along a straight line: ``horizontal`` along the
+palm normal (the paper: "the shaking direction is fixed to be perpendicular to the
+palm"; our palm normal is horizontal) or ``vertical`` (up, away from the table).
+
+**Failure.** As in the weight experiment: the object is lost (its COM moves more than
+``slip_distance`` = 20 mm relative to the palm since the hold began, or fewer than two
+fingertips touch it for 0.2 s), or the estimator predicts an unstable grasp for more
+than 2 s — counted from the start of the shake (the test), so a grasp the estimator
+already calls unstable at rest fails 2 s into the first level. The run's **max
+acceleration** is the highest level all of whose cycles ended before the failure (0 if
+the grasp failed before finishing the first level, 8 if it survived the test);
+``failed_at`` is the level running at the failure (the paper's Fig. 20 value, which it
+sets to 8 for a grasp that survived). The simulation goes on until the object is lost
+(the estimator's verdict does not stop it), so each run also reports the same numbers
+by the drop criterion alone (``max_acceleration_held``, ``dropped_at``) and the fraction
+of the still hold before the shake that the estimator called unstable
+(``unstable_at_rest``, a check of the model's calibration).
+
+**Gaiting statistics (Fig. 21)** from the supervisor's switch log and the samples: the
+duration of each gait (entering ``gait`` to leaving it), the log-likelihood improvement
+(mean over the 0.2 s after the gait minus the mean over the 0.2 s before), the planner's
+time and nodes explored per plan, the rest-length error |L achieved − L planned| (m)
+where L planned are the rest lengths with the gaiting fingertip at the plan's p̂ and the
+others where they were at the gait's last sample, L achieved those measured at the first
+sample after the gait, and the number of gaits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drake_grasp.experiments.weight import save_figure
+from drake_grasp.experiments.run_log import RunLog
+from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
+from drake_grasp.experiments.shake_motion import (ACCELERATIONS, AXES, TURN, PalmPath, ShakeProfile,
+                                                 shake_arm_trajectory, shake_direction, shake_path, turn_path)
+from drake_grasp.errors import InvalidInputError, TaskFailedError, UnknownNameError
+
+__all__ = ["ACCELERATIONS", "AXES", "PAYLOADS", "PalmPath", "ShakeProfile", "ShakeRun", "check_runs",
+           "gait_statistics", "plot_max_accelerations", "run_shake_experiment", "shake_arm_trajectory",
+           "shake_direction", "shake_path", "shake_run", "summarise", "turn_path"]
+
+PAYLOADS = (0.01, 0.02, 0.03, 0.04, 0.05)  # kg
+
+
+@dataclasses.dataclass
+class ShakeRun:
+    """One run; accelerations in m/s², masses in kg, times in the units named."""
+
+    object: str
+    condition: str
+    axis: str
+    payload_kg: float
+    seed: int
+    max_acceleration: float  # highest level completed (0: none)
+    failed_at: float | None  # level running at the failure, None if survived
+    reason: str  # "dropped", "predicted unstable > 2 s", "crashed" (non-finite state) or "survived"
+    max_acceleration_held: float  # the same by the drop criterion alone (the estimator ignored)
+    dropped_at: float | None  # level running when the object was lost, None if never
+    unstable_at_rest: float  # fraction of the still hold before the shake predicted unstable
+    commanded_acc: list  # levels (started) m/s²
+    achieved_acc: list  # per started level: fitted palm amplitude × ω², m/s²
+    sampled_peak_acc: list  # per started level: max |sampled palm acceleration · axis|, m/s²
+    gaits: int
+    switches: int
+    finite: bool
+    wall_time_s: float
+    plan_times_ms: list
+    nodes_explored: list
+    gait_durations_ms: list
+    likelihood_improvement: list
+    rest_length_error_m: list
+    arm: dict
+    code: str = ""  # fingerprint of drake_grasp/adaptation/*.py when the run was made
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def code_fingerprint() -> str:
+    """12 hex digits of the SHA-1 of the adaptation package's sources (runs made by
+    different code are told apart in a results file)."""
+    import hashlib
+
+    h = hashlib.sha1()
+    for f in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(f.name.encode() + f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+_CODE = code_fingerprint()
+
+
+def _unstable_stop(rec, t0: float, window: float) -> float:
+    """The first sample time after ``t0`` at which the estimator has predicted "unstable"
+    (adapt or gait) without a break for more than ``window`` s; inf if never."""
+    since = None
+    for t, decision in zip(rec.t, rec.stability[:, 3]):
+        if t < t0:
+            continue
+        since = (since if since is not None else t) if decision in (ADAPT, GAIT) else None
+        if since is not None and t - since > window:
+            return float(t)
+    return float("inf")
+
+
+def _outcome(end: float, starts, levels):
+    """(highest level whose cycles all ended by ``end`` (0: none), level running at ``end``
+    or None if ``end`` is after the last)."""
+    completed = starts[1:] <= end + 1e-9
+    best = float(levels[completed].max()) if completed.any() else 0.0
+    if completed.all():
+        return best, None
+    k = int(np.clip(np.searchsorted(starts, end, side="right") - 1, 0, len(levels) - 1))
+    return best, float(levels[k])
+
+
+def _fit_amplitude(t, x, w) -> float:
+    """Amplitude (m) of the cos/sin component at w (rad/s) of x(t), with an offset."""
+    B = np.column_stack([np.ones_like(t), np.cos(w * t), np.sin(w * t)])
+    c = np.linalg.lstsq(B, x, rcond=None)[0]
+    return float(np.hypot(c[1], c[2]))
+
+
+def gait_statistics(record, samples: dict) -> dict:
+    """Fig. 21's per-gait statistics from an EpisodeRecord and the shake's own samples
+    (``t``, ``tips`` (n, 3, 3) m in H, ``gait_target`` (n, 4): the supervisor's ``gait_goal``, the engaged
+    fingertip and p̂, not the lifted path's anchor); see the module docstring."""
+    from drake_grasp.adaptation.virtual_frame import rest_lengths
+
+    log = record.switch_log
+    t, ll = record.t, record.stability[:, 0]
+    valid = record.stability[:, 3] < 3
+    st, tips, target = samples["t"], samples["tips"], samples["gait_target"]
+    out = {"gait_durations_ms": [], "likelihood_improvement": [], "rest_length_error_m": []}
+    start = None
+    for e in log:
+        if e[2] == "gait" and e[1] != "gait":
+            start = e[0]
+        elif e[1] == "gait" and e[2] != "gait" and start is not None:
+            end = e[0]
+            out["gait_durations_ms"].append(round(1000 * (end - start), 1))
+            before = valid & (t >= start - 0.2) & (t < start)
+            after = valid & (t > end) & (t <= end + 0.2)
+            if before.any() and after.any():
+                out["likelihood_improvement"].append(round(float(ll[after].mean() - ll[before].mean()), 3))
+            during = np.flatnonzero((st >= start) & (st <= end) & (target[:, 0] >= 0))
+            later = np.flatnonzero(st > end)
+            if len(during) and len(later):
+                i, j = during[-1], later[0]
+                planned = tips[i].copy()
+                planned[int(target[i, 0])] = target[i, 1:]
+                err = np.linalg.norm(rest_lengths(tips[j]) - rest_lengths(planned))
+                out["rest_length_error_m"].append(round(float(err), 5))
+            start = None
+    return out
+
+
+def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal", payload: float = 0.02,
+              model: StabilityModel, profile: ShakeProfile | None = None, settle: float = 1.0,
+              turn: float | None = None, turn_time: float = 2.0, feedforward: bool = True,
+              friction: float = 1.0, slip_distance: float = 0.02, record_period: float = 0.02,
+              unstable_time: float = 2.0, station=None, kinematics=None, on_start=None, record=None,
+              trace: dict | None = None) -> ShakeRun:
+    """One run of the shaking experiment (module docstring).
+
+    Args:
+        name, condition, seed: object, ``none``/``force``/``gait``, seed (placement and
+            tactile noise, as the weight experiment).
+        axis: ``horizontal`` (palm normal) or ``vertical``.
+        payload: kg added to the object's mass from the lift on.
+        model: the stability model (its 2 s "unstable" criterion ends a run).
+        profile: the levels (default 2–8 m/s², 2 cycles, 10 cm stroke).
+        turn, turn_time: after the lift the palm turns by ``turn`` rad about the vertical
+            (min-jerk, ``turn_time`` s) to the shaking pose (module docstring); 0: none;
+            default :data:`TURN` for ``horizontal``, 0 for ``vertical``.
+        settle: still hold at the shaking pose before the shake, s.
+        feedforward: add the arm's inverse dynamics to its command (module docstring).
+        record_period: sample period, s (the achieved acceleration is fitted on it).
+        unstable_time: the "predicted unstable for more than" window, s (counted from the
+            start of the shake; the run itself goes on until the object is lost, so the
+            drop-only result is reported too).
+        station: a station built for this run's scenario (e.g. with Meshcat), or None.
+        on_start, record: passed to run_episode / called with the EpisodeRecord.
+        trace: a dict to fill with the palm samples: ``t`` (s), ``p`` (n, 3, m, W),
+            ``direction`` (3), ``t0`` (the shake's start, s), ``profile``.
+    """
+    from drake_grasp.experiments.episode import run_episode
+    from drake_grasp.experiments.weight import seeded_scenario
+    from drake_grasp.adaptation.gaiting import gaiting_planner_for
+    from drake_grasp.adaptation.grasp import HAND_PRESHAPE
+    from drake_grasp.adaptation.tactile import TactileNoise
+    from drake_grasp.objects import get_object
+
+    if condition not in ADAPTATION_MODES:
+        raise UnknownNameError("condition", condition, ADAPTATION_MODES)
+    if axis not in AXES:
+        raise UnknownNameError("shake axis", axis, AXES)
+    if not (np.isfinite(payload) and 0 <= payload <= 0.5):
+        raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {payload}")
+    if not (np.isfinite(settle) and settle >= 0.05):
+        raise InvalidInputError(f"settle must be >= 0.05 s, got {settle}")
+    turn = (TURN if axis == "horizontal" else 0.0) if turn is None else float(turn)
+    if not (np.isfinite(turn) and abs(turn) <= np.pi and np.isfinite(turn_time) and turn_time > 0):
+        raise InvalidInputError(f"turn must be in [-pi, pi] rad and turn_time > 0 s, got {turn}, {turn_time}")
+    profile = profile or ShakeProfile()
+    m0 = get_object(name).mass
+    scenario = seeded_scenario(name, seed, friction)
+    planners, arm_info, shake = [], {}, {}
+
+    def factory(st):
+        planners.append(gaiting_planner_for(st))
+        return planners[-1]
+
+    def plan_arm(arm, timing, kin):
+        q = arm.value(timing.hold_start).ravel()
+        turning = turn_path(kin, q, HAND_PRESHAPE, turn) if turn != 0 else None
+        if turning is not None:
+            q = turning.q_knots[-1]
+        direction = shake_direction(axis, kin.palm_pose(q, HAND_PRESHAPE))
+        path = shake_path(kin, q, HAND_PRESHAPE, direction, profile.stroke)
+        traj, t_shake, info = shake_arm_trajectory(
+            arm, timing.hold_start, profile, path, kp=scenario.gains.arm_kp, kd=scenario.gains.arm_kd,
+            turn=turning, turn_time=turn_time, settle=settle, feedforward=feedforward, t_end=timing.total)
+        arm_info.update(info)
+        shake.update(t0=t_shake, direction=direction)
+        return traj
+
+    rows: dict = {"t": [], "p": [], "a": [], "tips": [], "gait_target": []}
+    hand_body = {}
+
+    def sample(t, root, ad):
+        st = ad.station
+        pc = st.plant_context(root)
+        if "hand" not in hand_body:
+            hand_body["hand"] = st.plant.GetBodyByName("hand_root", st.robot.allegro)
+        hand = hand_body["hand"]
+        rows["t"].append(t)
+        rows["p"].append(hand.EvalPoseInWorld(pc).translation().copy())
+        acc = st.plant.get_body_spatial_accelerations_output_port().Eval(pc)[int(hand.index())]
+        rows["a"].append(acc.translational().copy())
+        rows["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
+            ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
+        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_goal").Eval(
+            ad.supervisor.GetMyContextFromRoot(root)).copy())
+
+    wall = time.perf_counter()
+    hold = (turn_time if turn != 0 else 0.0) + settle + profile.duration + 0.1
+    rec = run_episode(scenario, duration=hold, model=model, adaptation=condition,
+                      mass_schedule=lambda t: m0 + payload, tactile_noise=TactileNoise(noise=0.01, seed=seed),
+                      planner_factory=factory if condition == "gait" else None, unstable_stop=None,
+                      slip_distance=slip_distance, record_period=record_period, station=station,
+                      kinematics=kinematics, on_start=on_start, on_sample=sample, arm_plan=plan_arm)
+    wall = time.perf_counter() - wall
+    if record is not None:
+        record(rec)
+    starts = shake["t0"] + profile.level_starts
+    levels = np.asarray(profile.accelerations)
+    stop_time = _unstable_stop(rec, shake["t0"], unstable_time)
+    lost = rec.drop_time if rec.dropped else (rec.t[-1] if not rec.finite and len(rec.t) else np.inf)
+    if rec.dropped and not rec.drop_time > stop_time:
+        end, reason = rec.drop_time, "dropped"
+    elif np.isfinite(stop_time):
+        end, reason = stop_time, f"predicted unstable > {unstable_time:g} s"
+    elif not rec.finite:
+        end, reason = lost, "crashed"
+    else:
+        end, reason = np.inf, "survived"
+    max_acc, failed_at = _outcome(end, starts, levels)
+    held, dropped_at = _outcome(lost, starts, levels)
+    rest = (rec.t >= shake["t0"] - settle) & (rec.t < shake["t0"])
+    unstable_rest = float(np.mean(np.isin(rec.stability[rest, 3], (ADAPT, GAIT)))) if rest.any() else float("nan")
+    end = lost  # the achieved acceleration is measured until the object is lost
+    t = np.asarray(rows["t"])
+    x = (np.asarray(rows["p"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
+    a = (np.asarray(rows["a"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
+    commanded, achieved, sampled = [], [], []
+    for k, (lo, hi) in enumerate(zip(starts[:-1], starts[1:])):
+        inside = (t >= lo) & (t < min(hi, end))
+        if inside.sum() < 6:
+            break
+        w = profile.omegas[k]
+        commanded.append(float(levels[k]))
+        achieved.append(round(_fit_amplitude(t[inside] - lo, x[inside], w) * w**2, 3))
+        sampled.append(round(float(np.max(np.abs(a[inside]))), 3))
+    samples = {"t": t, "tips": np.asarray(rows["tips"]).reshape(-1, 3, 3),
+               "gait_target": np.asarray(rows["gait_target"]).reshape(-1, 4)}
+    stats = gait_statistics(rec, samples)
+    if trace is not None:
+        trace.update(t=t, p=np.asarray(rows["p"]).reshape(-1, 3), direction=shake["direction"], t0=shake["t0"],
+                     profile=profile)
+    plans = planners[0].plans if planners else []
+    return ShakeRun(object=name, condition=condition, axis=axis, payload_kg=float(payload), seed=int(seed),
+                    max_acceleration=max_acc, failed_at=failed_at, reason=reason, max_acceleration_held=held,
+                    dropped_at=dropped_at, unstable_at_rest=round(unstable_rest, 3), commanded_acc=commanded,
+                    achieved_acc=achieved, sampled_peak_acc=sampled,
+                    gaits=int(sum(1 for e in rec.switch_log if e[2] == "gait" and e[1] != "gait")),
+                    switches=len(rec.switch_log), finite=bool(rec.finite), wall_time_s=round(wall, 2),
+                    plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
+                    nodes_explored=[int(p.nodes_explored) for p in plans], **stats,
+                    arm={k: v for k, v in arm_info.items()} | {"feedforward": bool(feedforward)}, code=_CODE)
+
+
+def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), axes=("horizontal",),
+                         payloads=(0.02,), model: StabilityModel, out_dir=None, progress: bool = True,
+                         **kwargs) -> list[ShakeRun]:
+    """All runs; appended to ``out_dir/shake_runs.jsonl`` (a rerun skips the done ones)."""
+    from tqdm import tqdm
+
+    from drake_grasp.objects import get_object
+
+    for name in objects:
+        get_object(name)  # raises UnknownNameError listing the valid names
+    for c in conditions:
+        if c not in ADAPTATION_MODES:
+            raise UnknownNameError("condition", c, ADAPTATION_MODES)
+    for axis in axes:
+        if axis not in AXES:
+            raise UnknownNameError("shake axis", axis, AXES)
+    for p in payloads:
+        if not (np.isfinite(p) and 0 <= p <= 0.5):
+            raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {p}")
+    jobs = [(o, c, s, ax, float(p)) for o in objects for ax in axes for p in payloads for c in conditions
+            for s in seeds]
+    log = RunLog(out_dir, "shake_runs.jsonl", ShakeRun, lambda r: (r.object, r.condition, r.seed, r.axis, r.payload_kg))
+    done = log.done()
+    runs = []
+    for job in tqdm(jobs, desc="shake runs", disable=not progress):
+        if job in done:
+            runs.append(done[job])
+            continue
+        o, c, s, ax, p = job
+        r = shake_run(o, c, s, axis=ax, payload=p, model=model, **kwargs)
+        runs.append(r)
+        log.append(r)
+    return runs
+
+
+def summarise(runs: list[ShakeRun]) -> dict:
+    """{axis: {object: {condition: stats}}}: the max acceleration survived (mean, std, n,
+    m/s²) by the paper's criterion and by drops alone, the mean achieved/commanded peak
+    palm acceleration, and Fig. 21's means over all gaits of the runs (NaN where no gait
+    happened)."""
+    groups: dict = {}
+    for r in runs:
+        groups.setdefault(r.axis, {}).setdefault(r.object, {}).setdefault(r.condition, []).append(r)
+
+    def mean(values):
+        return round(float(np.mean(values)), 4) if len(values) else float("nan")
+
+    out: dict = {}
+    for axis, objs in groups.items():
+        for o, conds in objs.items():
+            for c, rs in conds.items():
+                acc = [r.max_acceleration for r in rs]
+                held = [r.max_acceleration_held for r in rs]
+                ratio = [a / c_ for r in rs for a, c_ in zip(r.achieved_acc, r.commanded_acc)]
+                out.setdefault(axis, {}).setdefault(o, {})[c] = {
+                    "max_acc_mean": round(float(np.mean(acc)), 3), "max_acc_std": round(float(np.std(acc)), 3),
+                    "n": len(rs), "survived": sum(r.reason == "survived" for r in rs),
+                    "max_acc_held_mean": round(float(np.mean(held)), 3),
+                    "max_acc_held_std": round(float(np.std(held)), 3),
+                    "dropped": sum(r.dropped_at is not None for r in rs),
+                    "unstable_at_rest": mean([r.unstable_at_rest for r in rs]),
+                    "achieved_over_commanded": mean(ratio),
+                    "gait_duration_ms": mean([d for r in rs for d in r.gait_durations_ms]),
+                    "likelihood_improvement": mean([d for r in rs for d in r.likelihood_improvement]),
+                    "plan_time_ms": mean([d for r in rs for d in r.plan_times_ms]),
+                    "rest_length_error_m": mean([d for r in rs for d in r.rest_length_error_m]),
+                    "nodes_explored": mean([d for r in rs for d in r.nodes_explored]),
+                    "gaits_per_run": mean([r.gaits for r in rs]),
+                }
+    return out
+
+
+def plot_max_accelerations(runs: list[ShakeRun], path) -> Path:
+    """Fig. 20: max acceleration survived (mean ± std, m/s²) per object (and payload),
+    condition and axis (H/V), as grouped bars; a black tick marks the mean by the drop
+    criterion alone."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = {"none": "A: no adaptation", "force": "B: force adaptation", "gait": "C: force + gaiting"}
+    groups = sorted({(r.object, r.payload_kg) for r in runs}, key=lambda g: (g[0], g[1]))
+    series = [(ax, c) for ax in AXES for c in ADAPTATION_MODES if any(r.axis == ax and r.condition == c for r in runs)]
+    fig, axes_ = plt.subplots(figsize=(max(5.0, 2.0 + 1.3 * len(groups) * max(1, len(series)) / 3), 3.8))
+    width = 0.8 / max(1, len(series))
+    colors = {"none": "tab:gray", "force": "tab:blue", "gait": "tab:red"}
+    for k, (ax, c) in enumerate(series):
+        means, stds, held = [], [], []
+        for g in groups:
+            rs = [r for r in runs if (r.object, r.payload_kg) == g and r.axis == ax and r.condition == c]
+            means.append(np.mean([r.max_acceleration for r in rs]) if rs else np.nan)
+            stds.append(np.std([r.max_acceleration for r in rs]) if rs else 0.0)
+            held.append(np.mean([r.max_acceleration_held for r in rs]) if rs else np.nan)
+        x = np.arange(len(groups)) + (k - (len(series) - 1) / 2) * width
+        axes_.bar(x, means, width, yerr=stds, capsize=2, color=colors[c], alpha=1.0 if ax == "horizontal" else 0.55,
+                  hatch="" if ax == "horizontal" else "//", label=f"{ax[0].upper()}-{labels[c]}")
+        axes_.plot(x, held, ls="none", marker="_", markersize=12, mew=2, color="k",
+                   label="drops only" if k == 0 else None)
+    multi = len({g[1] for g in groups}) > 1
+    axes_.set_xticks(np.arange(len(groups)), [f"{o}\n+{1000 * p:.0f} g" if multi else o for o, p in groups])
+    top = max([max(r.commanded_acc + [r.max_acceleration]) for r in runs] + [max(ACCELERATIONS)])
+    axes_.set_ylim(0, top + 1)
+    axes_.axhline(top, color="k", lw=0.6, ls=":")
+    axes_.set_ylabel("max acceleration survived (m/s²)")
+    payload = "" if multi else f", +{1000 * groups[0][1]:.0f} g" if groups else ""
+    axes_.set_title(f"Shaking (cf. HFTS Fig. 20){payload}", fontsize=10)
+    axes_.legend(frameon=False, fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    return save_figure(fig, path)
+
+
+def check_runs(runs: list[ShakeRun]) -> None:
+    """Raises if a run crashed or produced NaN."""
+    bad = [r for r in runs if not r.finite or not np.isfinite(r.max_acceleration)]
+    if bad:
+        which = [(r.object, r.condition, r.seed, r.axis, r.payload_kg) for r in bad]
+        raise TaskFailedError(f"{len(bad)} shake runs crashed or produced NaN: {which}")
