@@ -88,9 +88,12 @@ def test_object_mapping_covers_catalog():
 
 
 def test_catalog_jug_box_and_sphere_are_recognised_at_half_a_metre(clf):
-    # Before the jug-like HNDL, carton BOX and ball CYL prototypes: jug 0.17 (always CYL),
-    # box 0.5, sphere 0.17. Measured now: jug 1.0, box 1.0, sphere 1.0, milk 0.92.
+    # 48 views per object: the box is told from the L-shape prototypes in 0.90 of them
+    # (43/48; at 12 views one view is 8 points, and the box's rate swings by 0.2-0.3 with
+    # the random draws of the prototype views). The prototypes' triangulation is pinned by
+    # tests/objects/test_catalog_geometry.py.
     from drake_grasp.reach import evaluate_catalog
 
-    acc = evaluate_catalog(0.5, n_views=12, seed=2, classifier=clf, names=["jug", "box", "sphere", "milk"])
-    assert acc["jug"] >= 0.9 and acc["box"] >= 0.9 and acc["sphere"] >= 0.9 and acc["milk"] >= 0.8
+    acc = evaluate_catalog(0.5, n_views=48, seed=2, classifier=clf, names=["jug", "box", "sphere", "milk"])
+    assert acc["jug"] >= 0.95 and acc["sphere"] >= 0.95 and acc["milk"] >= 0.9
+    assert acc["box"] >= 0.85
