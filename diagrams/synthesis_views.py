@@ -28,7 +28,8 @@ def main(argv=None) -> int:
     from drake_grasp.station import Scenario
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
-    from drake_grasp.synthesis.allegro_fk import FINGER_SLICES, SYNTHESIS_FINGERS, TIP_RADIUS, finger_fk
+    from drake_grasp.models.allegro import GRASP_FINGERS, JOINT_SLICES, TIP_RADIUS
+    from drake_grasp.models.allegro_fk import finger_fk
     from drake_grasp.synthesis.planning import arm_checker, make_planner, synthesize
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -88,8 +89,8 @@ def main(argv=None) -> int:
         g = result.grasp
         off2 = 2 * offset
         meshcat.SetObject("grasp/surface", _cloud(space.points + off2, np.full((len(space.points), 3), 0.7)), 0.003)
-        for k, name in enumerate(SYNTHESIS_FINGERS):
-            c_H, _ = finger_fk(name, g.hand_q[FINGER_SLICES[name]])
+        for k, name in enumerate(GRASP_FINGERS):
+            c_H, _ = finger_fk(name, g.hand_q[JOINT_SLICES[name]])
             path = f"grasp/{name}"
             meshcat.SetObject(path, Sphere(TIP_RADIUS), Rgba(*(np.eye(3)[k]), 0.6))
             meshcat.SetTransform(path, RigidTransform(g.R_OH @ c_H + g.p_OH + off2))

@@ -6,21 +6,20 @@ import os
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
-REPO_DIR = PACKAGE_DIR.parent
 
 
 def models_dir() -> Path:
     """The folder holding ``iiwa14/``, ``allegro_right/`` and ``table/``.
 
-    ``$DRAKE_GRASP_MODELS`` overrides the default (the repository's ``models/``,
-    which an editable install keeps next to the package).
+    ``$DRAKE_GRASP_MODELS`` overrides the default, the package's own ``drake_grasp/models/``
+    (the SDF files ship inside the package, so any install has them).
     """
     env = os.environ.get("DRAKE_GRASP_MODELS")
-    path = Path(env) if env else REPO_DIR / "models"
+    path = Path(env) if env else PACKAGE_DIR / "models"
     if not (path / "iiwa14").is_dir():
         raise FileNotFoundError(
-            f"model folder {path} has no iiwa14/; install drake_grasp in editable mode "
-            "(pip install -e .) or set DRAKE_GRASP_MODELS to the repository's models/ folder"
+            f"model folder {path} has no iiwa14/; unset DRAKE_GRASP_MODELS to use the package's "
+            "models, or point it at a folder with iiwa14/, allegro_right/ and table/"
         )
     return path
 

@@ -3,8 +3,9 @@
 Two robot model sets:
 
 ``local`` (default)
-    Our SDF files in ``models/`` (written by ``models/generate.py`` from published
-    numbers). Always available; needs no network.
+    Our SDF files, shipped in ``drake_grasp/models/`` (written by ``models/generate.py``
+    from the published numbers in :mod:`drake_grasp.models`). Always available; needs no
+    network.
 ``drake``
     Drake's official ``package://drake_models`` iiwa 14 and Allegro models. Drake
     fetches that package over the network on first use; offline,
@@ -27,16 +28,19 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.errors import ModelUnavailableError
+from drake_grasp.models.allegro import FINGER_ORDER as FINGER_NAMES
+from drake_grasp.models.allegro import FINGERS, TIP_RADIUS
 from drake_grasp.paths import models_dir
 
-FINGER_NAMES = ("index", "middle", "ring", "thumb")
+__all__ = ["DRAKE_ALLEGRO", "DRAKE_IIWA", "FINGER_NAMES", "OBJECT_RGBA", "OBSTACLE_RGBA", "TIP_FRAMES", "TIP_RADIUS",
+           "RobotInstances", "add_robot", "add_table", "object_sdf", "require_drake_models"]
+
 TIP_FRAMES = tuple(f"{f}_tip" for f in FINGER_NAMES)
-TIP_RADIUS = 0.012
 # Drake's official model files, used by ``models: drake``.
 DRAKE_IIWA = "package://drake_models/iiwa_description/sdf/iiwa14_primitive_collision.sdf"
 DRAKE_ALLEGRO = "package://drake_models/allegro_hand_description/sdf/allegro_hand_description_right.sdf"
 _DRAKE_TIPS = {"index": "link_3", "middle": "link_7", "ring": "link_11", "thumb": "link_15"}
-_DRAKE_TIP_OFFSETS = {"index": 0.0267, "middle": 0.0267, "ring": 0.0267, "thumb": 0.0423}
+_DRAKE_TIP_OFFSETS = {f.name: f.offsets[3][2] for f in FINGERS}  # m, tip centre along the distal link's z
 
 
 @dataclass(frozen=True)

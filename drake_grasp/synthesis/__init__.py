@@ -16,7 +16,6 @@ baseline.
 from drake_grasp.synthesis.arm_ik import ArmChain
 from drake_grasp.synthesis.arm_reach import ArmReach
 from drake_grasp.synthesis.fingertip_space import (
-    FINGERTIP_RADIUS,
     FingertipSpace,
     fingertip_space,
     logistic_penalty,
@@ -48,7 +47,6 @@ __all__ = [
     "ArmReach",
     "DepthGrid",
     "FINGERS",
-    "FINGERTIP_RADIUS",
     "FingertipSpace",
     "GraspCandidate",
     "HFTSPlanner",

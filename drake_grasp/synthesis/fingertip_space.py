@@ -34,9 +34,9 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from drake_grasp.errors import InvalidInputError, MeshError
+from drake_grasp.models.allegro import TIP_RADIUS
 
 __all__ = [
-    "FINGERTIP_RADIUS",
     "FingertipSpace",
     "fingertip_space",
     "logistic_penalty",
@@ -44,7 +44,6 @@ __all__ = [
     "surface_curvature",
 ]
 
-FINGERTIP_RADIUS = 0.012  # m, Allegro fingertip (the paper's SynTouch sensor: 14 mm)
 _OPPOSITE_COS = -0.5  # neighbours facing more than 120° away are another surface
 
 
@@ -159,7 +158,7 @@ def fingertip_space(
     mesh: trimesh.Trimesh,
     *,
     num_samples: int = 3000,
-    radius: float = FINGERTIP_RADIUS,
+    radius: float = TIP_RADIUS,
     kappa: float = 40.0,
     gamma: float = 100.0,
     seed=0,
@@ -169,7 +168,8 @@ def fingertip_space(
     Args:
         mesh: object surface, object frame (m); e.g. ``get_object(name).mesh``.
         num_samples: size of the point cloud P.
-        radius: fingertip radius r (m) of the curvature neighbourhood.
+        radius: fingertip radius r (m) of the curvature neighbourhood (default the Allegro's; the
+            paper's SynTouch sensor: 14 mm).
         kappa: curvature threshold κ (1/m); points with K <= κ are units.
         gamma: elasticity γ (1/m) of the logistic penalty.
         seed: int or ``numpy.random.Generator`` for the surface sampling.

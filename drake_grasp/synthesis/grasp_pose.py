@@ -21,7 +21,8 @@ import math
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import SYNTHESIS_FINGERS, TIP_RADIUS, allegro_fingers, cross, fingers_state
+from drake_grasp.models.allegro import GRASP_FINGERS, TIP_RADIUS
+from drake_grasp.models.allegro_fk import allegro_fingers, cross, fingers_state
 
 __all__ = ["FingerFit", "GraspFit", "contact_targets", "kabsch", "refine_fingers", "refine_grasp", "transform"]
 
@@ -105,8 +106,8 @@ def refine_fingers(q0: np.ndarray, targets_H: np.ndarray, inward_H: np.ndarray, 
 @functools.lru_cache(maxsize=1)
 def _limits() -> tuple[np.ndarray, np.ndarray]:
     fingers = allegro_fingers()
-    return (np.concatenate([fingers[f].lower for f in SYNTHESIS_FINGERS]),
-            np.concatenate([fingers[f].upper for f in SYNTHESIS_FINGERS]))
+    return (np.concatenate([fingers[f].lower for f in GRASP_FINGERS]),
+            np.concatenate([fingers[f].upper for f in GRASP_FINGERS]))
 
 
 @dataclasses.dataclass(frozen=True)

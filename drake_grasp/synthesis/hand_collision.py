@@ -1,6 +1,6 @@
 """Hand-versus-object and hand-versus-table checks on the Allegro's collision boxes (numpy).
 
-The hand is the boxes of ``models/generate.py`` (palm, every finger segment, the thumb's
+The hand is the collision boxes of :mod:`drake_grasp.models.allegro` (palm, every finger segment, the thumb's
 base bracket, the mount plate as a box around its cylinder) plus a box standing in for
 the iiwa wrist behind the mount (0.10 x 0.10 x 0.12 m; the arm links are cylinders of
 radius <= 0.06 m there), and the tip spheres of the fingers that take no contact. The
@@ -29,18 +29,14 @@ import dataclasses
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import (
-    FINGER_SLICES,
-    SYNTHESIS_FINGERS,
-    TIP_RADIUS,
-    _axis_rotations,
-    _load_generate,
-    allegro_fingers,
-)
+from drake_grasp.models.allegro import ADAPTER, GRASP_FINGERS, JOINT_SLICES, PALM_BOX, SEGMENT_SECTION, THUMB_BRACKET, \
+    TIP_RADIUS
+from drake_grasp.models.allegro_fk import allegro_fingers, axis_rotations
 
-__all__ = ["HandBoxes", "HandCollisionChecker", "hand_boxes"]
+__all__ = ["BOX_CORNERS", "HandBoxes", "HandCollisionChecker", "hand_boxes"]
 
-_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+"""(8, 3) the corners of the unit box [-1, 1]³: a box's vertices are centre + R (corners · half size)."""
 WRIST_BOX = (np.array([0.10, 0.10, 0.12]), np.array([0.0, 0.0, -0.02 - 0.06]))
 
 
@@ -60,11 +56,10 @@ class HandBoxes:
 
 def hand_boxes(hand_q: np.ndarray) -> HandBoxes:
     """The hand's collision boxes in H for a 16-joint configuration (rad)."""
-    gen = _load_generate()
     hand_q = np.asarray(hand_q, float)
     rots, cens, halves, owner, distal, tips = [], [], [], [], [], {}
-    palm_size, palm_centre = gen.PALM_BOX
-    a = gen.ADAPTER
+    palm_size, palm_centre = PALM_BOX
+    a = ADAPTER
     for size, centre in ((palm_size, palm_centre),
                          ((2 * a["radius"], 2 * a["radius"], a["length"]), (0, 0, -a["length"] / 2)),
                          WRIST_BOX):
@@ -73,15 +68,15 @@ def hand_boxes(hand_q: np.ndarray) -> HandBoxes:
         halves.append(np.asarray(size, float) / 2)
         owner.append("")
         distal.append(False)
-    section = np.asarray(gen.SEGMENT_SECTION, float)
+    section = np.asarray(SEGMENT_SECTION, float)
     for name, f in allegro_fingers().items():
-        q = hand_q[FINGER_SLICES[name]]
+        q = hand_q[JOINT_SLICES[name]]
         R, p = f.R_base, f.p_base
         for k in range(4):
-            R = R @ _axis_rotations(f.axes[k], np.array([q[k]]))[0]
+            R = R @ axis_rotations(f.axes[k], np.array([q[k]]))[0]
             seg = f.offsets[k]
             if name == "thumb" and k == 0:
-                size, centre = np.array([0.03, 0.03, 0.04]), seg / 2
+                size, centre = np.array(THUMB_BRACKET), seg / 2
             else:
                 length = float(np.linalg.norm(seg))
                 size, centre = np.array([section[0], section[1], length]), np.array([0, 0, length / 2])
@@ -125,7 +120,7 @@ class HandCollisionChecker:
         self._part_hi = np.array([np.asarray(part.vertices).max(axis=0) + tolerance for part in parts]).reshape(-1, 3)
 
     def check(self, R_OH: np.ndarray, p_OH: np.ndarray, hand_q: np.ndarray,
-              contact_fingers=SYNTHESIS_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
+              contact_fingers=GRASP_FINGERS, *, boxes: HandBoxes | None = None) -> dict:
         """Whether the hand at X_OH = (R_OH, p_OH) with ``hand_q`` is clear of object and table.
 
         ``p_OH`` may also be (P, 3) palm positions (one orientation, e.g. the poses of a straight
@@ -142,7 +137,7 @@ class HandCollisionChecker:
         boxes = hand_boxes(hand_q) if boxes is None else boxes
         tips = np.array(list(boxes.tips.values()))
         verts_H = boxes.centres[:, None, :] + np.einsum("kij,kcj->kci", boxes.rotations,
-                                                        _CORNERS[None] * boxes.half[:, None, :])
+                                                        BOX_CORNERS[None] * boxes.half[:, None, :])
         # Coordinates first, samples last: numpy's inner loops then run over the samples
         # (an inner axis of length 3 made this ~30x slower).
         positions = np.atleast_2d(np.asarray(p_OH, float))  # (P, 3)

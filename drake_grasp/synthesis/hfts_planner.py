@@ -80,7 +80,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import TIP_RADIUS
+from drake_grasp.models.allegro import TIP_RADIUS
 from drake_grasp.synthesis.fingertip_space import fingertip_space
 from drake_grasp.synthesis.hand_collision import HandCollisionChecker
 from drake_grasp.synthesis.hfts_graph import HFTSGraph, HFTSNode

@@ -1,8 +1,9 @@
 """The reachability table T: contacts -> (joint configuration, residual R) (HFTS Eqs. 10–12).
 
 Offline, ``num_samples`` Allegro configurations are drawn uniformly within the joint
-limits of thumb, index and middle (12 joints; ring straight, :data:`RING_OPEN`). For
-each the numpy FK (:mod:`drake_grasp.synthesis.allegro_fk`) gives the three fingertip
+limits of thumb, index and middle (12 joints; ring straight,
+:data:`~drake_grasp.models.allegro_fk.RING_OPEN`). For
+each the numpy FK (:mod:`drake_grasp.models.allegro_fk`) gives the three fingertip
 sphere centres c_f and pad directions d_f in the hand frame. A sample is kept when
 
 * **adaptability** (Eq. 12) A = Σ_f sqrt(det(J̃_f J̃_fᵀ)) >= ``min_adaptability``
@@ -48,7 +49,8 @@ most of a single query's ~100 µs; ``eps`` > 0 (approximate, R still the true di
 halves it.
 
 The table is cached on disk in :func:`drake_grasp.paths.cache_dir` under a name that
-hashes the build parameters and ``models/generate.py``.
+hashes the build parameters and the hand's description and FK modules
+(:data:`HAND_SOURCES`).
 """
 
 from __future__ import annotations
@@ -63,14 +65,9 @@ from scipy.spatial import cKDTree
 
 from drake_grasp.errors import InvalidInputError
 from drake_grasp.paths import cache_dir
-from drake_grasp.synthesis.allegro_fk import (
-    SYNTHESIS_FINGERS,
-    TIP_RADIUS,
-    _chain,
-    _load_generate,
-    allegro_fingers,
-    finger_jacobian,
-)
+from drake_grasp.models import allegro, allegro_fk
+from drake_grasp.models.allegro import GRASP_FINGERS, TIP_RADIUS
+from drake_grasp.models.allegro_fk import allegro_fingers, finger_jacobian, finger_link_points
 from drake_grasp.synthesis.quality import cross3
 
 __all__ = ["ReachabilityTable", "build_reachability_table", "encode_contacts", "encode_tips",
@@ -81,6 +78,8 @@ DEFAULT_SAMPLES = 1_000_000
 MIN_ADAPTABILITY = 0.008  # m²/rad²
 NORMAL_WEIGHT = 0.005  # m
 _CHUNK = 100_000
+# The hand description and its FK: the cache key hashes them, so a changed number rebuilds the table.
+HAND_SOURCES = (allegro.__file__, allegro_fk.__file__)
 
 
 def encode_tips(centres: np.ndarray, pads: np.ndarray, normal_weight: float = NORMAL_WEIGHT) -> np.ndarray:
@@ -271,25 +270,25 @@ def build_reachability_table(num_samples: int = DEFAULT_SAMPLES, *, seed: int = 
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     fingers = allegro_fingers()
-    lower = np.concatenate([fingers[f].lower for f in SYNTHESIS_FINGERS])
-    upper = np.concatenate([fingers[f].upper for f in SYNTHESIS_FINGERS])
+    lower = np.concatenate([fingers[f].lower for f in GRASP_FINGERS])
+    upper = np.concatenate([fingers[f].upper for f in GRASP_FINGERS])
     chunks = range(0, int(num_samples), _CHUNK)
     if progress:
         from tqdm import tqdm
 
         chunks = tqdm(chunks, desc="reachability table", unit="chunk", total=len(chunks))
     kept = {"q": [], "centres": [], "pads": [], "adaptability": [], "clear": []}
-    ring = _finger_points(fingers["ring"], np.zeros((1, 4)))
+    ring = finger_link_points(fingers["ring"], np.zeros((1, 4)))
     for begin in chunks:
         n = min(_CHUNK, int(num_samples) - begin)
         q = rng.uniform(lower, upper, size=(n, 12))
         cs, ds, adapt, link_points = [], [], np.zeros(n), [np.broadcast_to(ring, (n,) + ring.shape[1:])]
-        for k, name in enumerate(SYNTHESIS_FINGERS):
+        for k, name in enumerate(GRASP_FINGERS):
             c, d, jac = finger_jacobian(name, q[:, 4 * k:4 * k + 4])
             cs.append(c)
             ds.append(d)
             adapt += tangent_adaptability(jac, d)
-            link_points.append(_finger_points(fingers[name], q[:, 4 * k:4 * k + 4]))
+            link_points.append(finger_link_points(fingers[name], q[:, 4 * k:4 * k + 4]))
         c, d = np.stack(cs, 1), np.stack(ds, 1)
         apart = np.min([np.linalg.norm(c[:, i] - c[:, j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))], 0)
         facing = np.all(np.einsum("nfi,nfi->nf", d, c.mean(1, keepdims=True) - c) > 0, axis=1)
@@ -310,13 +309,6 @@ def build_reachability_table(num_samples: int = DEFAULT_SAMPLES, *, seed: int = 
     return table
 
 
-def _finger_points(finger, q: np.ndarray) -> np.ndarray:
-    """(N, 6, 3) joint origins 1–3 and segment midpoints of one finger in H."""
-    _, origins, tip = _chain(finger, q)
-    o1, o2, o3 = origins[1], origins[2], origins[3]
-    return np.stack([o1, o2, o3, (o1 + o2) / 2, (o2 + o3) / 2, (o3 + tip) / 2], axis=1)
-
-
 def _clearance(centres: np.ndarray, pads: np.ndarray, points: np.ndarray) -> np.ndarray:
     """(N,) True where no link point lies in the contacts' half-space region near them."""
     p = centres + TIP_RADIUS * pads
@@ -328,9 +320,10 @@ def _clearance(centres: np.ndarray, pads: np.ndarray, points: np.ndarray) -> np.
 
 
 def table_path(num_samples: int, seed: int, min_adaptability: float, normal_weight: float) -> Path:
-    """Cache file for these parameters (hashes them, the encoding version and generate.py)."""
+    """Cache file for these parameters (hashes them, the encoding version and :data:`HAND_SOURCES`)."""
     key = hashlib.sha256()
-    key.update(Path(_load_generate().__file__).read_bytes())
+    for source in HAND_SOURCES:
+        key.update(Path(source).read_bytes())
     key.update(repr((ENCODING_VERSION, int(num_samples), int(seed), float(min_adaptability),
                      float(normal_weight))).encode())
     return cache_dir() / f"reachability_{int(num_samples)}_{key.hexdigest()[:12]}.npz"

@@ -36,7 +36,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import hand_q_from_fingers
+from drake_grasp.models.allegro_fk import hand_q_from_fingers
 from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch, refine_fingers, refine_grasp
 from drake_grasp.synthesis.hand_collision import hand_boxes
 

@@ -33,11 +33,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_grasp.synthesis.allegro_fk import RING_OPEN, SYNTHESIS_FINGERS, TIP_RADIUS, allegro_fingers
+from drake_grasp.models.allegro import GRASP_FINGERS, TIP_RADIUS
+from drake_grasp.models.allegro_fk import RING_OPEN, allegro_fingers, finger_link_points
 from drake_grasp.synthesis.grasp_pose import contact_targets, kabsch
-from drake_grasp.synthesis.hand_collision import _CORNERS, hand_boxes
+from drake_grasp.synthesis.hand_collision import BOX_CORNERS, hand_boxes
 from drake_grasp.synthesis.occupancy import DepthGrid
-from drake_grasp.synthesis.reachability import ReachabilityTable, _finger_points
+from drake_grasp.synthesis.reachability import ReachabilityTable
 
 __all__ = ["SCREENS", "HandScreen"]
 
@@ -60,8 +61,8 @@ class HandScreen:
         self.table, self.depth, self.settings = table, depth, settings
         self.table_clearance = float(table_clearance)
         boxes = hand_boxes(np.zeros(16))  # palm, mount, wrist do not move with the fingers
-        self.base_corners = (boxes.centres[:3, None, :] + _CORNERS[None] * boxes.half[:3, None, :]).reshape(-1, 3)
-        ring = _finger_points(allegro_fingers()["ring"], RING_OPEN[None])[0]
+        self.base_corners = (boxes.centres[:3, None, :] + BOX_CORNERS[None] * boxes.half[:3, None, :]).reshape(-1, 3)
+        ring = finger_link_points(allegro_fingers()["ring"], RING_OPEN[None])[0]
         self.base_probes = np.concatenate([self.base_corners, _palm_face_grid(boxes)])
         self.link_probes = ring  # the contact fingers' link points are added per entry
         self.counts = dict.fromkeys(SCREENS, 0)
@@ -153,7 +154,7 @@ def _table_links(table: ReachabilityTable, chunk: int = 50_000) -> np.ndarray:
     for begin in range(0, len(table), chunk):
         q = table.q[begin:begin + chunk].astype(float)
         out[begin:begin + chunk] = np.concatenate(
-            [_finger_points(fingers[f], q[:, 4 * k:4 * k + 4])[:, :5] for k, f in enumerate(SYNTHESIS_FINGERS)], axis=1)
+            [finger_link_points(fingers[f], q[:, 4 * k:4 * k + 4])[:, :5] for k, f in enumerate(GRASP_FINGERS)], axis=1)
     return out
 
 

@@ -1,4 +1,4 @@
-"""The numpy Allegro kinematics agree with the lead's SDF (skipped until it exists)."""
+"""The enclose planner's Allegro chains agree with the SDF the station loads."""
 
 from pathlib import Path
 
@@ -8,13 +8,11 @@ import pytest
 from drake_grasp.enclose import FINGER_JOINTS, FINGER_NAMES, allegro_finger, fingertip_jacobian, \
     fingertip_position
 
-SDF = Path(__file__).resolve().parents[2] / "models" / "allegro_right" / "allegro_right.sdf"
+SDF = Path(__file__).resolve().parents[2] / "drake_grasp" / "models" / "allegro_right" / "allegro_right.sdf"
 
 
 @pytest.fixture(scope="module")
 def plant():
-    if not SDF.exists():
-        pytest.skip("models/allegro_right/allegro_right.sdf not present")
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import MultibodyPlant
 

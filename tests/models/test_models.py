@@ -1,5 +1,7 @@
 """Every model file loads strictly, finalizes, simulates, and has the published kinematics."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,11 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-MODELS = Path(__file__).resolve().parents[2] / "models"
+from drake_grasp.models import sdf
+from drake_grasp.paths import models_dir
+
+REPO = Path(__file__).resolve().parents[2]
+MODELS = REPO / "drake_grasp" / "models"
 FILES = ["iiwa14/iiwa14.sdf", "allegro_right/allegro_right.sdf", "table/table.sdf"]
 
 
@@ -46,15 +52,28 @@ def test_model_loads_strictly_and_simulates(rel):
 
 
 def test_committed_sdf_matches_generator():
-    import importlib.util
-    import sys
-
-    spec = importlib.util.spec_from_file_location("models_generate", MODELS / "generate.py")
-    gen = importlib.util.module_from_spec(spec)
-    sys.modules["models_generate"] = gen  # dataclasses look their module up
-    spec.loader.exec_module(gen)
-    for rel, make in gen.FILES.items():
+    assert sorted(sdf.FILES) == sorted(FILES)
+    for rel, make in sdf.FILES.items():
         assert (MODELS / rel).read_text() == make(), f"{rel} is stale: run python models/generate.py"
+
+
+def test_generate_script_writes_the_shipped_files(tmp_path):
+    out = subprocess.run([sys.executable, str(REPO / "models" / "generate.py"), "--out", str(tmp_path)],
+                         capture_output=True, text=True, check=True)
+    assert out.stdout.count("wrote") == len(FILES)
+    for rel in FILES:
+        assert (tmp_path / rel).read_text() == (MODELS / rel).read_text(), rel
+
+
+def test_models_dir_is_inside_the_package(monkeypatch, tmp_path):
+    monkeypatch.delenv("DRAKE_GRASP_MODELS", raising=False)
+    assert models_dir() == MODELS
+    assert all((models_dir() / rel).is_file() for rel in FILES)
+    monkeypatch.setenv("DRAKE_GRASP_MODELS", str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="has no iiwa14/"):
+        models_dir()
+    (tmp_path / "iiwa14").mkdir()
+    assert models_dir() == tmp_path
 
 
 def test_iiwa_ee_height_at_zero(kinematics):

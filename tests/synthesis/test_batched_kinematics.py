@@ -1,25 +1,13 @@
-"""Vectorised hand kinematics and batched product-graph moves agree with their one-at-a-time versions."""
+"""Batched refinement and batched product-graph moves agree with their one-at-a-time versions."""
 
 import numpy as np
 import pytest
 
 from drake_grasp.objects import get_object
-from drake_grasp.synthesis.allegro_fk import SYNTHESIS_FINGERS, finger_state, fingers_state
 from drake_grasp.synthesis.fingertip_space import fingertip_space
 from drake_grasp.synthesis.grasp_pose import refine_fingers
 from drake_grasp.synthesis.hfts_graph import HFTSGraph
 from drake_grasp.synthesis.hierarchy import build_hierarchy
-
-
-def test_fingers_state_matches_finger_state():
-    q = np.random.default_rng(0).uniform(-0.3, 1.2, (7, 12))
-    c, d, jac, axes = fingers_state(q)
-    for k, name in enumerate(SYNTHESIS_FINGERS):
-        c1, d1, j1, a1 = finger_state(name, q[:, 4 * k:4 * k + 4])
-        np.testing.assert_allclose(c[:, k], c1, atol=1e-14)
-        np.testing.assert_allclose(d[:, k], d1, atol=1e-14)
-        np.testing.assert_allclose(jac[:, k], j1, atol=1e-14)
-        np.testing.assert_allclose(axes[:, k], a1, atol=1e-14)
 
 
 def test_batched_refinement_equals_one_at_a_time(small_table):

@@ -7,9 +7,10 @@ import pytest
 import trimesh
 
 from drake_grasp.objects import GraspObject, get_object
-from drake_grasp.synthesis.allegro_fk import TIP_RADIUS, hand_q_from_fingers
+from drake_grasp.models.allegro import TIP_RADIUS
+from drake_grasp.models.allegro_fk import hand_q_from_fingers
 from drake_grasp.synthesis.grasp_pose import _limits, kabsch, refine_grasp
-from drake_grasp.synthesis.hand_collision import _CORNERS, HandCollisionChecker, hand_boxes
+from drake_grasp.synthesis.hand_collision import BOX_CORNERS, HandCollisionChecker, hand_boxes
 from drake_grasp.synthesis.hfts_planner import HFTSPlanner, PlannerSettings
 
 
@@ -76,8 +77,8 @@ def test_contact_fingers_distal_box_end_may_touch_but_other_links_may_not():
 
     def cube_at(box: int) -> trimesh.Trimesh:
         """A 6 mm cube in the box's own frame holding the box corner nearest the tip 2.5 mm deep."""
-        signs = _CORNERS[np.argmin(np.linalg.norm(
-            boxes.centres[box] + (_CORNERS * boxes.half[box]) @ boxes.rotations[box].T - tip, axis=1))]
+        signs = BOX_CORNERS[np.argmin(np.linalg.norm(
+            boxes.centres[box] + (BOX_CORNERS * boxes.half[box]) @ boxes.rotations[box].T - tip, axis=1))]
         corner = boxes.centres[box] + boxes.rotations[box] @ (signs * boxes.half[box])
         X = np.eye(4)
         X[:3, :3], X[:3, 3] = boxes.rotations[box], corner + boxes.rotations[box] @ (signs * 0.0005)
@@ -144,7 +145,7 @@ def test_successful_grasps_are_consistent(full_table):
         assert g.quality > 0 and g.position_error <= planner.settings.max_position_error
         assert g.theta == g.quality - planner.settings.alpha * g.residual
         # The fingertip spheres touch the contacts: centres at p + r n in the object frame.
-        from drake_grasp.synthesis.allegro_fk import finger_fk
+        from drake_grasp.models.allegro_fk import finger_fk
 
         for k, name in enumerate(("thumb", "index", "middle")):
             sl = {"thumb": slice(12, 16), "index": slice(0, 4), "middle": slice(4, 8)}[name]

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_grasp.errors import InvalidInputError
-from drake_grasp.synthesis.allegro_fk import TIP_RADIUS
+from drake_grasp.models.allegro import TIP_RADIUS
 from drake_grasp.synthesis.reachability import (
     ReachabilityTable,
     build_reachability_table,

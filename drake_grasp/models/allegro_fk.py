@@ -1,15 +1,9 @@
-"""Vectorised forward kinematics of the Allegro fingers in the hand frame (numpy only).
+"""Vectorised forward kinematics of the Allegro fingers in the hand frame H (numpy only).
 
-The kinematic numbers are read from ``models/generate.py`` (``FINGERS``: base pose,
-joint offsets, axes, limits), the single source of the SDF the station loads, so this
-chain and the plant agree by construction; ``tests/synthesis/test_allegro_fk.py``
-checks it against :meth:`RobotKinematics.fingertips_in_hand`.
-
-Frames (SDF semantics): the first link of a finger sits at ``base_xyz, base_rpy`` in
-``hand_root`` (H: x out of the palm, z along the straight fingers), link k+1 at
-``offsets[k]`` in link k with no rotation, and every joint turns its child link about
-``axes[k]`` (child frame). The fingertip frame ``<finger>_tip`` is the sphere centre at
-``offsets[3]`` in the distal link.
+The one numpy FK and Jacobian of the hand, built from the chains of
+:data:`drake_grasp.models.allegro.FINGERS` (the numbers the SDF is written from, so this
+chain and the plant agree by construction; ``tests/models/test_allegro_fk.py`` checks it
+against the plant). Frames: :mod:`drake_grasp.models.allegro`.
 
 Fingertip **pad direction** d: the unit vector along which the tip centre moves when
 the distal joint flexes, ``axis_3 × z_3`` in H (it is +x of the distal link for every
@@ -17,31 +11,26 @@ finger, thumb included, since all distal axes are +y). It is the direction the p
 faces: a contact on an object with outward normal n is made with the sphere point
 c + r d, and a well-placed fingertip has d ≈ -n.
 
-Finger order here: ``thumb, index, middle`` (the synthesis order of
-:data:`drake_grasp.synthesis.hfts_graph.FINGERS`); ring is kept at a fixed
-configuration. Hand joint vectors (16,) use the plant's order: index j0–3, middle
-j4–7, ring j8–11, thumb j12–15 (rad).
+Batched functions over three fingers (:func:`fingers_state`, :func:`hand_q_from_fingers`)
+use :data:`~drake_grasp.models.allegro.GRASP_FINGERS` order (thumb, index, middle); the
+ring finger then stays at :data:`RING_OPEN`. Hand joint vectors (16,) use the plant's
+order (:data:`~drake_grasp.models.allegro.JOINT_SLICES`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib.util
-import sys
 
 import numpy as np
 
-from drake_grasp.errors import InvalidInputError
-from drake_grasp.paths import REPO_DIR, models_dir
+from drake_grasp.errors import InvalidInputError, UnknownNameError
+from drake_grasp.models.allegro import FINGERS, GRASP_FINGERS, JOINT_SLICES
 
-__all__ = ["FINGER_SLICES", "RING_OPEN", "SYNTHESIS_FINGERS", "Finger", "allegro_fingers",
-           "cross", "finger_fk", "finger_jacobian", "finger_state", "fingers_state", "hand_q_from_fingers", "TIP_RADIUS"]
+__all__ = ["RING_OPEN", "Finger", "allegro_fingers", "axis_rotations", "cross", "finger_chain", "finger_fk",
+           "finger_jacobian", "finger_link_points", "finger_state", "fingers_state", "hand_q_from_fingers"]
 
-TIP_RADIUS = 0.012  # m, fingertip sphere radius (models/generate.py TIP_RADIUS)
-SYNTHESIS_FINGERS = ("thumb", "index", "middle")
-FINGER_SLICES = {"index": slice(0, 4), "middle": slice(4, 8), "ring": slice(8, 12), "thumb": slice(12, 16)}
-RING_OPEN = np.zeros(4)  # rad; the ring finger stays straight during synthesis
+RING_OPEN = np.zeros(4)  # rad; the straight ring finger of the three-finger grasps
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,24 +56,10 @@ def _rpy(r: float, p: float, y: float) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=1)
-def _load_generate():
-    for root in (models_dir(), REPO_DIR / "models"):
-        path = root / "generate.py"
-        if path.is_file():
-            spec = importlib.util.spec_from_file_location("_drake_grasp_models_generate", path)
-            module = importlib.util.module_from_spec(spec)
-            sys.modules[spec.name] = module  # dataclasses look their module up here
-            spec.loader.exec_module(module)
-            return module
-    raise FileNotFoundError(f"models/generate.py not found under {models_dir()} or {REPO_DIR / 'models'}")
-
-
-@functools.lru_cache(maxsize=1)
 def allegro_fingers() -> dict[str, Finger]:
-    """The four finger chains keyed by name (read once from ``models/generate.py``)."""
-    gen = _load_generate()
+    """The four finger chains keyed by name, in the plant's order (built once)."""
     out = {}
-    for spec in gen.FINGERS:
+    for spec in FINGERS:
         out[spec.name] = Finger(
             name=spec.name,
             R_base=_rpy(*spec.base_rpy),
@@ -105,22 +80,23 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def _axis_rotations(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
+def axis_rotations(axis: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Rodrigues: (N, 3, 3) rotations by angles q (N,) about one unit axis."""
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     s, c = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
     return np.eye(3) + s * k + (1 - c) * (k @ k)
 
 
-def _chain(finger: Finger, q: np.ndarray):
-    """Per joint (world-of-H) rotation of each link and position of each joint origin."""
+def finger_chain(finger: Finger, q: np.ndarray):
+    """The chain at (N, 4) joint angles q (rad), unchecked: the four link rotations in H
+    (each (N, 3, 3)), the four joint origins in H (each (N, 3), m) and the tip centre (N, 3)."""
     n = len(q)
     R = np.broadcast_to(finger.R_base, (n, 3, 3))
     p = np.broadcast_to(finger.p_base, (n, 3))
     rotations, origins = [], []
     for k in range(4):
         origins.append(p)
-        R = R @ _axis_rotations(finger.axes[k], q[:, k])
+        R = R @ axis_rotations(finger.axes[k], q[:, k])
         rotations.append(R)
         p = p + R @ finger.offsets[k]
     return rotations, origins, p
@@ -149,7 +125,7 @@ def finger_fk(name: str, q) -> tuple[np.ndarray, np.ndarray]:
     """
     finger = _finger(name)
     q, single = _check_q(q, name)
-    rotations, _, tip = _chain(finger, q)
+    rotations, _, tip = finger_chain(finger, q)
     pad = rotations[3] @ np.cross(finger.axes[3], [0.0, 0.0, 1.0])
     return (tip[0], pad[0]) if single else (tip, pad)
 
@@ -164,7 +140,7 @@ def finger_state(name: str, q):
     """Like :func:`finger_jacobian`, plus the (N, 4, 3) joint axes in H (rad-free unit vectors)."""
     finger = _finger(name)
     q, single = _check_q(q, name)
-    rotations, origins, tip = _chain(finger, q)
+    rotations, origins, tip = finger_chain(finger, q)
     axes = np.stack([rotations[k] @ finger.axes[k] for k in range(4)], axis=1)
     jac = np.stack([cross(axes[:, k], tip - origins[k]) for k in range(4)], axis=2)
     pad = rotations[3] @ np.cross(finger.axes[3], [0.0, 0.0, 1.0])
@@ -176,7 +152,7 @@ def _stacked():
     """The thumb, index and middle chains stacked on a (finger, joint) axis (for :func:`fingers_state`):
     base rotations (3, 3, 3), base positions (3, 3), link offsets (3, 4, 3, 1), joint axes (3, 4, 3, 1),
     their cross-product matrices K and K² (3, 4, 3, 3) and the pad directions of the distal links (3, 3, 1)."""
-    fs = [allegro_fingers()[f] for f in SYNTHESIS_FINGERS]
+    fs = [allegro_fingers()[f] for f in GRASP_FINGERS]
     ax = np.stack([f.axes for f in fs])  # (finger, joint, 3)
     K = np.zeros((3, 4, 3, 3))
     K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -ax[..., 2], ax[..., 1], -ax[..., 0]
@@ -219,20 +195,25 @@ def fingers_state(q12: np.ndarray):
     return tip, pad, jac, axes
 
 
+def finger_link_points(finger: Finger, q: np.ndarray) -> np.ndarray:
+    """(N, 6, 3) joint origins 1–3 and segment midpoints of one finger in H (m) at (N, 4) q (rad)."""
+    _, origins, tip = finger_chain(finger, q)
+    o1, o2, o3 = origins[1], origins[2], origins[3]
+    return np.stack([o1, o2, o3, (o1 + o2) / 2, (o2 + o3) / 2, (o3 + tip) / 2], axis=1)
+
+
 def hand_q_from_fingers(q_fingers, ring=RING_OPEN) -> np.ndarray:
     """A 16-joint Allegro vector from (…, 12) angles ordered thumb, index, middle (4 each)."""
     q_fingers = np.asarray(q_fingers, float)
     out = np.zeros(q_fingers.shape[:-1] + (16,))
-    for k, name in enumerate(SYNTHESIS_FINGERS):
-        out[..., FINGER_SLICES[name]] = q_fingers[..., 4 * k:4 * k + 4]
-    out[..., FINGER_SLICES["ring"]] = ring
+    for k, name in enumerate(GRASP_FINGERS):
+        out[..., JOINT_SLICES[name]] = q_fingers[..., 4 * k:4 * k + 4]
+    out[..., JOINT_SLICES["ring"]] = ring
     return out
 
 
 def _finger(name: str) -> Finger:
     fingers = allegro_fingers()
     if name not in fingers:
-        from drake_grasp.errors import UnknownNameError
-
         raise UnknownNameError("finger", name, fingers)
     return fingers[name]

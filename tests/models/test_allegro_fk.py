@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from drake_grasp.errors import InvalidInputError
-from drake_grasp.synthesis.allegro_fk import FINGER_SLICES, finger_fk, finger_jacobian, hand_q_from_fingers
+from drake_grasp.models.allegro import GRASP_FINGERS, JOINT_SLICES
+from drake_grasp.models.allegro_fk import finger_fk, finger_jacobian, finger_state, fingers_state, \
+    hand_q_from_fingers
 
 
 def test_fingertips_match_drake(kinematics):
@@ -14,7 +16,7 @@ def test_fingertips_match_drake(kinematics):
         q = rng.uniform(lo, hi)
         ref = kinematics.fingertips_in_hand(q)  # index, middle, ring, thumb
         for row, name in enumerate(("index", "middle", "ring", "thumb")):
-            centre, pad = finger_fk(name, q[FINGER_SLICES[name]])
+            centre, pad = finger_fk(name, q[JOINT_SLICES[name]])
             np.testing.assert_allclose(centre, ref[row], atol=1e-9)
             assert np.linalg.norm(pad) == pytest.approx(1.0)
 
@@ -47,3 +49,14 @@ def test_bad_input_is_rejected():
         finger_fk("index", np.zeros(3))
     with pytest.raises(InvalidInputError, match="finite"):
         finger_fk("index", [0, np.nan, 0, 0])
+
+
+def test_fingers_state_matches_finger_state():
+    q = np.random.default_rng(0).uniform(-0.3, 1.2, (7, 12))
+    c, d, jac, axes = fingers_state(q)
+    for k, name in enumerate(GRASP_FINGERS):
+        c1, d1, j1, a1 = finger_state(name, q[:, 4 * k:4 * k + 4])
+        np.testing.assert_allclose(c[:, k], c1, atol=1e-14)
+        np.testing.assert_allclose(d[:, k], d1, atol=1e-14)
+        np.testing.assert_allclose(jac[:, k], j1, atol=1e-14)
+        np.testing.assert_allclose(axes[:, k], a1, atol=1e-14)
