@@ -13,6 +13,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_grasp.enclose.collision import FingerCollisionChecker, plan_avoiding_collisions
 from drake_grasp.enclose.hand_plan import PRESHAPE_TYPES, PROFILES, HandPlan, plan_enclose, preshape_name
 from drake_grasp.enclose.knots import KnotStatus
+from drake_grasp.enclose.replaced import check_replaced, replace_rows, stand_in_start
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 COLLISION = "collision"  # EnclosePlanStatus.status when the Drake check rejects a plan
@@ -66,15 +67,33 @@ class EncloseKnotPlanner(LeafSystem):
     another finger is steered away (:func:`~.collision.plan_avoiding_collisions`, up to
     12 mm); ``plan_status.message`` then says which slave was offset and by how much.
 
+    Optional input port (declared last, only with ``enable_port``):
+        ``enabled`` (1): > 0.5 lets the planner plan; before it first does, no plan is
+            made and ``hand_state_desired`` holds ``initial_q`` (a hand selector may
+            switch to this system a sample before its enable arrives).
+
     Args:
         duration: ``T`` of each plan (s).
         profile: ``min_momentum`` (default), or the baselines ``linear`` / ``minimum_jerk``.
         period: how often the inputs are checked (s).
+        fallbacks: preshapes tried, in order, when the input's does not converge; the
+            input's kind is still reported (so the planner does not replan), the status
+            message names the preshape used and why the others failed.
+        held_fingers: fingers (``middle``, ``ring``, ``thumb``) whose planned rows are
+            replaced by their measured start (:mod:`.replaced`).
+        timed_fingers: ``{finger: configuration (4, rad)}``: fingers moved
+            joint-linearly to that configuration, timed by the master's path fraction.
+            With held or timed fingers a rejected plan holds the measured hand.
+        enable_port: declare the ``enabled`` input.
+        initial_q: the hand configuration output before the first plan (16, rad;
+            default zeros).
+        plan_once: plan only once; later changes of the inputs are ignored.
     """
 
     def __init__(self, *, duration: float = 0.5, profile: str = "min_momentum", period: float = 0.01,
                  replan_tol: float = 1e-4, check_collisions: bool = True, collision_margin: float = 0.0,
-                 samples: int = 100):
+                 samples: int = 100, fallbacks=(), held_fingers=(), timed_fingers=None,
+                 enable_port: bool = False, initial_q=None, plan_once: bool = False):
         super().__init__()
         if profile not in PROFILES:
             raise UnknownNameError("enclose profile", profile, PROFILES)
@@ -83,13 +102,22 @@ class EncloseKnotPlanner(LeafSystem):
         self._duration, self._profile, self._samples = float(duration), profile, int(samples)
         self._replan_tol, self._margin = float(replan_tol), float(collision_margin)
         self._checker = FingerCollisionChecker() if check_collisions else None
+        for k in fallbacks:
+            preshape_name(k)
+        self._fallbacks = tuple(fallbacks)
+        self._held, self._timed = check_replaced(held_fingers, timed_fingers)
+        self._initial_q = np.zeros(16) if initial_q is None else np.asarray(initial_q, float)
+        if self._initial_q.shape != (16,) or not np.isfinite(self._initial_q).all():
+            raise InvalidInputError(f"initial_q must be 16 finite joint angles (rad), got shape {self._initial_q.shape}")
+        self._plan_once = bool(plan_once)
 
         self._preshape = self.DeclareAbstractInputPort("preshape", AbstractValue.Make(PRESHAPE_TYPES[2]))
         self._contact = self.DeclareVectorInputPort("master_contact", 3)
         self._hand_state = self.DeclareVectorInputPort("hand_state", 32)
 
-        self._state = self.DeclareAbstractState(AbstractValue.Make(self._hold(np.zeros(16), 0.0, "", None)))
-        self.DeclareAbstractOutputPort("hand_trajectory", lambda: AbstractValue.Make(self._constant(np.zeros(16), 0.0)),
+        self._state = self.DeclareAbstractState(AbstractValue.Make(self._hold(self._initial_q, 0.0, "", None)))
+        self.DeclareAbstractOutputPort("hand_trajectory",
+                                       lambda: AbstractValue.Make(self._constant(self._initial_q, 0.0)),
                                        self._calc_trajectory,
                                        prerequisites_of_calc={self.abstract_state_ticket(self._state)})
         self.DeclareVectorOutputPort("hand_state_desired", 32, self._calc_desired,
@@ -100,6 +128,7 @@ class EncloseKnotPlanner(LeafSystem):
                                        prerequisites_of_calc={self.abstract_state_ticket(self._state)})
         self.DeclareInitializationUnrestrictedUpdateEvent(self._update)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        self._enabled = self.DeclareVectorInputPort("enabled", 1) if enable_port else None
 
     @staticmethod
     def _constant(q, t0):
@@ -125,6 +154,13 @@ class EncloseKnotPlanner(LeafSystem):
         return kind, contact, x[:16]
 
     def _update(self, context, state):
+        planned = context.get_abstract_state(0).get_value()[1] is not None
+        if self._enabled is not None and not self._enabled.Eval(context)[0] > 0.5:
+            if not planned:  # hold the initial configuration until enabled
+                state.get_mutable_abstract_state(0).set_value(self._hold(self._initial_q, context.get_time(), "", None))
+            return
+        if self._plan_once and planned:
+            return
         kind, contact, q = self._inputs(context)
         old_kind, old_contact, _, _ = context.get_abstract_state(0).get_value()
         if kind == old_kind and old_contact is not None and np.linalg.norm(contact - old_contact) <= self._replan_tol:
@@ -133,7 +169,32 @@ class EncloseKnotPlanner(LeafSystem):
         state.get_mutable_abstract_state(0).set_value(self.plan(kind, contact, q, t0))
 
     def plan(self, kind, contact, hand_q, t0: float = 0.0):
-        """One plan from ``hand_q`` at time ``t0``: ``(kind, contact, status, trajectory)``."""
+        """One plan from ``hand_q`` at time ``t0``: ``(kind, contact, status, trajectory)``,
+        with the fallbacks and the held and timed fingers of the constructor's options."""
+        if not (self._fallbacks or self._held or self._timed):
+            return self._plan_one(kind, contact, hand_q, t0)
+        from pydrake.trajectories import PiecewisePolynomial
+
+        hand_q = np.asarray(hand_q, float)
+        start = stand_in_start(hand_q, {*self._held, *self._timed})
+        tried = []
+        for k in dict.fromkeys([kind, *self._fallbacks]):
+            _, _, status, _ = self._plan_one(k, contact, start, t0)
+            if status.ok:
+                break
+            tried.append(f"{k}: {status.message}")
+        if not status.ok:
+            # hold the measured hand (not a stand-in start)
+            status.message = "; ".join(tried)
+            return kind, contact, status, self._constant(hand_q, t0)
+        if tried:
+            status.message = f"planned as {k} ({'; '.join(tried)})"
+        q = replace_rows(status.plan, hand_q, self._held, self._timed)
+        traj = PiecewisePolynomial.FirstOrderHold(t0 + status.plan.trajectory.times, q.T)
+        return kind, contact, status, traj
+
+    def _plan_one(self, kind, contact, hand_q, t0: float):
+        """One plan of ``kind`` from ``hand_q`` (no fallbacks, no replaced rows)."""
         from pydrake.trajectories import PiecewisePolynomial
 
         note = ""

@@ -10,18 +10,17 @@ builds it and :func:`~.run.run_pipeline` runs it in one Simulator (docs/pipeline
 
 from drake_grasp.pipeline.builder import PipelineDiagram, build_pipeline_diagram
 from drake_grasp.pipeline.grasps import GRASPS, GraspChoice, choose_grasp, fingertip_choice, hfts_choice
-from drake_grasp.pipeline.commands import HandCommandSelector, PalmCommand, PhaseAtLeast, palm_command
-from drake_grasp.pipeline.enclose import FingertipContacts, PipelineEnclosePlanner, fingertip_contacts
+from drake_grasp.pipeline.commands import HandCommandSelector, PalmCommand, PhaseAtLeast, PhaseWindow, palm_command
+from drake_grasp.pipeline.enclose import FingertipContacts, fingertip_contacts
 from drake_grasp.pipeline.grip import PipelineSupervisor, close_step
 from drake_grasp.pipeline.run import PipelineResult, run_pipeline
 from drake_grasp.pipeline.scenario import PipelineScenario, PipelineTiming, load_pipeline_scenario
 from drake_grasp.pipeline.sequencer import PHASES, PhaseSequencer, SequencerConfig, SequencerState, sequencer_step
 from drake_grasp.pipeline.turn import JointMove, plan_joint_move, plan_turn
-from drake_grasp.pipeline.turn_system import PipelineDiffIK
 
 __all__ = [
-    "PHASES", "FingertipContacts", "HandCommandSelector", "JointMove", "PipelineDiffIK", "plan_joint_move", "plan_turn", "PalmCommand", "PhaseAtLeast", "PhaseSequencer",
-    "PipelineDiagram", "PipelineEnclosePlanner", "PipelineResult", "PipelineScenario", "PipelineSupervisor",
+    "PHASES", "FingertipContacts", "HandCommandSelector", "JointMove", "plan_joint_move", "plan_turn", "PalmCommand", "PhaseAtLeast", "PhaseWindow", "PhaseSequencer",
+    "PipelineDiagram", "PipelineResult", "PipelineScenario", "PipelineSupervisor",
     "PipelineTiming", "SequencerConfig", "SequencerState", "build_pipeline_diagram", "close_step",
     "fingertip_contacts", "GRASPS", "GraspChoice", "choose_grasp", "fingertip_choice", "hfts_choice", "load_pipeline_scenario", "palm_command", "run_pipeline", "sequencer_step",
 ]

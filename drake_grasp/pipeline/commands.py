@@ -1,6 +1,6 @@
 """Phase-dependent commands: the palm pose the diff IK tracks, and the hand's joint targets.
 
-Both systems read the sequencer's ``phase`` port (index, phase start (s), lift start,
+The systems read the sequencer's ``phase`` port (index, phase start (s), lift start,
 hold start) and switch between their inputs; neither holds state.
 """
 
@@ -165,3 +165,21 @@ class PhaseAtLeast(LeafSystem):
         self._phase = self.DeclareVectorInputPort("phase", 4)
         self.DeclareVectorOutputPort("active", BasicVector(1), lambda c, o: o.SetFromVector(
             [1.0 if int(self._phase.Eval(c)[0]) >= self._at else 0.0]), {self._phase.ticket()})
+
+
+class PhaseWindow(LeafSystem):
+    """[1 while the sequencer's phase index is ``phase`` else 0, the phase's start time (s)]:
+    e.g. the diff IK's ``joint_move`` input during the ``turn``.
+
+    Ports: input ``phase`` (4), output ``window`` (2).
+    """
+
+    def __init__(self, phase: int):
+        super().__init__()
+        self._at = int(phase)
+        self._phase = self.DeclareVectorInputPort("phase", 4)
+        self.DeclareVectorOutputPort("window", BasicVector(2), self._calc, {self._phase.ticket()})
+
+    def _calc(self, context, output) -> None:
+        phase, start = self._phase.Eval(context)[:2]
+        output.SetFromVector([1.0 if int(phase) == self._at else 0.0, start])

@@ -11,7 +11,9 @@ coupling"). So the master (index) and its parallel slave (middle) follow the
 cylindrical plan; the planner's ring (started like the middle, so its parallel path
 exists) is discarded and the ring keeps its preshape, as in the grasp; the thumb moves
 joint-linearly to its own contact configuration *timed by the master's path fraction*,
-so that it arrives with the master at the same vanishing speed ((1 − t/T)^p).
+so that it arrives with the master at the same vanishing speed ((1 − t/T)^p). The
+builder makes these the planner's options (``held_fingers``, ``timed_fingers``,
+``fallbacks``; :mod:`drake_grasp.enclose.replaced`).
 
 Geometry (:func:`fingertip_contacts`) uses the object's mesh posed in H, from the grasp
 pose planned before the simulation; the tip spheres' first touch along the grasp's
@@ -26,11 +28,12 @@ import numpy as np
 
 from drake_grasp.enclose.allegro_kinematics import TIP_RADIUS, allegro_finger
 from drake_grasp.enclose.hand_plan import FINGER_SLICES
-from drake_grasp.enclose.system import EncloseKnotPlanner
 from drake_grasp.errors import PlanningError
 
 PRESHAPE_KIND = "cylindrical"
 SQUEEZE = 0.001  # m past the first touch (as the enclose experiment's)
+FALLBACKS = ("hook", "pinch", "fingertip")  # preshapes tried when the cylindrical plan fails
+HELD_FINGERS = ("ring",)  # the ring keeps its preshape, as in the grasp
 
 
 @dc.dataclass(frozen=True)
@@ -98,86 +101,3 @@ def fingertip_contacts(grasp_object, X_HO, q_open, q_closed, *, squeeze: float =
                           - points["thumb"]) / 1e-3
     u_thumb = min(1.0, touch["thumb"] + squeeze / max(step, 1e-6))
     return FingertipContacts(master, touch, q_open[sl] + u_thumb * (q_closed[sl] - q_open[sl]))
-
-
-def master_path_fraction(plan) -> np.ndarray:
-    """Per trajectory sample, the fraction of the master's tip path covered (0 → 1)."""
-    finger, sl = allegro_finger("index"), FINGER_SLICES["index"]
-    tips = np.array([finger.point(q[sl]) for q in plan.trajectory.positions])
-    length = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(tips, axis=0), axis=1))]
-    return length / length[-1] if length[-1] > 0 else np.ones(len(length))
-
-
-class PipelineEnclosePlanner(EncloseKnotPlanner):
-    """:class:`~drake_grasp.enclose.system.EncloseKnotPlanner` for the fingertip grasp,
-    planning once, when its ``enabled`` input first goes high.
-
-    Plans the ``cylindrical`` preshape with the ring started like the middle, then
-    replaces the ring's rows with its measured start and those of each finger in
-    ``timed`` (the thumb; for an HFTS grasp also the middle) with a joint-linear path to
-    its target timed by :func:`master_path_fraction` (module docstring).
-
-    Ports: those of EncloseKnotPlanner, then input ``enabled`` (1): > 0.5 from the
-    enclose phase on. Before it, no plan is made and the output holds ``preshape_q``:
-    the sequencer's switch reaches the planner one sample after it reaches the hand
-    selector, and the base planner's initial output (zeros) would snap the hand.
-
-    Args:
-        timed: ``{finger name: its contact configuration (4, rad)}``, or the thumb's
-            configuration alone (4,).
-        preshape_q: the hand held before the plan (16, rad).
-        fallbacks: preshapes tried, in order, when the input's does not converge.
-    """
-
-    def __init__(self, timed, preshape_q, *, fallbacks=("hook", "pinch", "fingertip"), **kwargs):
-        kwargs.setdefault("check_collisions", False)  # the ring's stand-in path would be checked, not the hand's
-        super().__init__(**kwargs)
-        if not isinstance(timed, dict):
-            timed = {"thumb": timed}
-        self._timed = {name: np.asarray(q, float) for name, q in timed.items()}
-        self._preshape_q = np.asarray(preshape_q, float)
-        self._fallbacks = tuple(fallbacks)
-        self._enabled = self.DeclareVectorInputPort("enabled", 1)
-
-    def _update(self, context, state):
-        if self._enabled.Eval(context)[0] > 0.5:
-            super()._update(context, state)
-        elif context.get_abstract_state(0).get_value()[1] is None:  # not planned yet: hold the preshape
-            state.get_mutable_abstract_state(0).set_value(self._hold(self._preshape_q, context.get_time(), "", None))
-
-    def plan(self, kind, contact, hand_q, t0: float = 0.0):
-        """The plan of :class:`~drake_grasp.enclose.system.EncloseKnotPlanner`, with the
-        ring and the timed fingers replaced (class docstring). Only the master's path is
-        kept from the planner, so if its slaves cannot follow their coupling for ``kind``
-        the other preshapes of ``fallbacks`` are tried in turn (the status message names
-        the one used)."""
-        from pydrake.trajectories import PiecewisePolynomial
-
-        hand_q = np.asarray(hand_q, float)
-        start = hand_q.copy()
-        # stand-in starts for planner slaves whose rows are replaced: the ring (and a timed
-        # middle) start like the finger next to them, so that their parallel paths exist
-        if "middle" in self._timed:
-            start[FINGER_SLICES["middle"]] = hand_q[FINGER_SLICES["index"]]
-        start[FINGER_SLICES["ring"]] = start[FINGER_SLICES["middle"]]
-        tried = []
-        for k in dict.fromkeys([kind, *self._fallbacks]):
-            _, _, status, _ = super().plan(k, contact, start, t0)
-            if status.ok:
-                break
-            tried.append(f"{k}: {status.message}")
-        if not status.ok:
-            # hold the measured hand (not the ring's stand-in): the supervisor then closes it
-            status.message = "; ".join(tried)
-            return kind, contact, status, self._constant(hand_q, t0)
-        if tried:
-            status.message = f"planned as {k} ({'; '.join(tried)})"
-        plan = status.plan
-        q = plan.trajectory.positions.copy()
-        q[:, FINGER_SLICES["ring"]] = hand_q[FINGER_SLICES["ring"]]
-        phi = master_path_fraction(plan)[:, None]
-        for name, target in self._timed.items():
-            sl = FINGER_SLICES[name]
-            q[:, sl] = hand_q[sl] + phi * (target - hand_q[sl])
-        traj = PiecewisePolynomial.FirstOrderHold(t0 + plan.trajectory.times, q.T)
-        return kind, contact, status, traj

@@ -15,8 +15,8 @@ RRT-Connect path when no straight one is clear). The arm follows that path in jo
 (:class:`JointMove`, minimum jerk per segment), then the field takes over for the
 remaining translation with the orientation held.
 
-Pure numpy + the kinematics / clearance objects; the Drake system that plays the move is
-:class:`~drake_grasp.pipeline.turn_system.PipelineDiffIK`.
+Pure numpy + the kinematics / clearance objects; the move is played by the diff IK
+(:class:`~drake_grasp.reach.diff_ik.PalmDiffIK`'s ``joint_move`` option and input).
 """
 
 from __future__ import annotations

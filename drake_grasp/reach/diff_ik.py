@@ -165,7 +165,11 @@ class PalmDiffIK(LeafSystem):
             distance); empty without ``clearance``.
         input ``clearance_active`` (n obstacles; only with ``clearance_gate``): > 0.5
             keeps an obstacle's dampers, otherwise they are dropped (e.g. the target once
-            the hand may touch it). Declared last, so the other ports keep their indices.
+            the hand may touch it). Declared after the ports above.
+        input ``joint_move`` (2; only with ``joint_move``): [playing (> 0.5), the move's
+            start time (s)]. While playing, the QP is not solved: each tick the state
+            (commanded q, v) becomes the move's at the next tick, so when the move ends
+            the diff IK continues from its goal, at rest. Declared last.
 
     Args:
         kinematics: a RobotKinematics (its plant: arm 7 + hand 16 positions).
@@ -173,6 +177,9 @@ class PalmDiffIK(LeafSystem):
         q_nominal: joint-centering target for the null space (7, rad).
         clearance: an ArmClearance built with the same ``hand_q`` and ``period``, or None.
         clearance_gate: declare the ``clearance_active`` input (needs ``clearance``).
+        joint_move: a joint-space move played on the same command, any object with
+            ``sample(t) -> (q (7, rad), v (7, rad/s))`` for ``t`` (s) from its start; None
+            (default): no ``joint_move`` input.
     """
 
     def __init__(
@@ -189,6 +196,7 @@ class PalmDiffIK(LeafSystem):
         limit_margin: float = 0.05,
         clearance=None,
         clearance_gate: bool = False,
+        joint_move=None,
     ):
         super().__init__()
         if clearance_gate and clearance is None:
@@ -230,6 +238,8 @@ class PalmDiffIK(LeafSystem):
             "clearance", n_obs, lambda c, o: o.SetFromVector(c.get_discrete_state(self._x).value()[15:]), only_state
         )
         self._active_in = self.DeclareVectorInputPort("clearance_active", n_obs) if clearance_gate else None
+        self._move = joint_move
+        self._move_in = self.DeclareVectorInputPort("joint_move", 2) if joint_move is not None else None
 
     def _initialize(self, context, discrete_state) -> None:
         x = self._x_in.Eval(context)
@@ -239,6 +249,11 @@ class PalmDiffIK(LeafSystem):
         discrete_state.get_mutable_vector(self._x).SetFromVector(np.r_[x[:7], np.zeros(7), SOLVED, clear])
 
     def _update(self, context, discrete_state) -> None:
+        if self._move_in is not None:
+            playing, start = self._move_in.Eval(context)
+            if playing > 0.5:
+                self._play_move(context, discrete_state, float(start))
+                return
         X_des = self._pose_in.Eval(context)
         V_ff = self._V_in.Eval(context)
         if not (np.all(np.isfinite(V_ff)) and np.all(np.isfinite(X_des.GetAsMatrix4()))):
@@ -269,3 +284,8 @@ class PalmDiffIK(LeafSystem):
         discrete_state.get_mutable_vector(self._x).SetFromVector(
             np.r_[q + self._period * sol.v, sol.v, sol.status, clear]
         )
+
+    def _play_move(self, context, discrete_state, start: float) -> None:
+        q, v = self._move.sample(context.get_time() + self._period - start)
+        clear = self._clearance.distances(q) if self._clearance is not None else []
+        discrete_state.get_mutable_vector(self._x).SetFromVector(np.r_[q, v, SOLVED, clear])

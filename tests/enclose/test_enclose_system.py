@@ -72,6 +72,54 @@ def test_planner_replans_only_when_inputs_change():
     assert status.ok and 0.05 <= status.start_time <= 0.1
 
 
+def test_enable_port_holds_the_initial_configuration_then_plans_once():
+    from pydrake.systems.analysis import Simulator
+
+    q_hold = Q0 + 0.05
+    s = _planner(duration=0.3, enable_port=True, initial_q=q_hold, plan_once=True, check_collisions=False)
+    assert s.get_input_port(s.num_input_ports() - 1).get_name() == "enabled"
+    ctx = s.CreateDefaultContext()
+    s.GetInputPort("preshape").FixValue(ctx, "hook")
+    s.GetInputPort("master_contact").FixValue(ctx, CONTACT)
+    s.GetInputPort("hand_state").FixValue(ctx, np.concatenate([Q0, np.zeros(16)]))
+    s.GetInputPort("enabled").FixValue(ctx, [0.0])
+    sim = Simulator(s, ctx)
+    sim.AdvanceTo(0.05)
+    np.testing.assert_array_equal(s.GetOutputPort("hand_state_desired").Eval(ctx)[:16], q_hold)
+    assert s.GetOutputPort("plan_status").Eval(ctx).plan is None
+    s.GetInputPort("enabled").FixValue(ctx, [1.0])
+    sim.AdvanceTo(0.1)
+    status = s.GetOutputPort("plan_status").Eval(ctx)
+    assert status.ok and 0.05 <= status.start_time <= 0.1
+    s.GetInputPort("master_contact").FixValue(ctx, CONTACT + [0.0, 0.0, 0.003])  # plan_once: not replanned
+    s.GetInputPort("enabled").FixValue(ctx, [0.0])
+    sim.AdvanceTo(0.2)
+    assert s.GetOutputPort("plan_status").Eval(ctx).start_time == status.start_time
+
+
+def test_held_and_timed_fingers_replace_the_planned_rows():
+    thumb = Q0[12:16] + [0.1, 0.0, 0.1, -0.1]
+    s = _planner(duration=0.3, check_collisions=False, held_fingers=("ring",), timed_fingers={"thumb": thumb})
+    _, _, status, traj = s.plan("cylindrical", CONTACT, Q0, t0=1.0)
+    assert status.ok, status.message
+    q_end = traj.value(1.3).ravel()
+    np.testing.assert_allclose(INDEX.point(q_end[:4]), CONTACT, atol=1e-6)
+    np.testing.assert_array_equal(q_end[8:12], Q0[8:12])
+    np.testing.assert_allclose(q_end[12:16], thumb, atol=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"held_fingers": ("index",)}, "master"),
+    ({"held_fingers": ("ring",), "timed_fingers": {"ring": Q0[8:12]}}, "both held and timed"),
+    ({"timed_fingers": {"thumb": [0.0, 0.1]}}, "4 finite"),
+    ({"initial_q": np.zeros(3)}, "initial_q"),
+    ({"fallbacks": ("fist",)}, "fist"),
+])
+def test_planner_options_are_checked(kwargs, message):
+    with pytest.raises(InvalidInputError, match=message):
+        _planner(**kwargs)
+
+
 def test_planner_holds_on_unreachable_contact_and_rejects_nan():
     s = _planner()
     sim, ctx = _initialized(s, "cylindrical", [0.0, 0.0, 1.0], Q0)

@@ -112,13 +112,22 @@ def test_fingertip_contacts_touch_the_surface(bottle_contacts):
     assert set(c.touch) == {"index", "middle", "thumb"} and all(0 < u < 1 for u in c.touch.values())
 
 
+def _pipeline_planner(thumb_q, **kwargs):
+    """The enclose planner with the pipeline's options (builder._add_enclose)."""
+    from drake_grasp.enclose.system import EncloseKnotPlanner
+    from drake_grasp.pipeline.enclose import FALLBACKS, HELD_FINGERS
+
+    kwargs = {"fallbacks": FALLBACKS, **kwargs}
+    return EncloseKnotPlanner(check_collisions=False, held_fingers=HELD_FINGERS, timed_fingers={"thumb": thumb_q},
+                              enable_port=True, initial_q=HAND_PRESHAPE, plan_once=True, **kwargs)
+
+
 def test_enclose_plan_reaches_the_contact_and_keeps_the_ring(bottle_contacts):
     from drake_grasp.enclose.allegro_kinematics import allegro_finger
-    from drake_grasp.pipeline import PipelineEnclosePlanner
 
     obj, X_HO = bottle_contacts
     c = fingertip_contacts(obj, X_HO, HAND_PRESHAPE, HAND_CLOSED)
-    planner = PipelineEnclosePlanner(c.thumb_q, HAND_PRESHAPE, duration=0.5)
+    planner = _pipeline_planner(c.thumb_q, duration=0.5)
     _, _, status, traj = planner.plan("cylindrical", c.master, HAND_PRESHAPE, t0=2.0)
     assert status.ok, status.message
     assert traj.start_time() == pytest.approx(2.0) and traj.end_time() == pytest.approx(2.5)
@@ -171,15 +180,13 @@ def test_cli_unknown_adaptation_mode_exits_2(capsys):
 
 
 def test_enclose_falls_back_to_a_preshape_whose_slaves_follow(bottle_contacts):
-    from drake_grasp.pipeline import PipelineEnclosePlanner
-
     obj, X_HO = bottle_contacts
     c = fingertip_contacts(obj, X_HO, HAND_PRESHAPE, HAND_CLOSED)
-    planner = PipelineEnclosePlanner(c.thumb_q, HAND_PRESHAPE, fallbacks=("cylindrical",))
+    planner = _pipeline_planner(c.thumb_q, fallbacks=("cylindrical",))
     kind, _, status, _ = planner.plan("pinch", c.master, HAND_PRESHAPE)  # the pinch's thumb cannot follow
     assert status.ok and kind == "pinch"  # the input's kind is kept, so the planner does not replan
     assert status.message.startswith("planned as cylindrical (pinch:")
-    planner = PipelineEnclosePlanner(c.thumb_q, HAND_PRESHAPE, fallbacks=())
+    planner = _pipeline_planner(c.thumb_q, fallbacks=())
     _, _, status, traj = planner.plan("pinch", c.master, HAND_PRESHAPE, t0=1.0)
     assert not status.ok and "thumb" in status.message
     assert np.allclose(traj.value(1.2).ravel(), HAND_PRESHAPE)  # holds the measured hand

@@ -116,17 +116,25 @@ def test_sequencer_starts_in_turn_with_the_reason_and_hands_over_to_the_reach():
 
 
 def test_diff_ik_plays_the_move_during_the_turn(default_station):
-    from drake_grasp.pipeline.turn_system import PipelineDiffIK
+    from drake_grasp.pipeline.commands import PhaseWindow
+    from drake_grasp.reach.diff_ik import PalmDiffIK
 
     _, _, kin, hand_q = default_station
     q1 = Q0 + [0.3, 0.0, 0.0, 0.2, 0.5, 0.0, 1.0]
     move = JointMove(np.array([Q0, q1]), np.array([move_duration(Q0, q1, V_MAX, 10.0)]), 0.0, 0.0, "")
-    ik = PipelineDiffIK(kin, hand_q, q1, move=move)  # null space at the goal, as the builder sets it
+    ik = PalmDiffIK(kin, hand_q, q1, joint_move=move)  # null space at the goal, as the builder sets it
+    window = PhaseWindow(TURN)
+    w_ctx = window.CreateDefaultContext()
+
+    def set_phase(phase):
+        window.get_input_port().FixValue(w_ctx, phase)
+        ik.GetInputPort("joint_move").FixValue(ctx, window.get_output_port().Eval(w_ctx))
+
     ctx = ik.CreateDefaultContext()
     ik.GetInputPort("palm_pose_desired").FixValue(ctx, kin.palm_pose(Q0, hand_q))
     ik.GetInputPort("palm_velocity_desired").FixValue(ctx, np.zeros(6))
     ik.GetInputPort("iiwa_state_measured").FixValue(ctx, np.r_[Q0, np.zeros(7)])
-    ik.GetInputPort("phase").FixValue(ctx, [TURN, 0.0, np.inf, np.inf])
+    set_phase([TURN, 0.0, np.inf, np.inf])
     sim = Simulator(ik, ctx)
     sim.AdvanceTo(0.5 * move.duration)
     x = ik.GetOutputPort("iiwa_state_desired").Eval(ctx)
@@ -136,7 +144,7 @@ def test_diff_ik_plays_the_move_during_the_turn(default_station):
     assert np.allclose(ik.GetOutputPort("iiwa_state_desired").Eval(ctx)[:7], q1, atol=1e-6)
     # in the reach it is the diff IK again: it holds the palm where it is (target = current pose)
     ik.GetInputPort("palm_pose_desired").FixValue(ctx, kin.palm_pose(q1, hand_q))
-    ik.GetInputPort("phase").FixValue(ctx, [REACH, move.duration, np.inf, np.inf])
+    set_phase([REACH, move.duration, np.inf, np.inf])
     sim.AdvanceTo(move.duration + 0.3)
     assert np.allclose(ik.GetOutputPort("iiwa_state_desired").Eval(ctx)[:7], q1, atol=1e-3)
 

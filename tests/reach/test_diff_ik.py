@@ -1,5 +1,6 @@
-"""PalmDiffIK's ``clearance_active`` gate (added for the pipeline): a gated-off obstacle
-adds no damper, a gated-on one does, and without the gate the ports are as before."""
+"""PalmDiffIK's optional inputs: the ``clearance_active`` gate (a gated-off obstacle adds no
+damper, a gated-on one does) and the ``joint_move`` played instead of the QP; without them
+the ports are as before."""
 
 import numpy as np
 import pytest
@@ -55,3 +56,39 @@ def test_gate_off_moves_like_no_clearance_gate_on_like_the_clearance(kinematics,
 def test_gate_needs_a_clearance(kinematics):
     with pytest.raises(InvalidInputError, match="clearance_gate"):
         PalmDiffIK(kinematics, PRESHAPE, Q, clearance_gate=True)
+
+
+class _RampMove:
+    """A joint move at constant velocity from Q (the interface PalmDiffIK plays)."""
+
+    v = np.full(7, 0.1)
+
+    def sample(self, t):
+        return Q + t * self.v, self.v.copy()
+
+
+def test_joint_move_is_played_while_its_input_says_so(kinematics, setup):
+    from pydrake.systems.analysis import Simulator
+
+    X_WH, clearance = setup
+    ik = PalmDiffIK(kinematics, PRESHAPE, Q, clearance=clearance, clearance_gate=True, joint_move=_RampMove())
+    names = [ik.get_input_port(i).get_name() for i in range(ik.num_input_ports())]
+    assert names == ["palm_pose_desired", "palm_velocity_desired", "iiwa_state_measured", "clearance_active",
+                     "joint_move"]
+    ctx = ik.CreateDefaultContext()
+    ik.GetInputPort("palm_pose_desired").FixValue(ctx, X_WH)
+    ik.GetInputPort("palm_velocity_desired").FixValue(ctx, np.zeros(6))
+    ik.GetInputPort("iiwa_state_measured").FixValue(ctx, np.r_[Q, np.zeros(7)])
+    ik.GetInputPort("clearance_active").FixValue(ctx, [1.0])
+    ik.GetInputPort("joint_move").FixValue(ctx, [1.0, 0.2])  # the move started at 0.2 s
+    sim = Simulator(ik, ctx)
+    sim.AdvanceTo(0.5)
+    x = ik.GetOutputPort("iiwa_state_desired").Eval(ctx)
+    np.testing.assert_allclose(x[:7], Q + (0.5 - 0.2) * _RampMove.v, atol=1e-12)  # the move's sample at the tick
+    np.testing.assert_array_equal(x[7:], _RampMove.v)
+    np.testing.assert_allclose(ik.GetOutputPort("clearance").Eval(ctx), clearance.distances(x[:7]))
+    ik.GetInputPort("joint_move").FixValue(ctx, [0.0, 0.2])  # not playing: the QP holds the palm pose
+    q_end = x[:7].copy()
+    ik.GetInputPort("palm_pose_desired").FixValue(ctx, kinematics.palm_pose(q_end, PRESHAPE))
+    sim.AdvanceTo(1.0)
+    assert np.linalg.norm(ik.GetOutputPort("iiwa_state_desired").Eval(ctx)[:7] - q_end) < 0.05
