@@ -122,7 +122,6 @@ def make_station(
             named ``extra{i}_{name}``. Fixed, so they neither tip over nor add states.
     """
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder, MatrixGain, Saturation
 
     scenario.validate()
     grasp_object = object_for(scenario)
@@ -134,39 +133,8 @@ def make_station(
     )
     obj_body = plant.GetBodyByName(grasp_object.name, obj_instance)
     extra_bodies = [plant.GetBodyByName(extra.name, inst) for (extra, _), inst in zip(extra_objects, extra_instances)]
-
-    # Gravity compensation, sampled at 100 Hz (one Python call per 10 plant steps), into
-    # the per-instance actuation inputs through C++ selector gains.
-    gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant))
-    builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
-    hand_sum = builder.AddNamedSystem("hand_torque_sum", Adder(2, 16))
-    for name, instance, target in (("iiwa", robot.iiwa, None), ("hand", robot.allegro, hand_sum.get_input_port(0))):
-        select = builder.AddNamedSystem(f"{name}_gravity", MatrixGain(actuation_selector(plant, instance)))
-        builder.Connect(gravity.get_output_port(), select.get_input_port())
-        builder.Connect(select.get_output_port(), target or plant.get_actuation_input_port(instance))
-    builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
-    # The object and the table have no actuators; their ports are zero-sized.
-
-    # Desired positions are clamped to the joint limits (a target past a limit would
-    # make the PD push against it forever). C++ Saturation keeps this off the Python
-    # path; NaN on any command port is caught by the plant itself ("... contains NaN").
-    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    for name, instance in (("iiwa_state_desired", robot.iiwa), ("hand_state_desired", robot.allegro)):
-        n = plant.num_positions(instance)
-        lo = np.r_[plant.GetPositionsFromArray(instance, lower), np.full(n, -np.inf)]
-        hi = np.r_[plant.GetPositionsFromArray(instance, upper), np.full(n, np.inf)]
-        clamp = builder.AddNamedSystem(f"{name}_limits", Saturation(lo, hi))
-        builder.Connect(clamp.get_output_port(), plant.get_desired_state_input_port(instance))
-        builder.ExportInput(clamp.get_input_port(), name)
-    builder.ExportInput(hand_sum.get_input_port(1), "hand_torque_ff")
-    builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
-    builder.ExportOutput(plant.get_state_output_port(robot.iiwa), "iiwa_state_measured")
-    builder.ExportOutput(plant.get_state_output_port(robot.allegro), "hand_state_measured")
-    builder.ExportOutput(plant.get_state_output_port(obj_instance), "object_state")
-    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
-    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
-    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    hand_sum = _add_gravity_compensation(builder, plant, robot)
+    _export_ports(builder, plant, scene_graph, robot, obj_instance, hand_sum)
 
     visualizer = None
     if meshcat is not None:
@@ -191,6 +159,51 @@ def make_station(
         extra_instances=tuple(extra_instances),
         extra_bodies=tuple(extra_bodies),
     )
+
+
+def _add_gravity_compensation(builder, plant, robot):
+    """Gravity compensation, sampled at 100 Hz (one Python call per 10 plant steps), into
+    the per-instance actuation inputs through C++ selector gains. Returns the hand's
+    torque adder (its second input is the exported ``hand_torque_ff``)."""
+    from pydrake.systems.primitives import Adder, MatrixGain
+
+    gravity = builder.AddNamedSystem("gravity_compensation", GravityCompensation(plant))
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
+    hand_sum = builder.AddNamedSystem("hand_torque_sum", Adder(2, 16))
+    for name, instance, target in (("iiwa", robot.iiwa, None), ("hand", robot.allegro, hand_sum.get_input_port(0))):
+        select = builder.AddNamedSystem(f"{name}_gravity", MatrixGain(actuation_selector(plant, instance)))
+        builder.Connect(gravity.get_output_port(), select.get_input_port())
+        builder.Connect(select.get_output_port(), target or plant.get_actuation_input_port(instance))
+    builder.Connect(hand_sum.get_output_port(), plant.get_actuation_input_port(robot.allegro))
+    # The object and the table have no actuators; their ports are zero-sized.
+    return hand_sum
+
+
+def _export_ports(builder, plant, scene_graph, robot, obj_instance, hand_sum) -> None:
+    """The station's exported inputs (desired states clamped to the joint limits, torque
+    feedforward, applied forces) and outputs (module docstring)."""
+    from pydrake.systems.primitives import Saturation
+
+    # Desired positions are clamped to the joint limits (a target past a limit would
+    # make the PD push against it forever). C++ Saturation keeps this off the Python
+    # path; NaN on any command port is caught by the plant itself ("... contains NaN").
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    for name, instance in (("iiwa_state_desired", robot.iiwa), ("hand_state_desired", robot.allegro)):
+        n = plant.num_positions(instance)
+        lo = np.r_[plant.GetPositionsFromArray(instance, lower), np.full(n, -np.inf)]
+        hi = np.r_[plant.GetPositionsFromArray(instance, upper), np.full(n, np.inf)]
+        clamp = builder.AddNamedSystem(f"{name}_limits", Saturation(lo, hi))
+        builder.Connect(clamp.get_output_port(), plant.get_desired_state_input_port(instance))
+        builder.ExportInput(clamp.get_input_port(), name)
+    builder.ExportInput(hand_sum.get_input_port(1), "hand_torque_ff")
+    builder.ExportInput(plant.get_applied_spatial_force_input_port(), "applied_spatial_force")
+    builder.ExportOutput(plant.get_state_output_port(robot.iiwa), "iiwa_state_measured")
+    builder.ExportOutput(plant.get_state_output_port(robot.allegro), "hand_state_measured")
+    builder.ExportOutput(plant.get_state_output_port(obj_instance), "object_state")
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
 
 
 def add_station_plant(builder, scenario: Scenario, grasp_object, asset_dir: Path, extra_objects: Sequence = ()):
