@@ -1,8 +1,8 @@
 """Enclose phase: minimum-momentum finger closing with Preshape Jacobians.
 
 Pure numpy core (no Drake types). Reading order: :mod:`.momentum` (finger momentum and
-the knot velocity), :mod:`.knots` (Newton knot iteration, time parametrisation,
-baselines), :mod:`.preshape` (hand flux and curl, Preshape Jacobian),
+the knot velocity), :mod:`.knots` (Newton knot iteration), :mod:`.trajectory` (time
+parametrisation, baselines), :mod:`.preshape` (hand flux and curl, Preshape Jacobian),
 :mod:`.preshape2d` / :mod:`.preshape3d` (the papers' preshapes, limit grasps),
 :mod:`.master_slave` (all fingers' knots, collision check). Finger models:
 :mod:`.chain` and :mod:`.allegro_kinematics`. Derivations: ``docs/enclose.md``.
@@ -20,14 +20,10 @@ from drake_grasp.enclose.allegro_kinematics import (
 from drake_grasp.enclose.chain import PlanarFinger, SerialChain
 from drake_grasp.enclose.knots import (
     ConvergenceRate,
-    JointTrajectory,
     KnotResult,
     KnotStatus,
     default_model,
     estimate_convergence,
-    linear_joint_trajectory,
-    min_momentum_trajectory,
-    minimum_jerk_trajectory,
     plan_knots,
     time_plan,
 )
@@ -56,6 +52,12 @@ from drake_grasp.enclose.preshape import (
     hand_flux_curl,
     preshape_gradients,
     preshape_jacobian,
+)
+from drake_grasp.enclose.trajectory import (
+    JointTrajectory,
+    linear_joint_trajectory,
+    min_momentum_trajectory,
+    minimum_jerk_trajectory,
 )
 from drake_grasp.enclose.preshape2d import hook, pinch, planar_hand, unilateral_pinch
 from drake_grasp.enclose.preshape3d import (

@@ -38,17 +38,16 @@ import numpy as np
 
 from drake_grasp.enclose.allegro_kinematics import FINGER_NAMES, allegro_finger
 from drake_grasp.enclose.batch import points, slave_samples, slave_samples_many, slave_samples_reference
-from drake_grasp.enclose.knots import (
+from drake_grasp.enclose.knots import KnotResult, KnotStatus
+from drake_grasp.enclose.master_slave import GraspPlan, plan_grasp
+from drake_grasp.enclose.preshape import Coupling, Preshape
+from drake_grasp.enclose.preshape3d import cylindrical_grasp, fingertip_grasp, hook_grasp
+from drake_grasp.enclose.trajectory import (
     JointTrajectory,
-    KnotResult,
-    KnotStatus,
     linear_joint_trajectory,
     min_momentum_trajectory,
     minimum_jerk_trajectory,
 )
-from drake_grasp.enclose.master_slave import GraspPlan, plan_grasp
-from drake_grasp.enclose.preshape import Coupling, Preshape
-from drake_grasp.enclose.preshape3d import cylindrical_grasp, fingertip_grasp, hook_grasp
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 PRESHAPE_TYPES = ("pinch", "fingertip", "cylindrical", "hook")  # integer code = index

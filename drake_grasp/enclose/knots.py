@@ -1,4 +1,4 @@
-"""The minimum-momentum Newton knot iteration and its time parametrisation.
+"""The minimum-momentum Newton knot iteration.
 
 Preshape paper §2.2 (and §4.1 with a Preshape Jacobian):
 
@@ -13,17 +13,12 @@ always the contact. The iteration *returns* a
 :class:`KnotResult` with a status; it never raises on a planning failure and never
 produces NaN.
 
-The knots are turned into a joint trajectory of a given duration by
-:func:`min_momentum_trajectory`: the remaining fingertip path fraction follows
-``(1 - t/T)^p``, so the fingertip speed decreases monotonically to zero at contact.
-:func:`linear_joint_trajectory` and :func:`minimum_jerk_trajectory` are the
-baselines of the same duration.
+The knots are timed into a joint trajectory by :mod:`.trajectory`.
 """
 
 from __future__ import annotations
 
 import enum
-import functools
 import math
 import os
 import time
@@ -166,7 +161,6 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
     if model.dim != finger.dim:
         raise InvalidInputError(f"a {model.kind} momentum model needs a {model.dim}D finger, "
                                 f"got a {finger.dim}D one")
-    lo, hi = finger.lower, finger.upper
     tip = finger.point(q)
     r = tip - contact
     G = model.momentum(r)
@@ -184,49 +178,16 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
         return result(KnotStatus.UNREACHABLE,
                       f"contact is {dist:.4g} m from the finger base; reachable: [{inner:.4g}, {outer:.4g}] m")
 
-    def exact_jacobian(q, r):
-        return model.gradient(r) @ finger.point_jacobian(q)
-
-    def line_search(dq, g0, halvings):
-        lam = 1.0
-        for _ in range(halvings):
-            qn = np.minimum(np.maximum(q + lam * dq, lo), hi)  # np.clip costs more on 4-vectors
-            tipn = finger.point(qn)
-            rn = tipn - contact
-            Gn = model.momentum(rn)
-            gn = math.sqrt(float(Gn @ Gn))
-            if gn < g0:  # False for NaN
-                return qn, tipn, rn, Gn, gn
-            lam *= 0.5
-        return None
-
     tail = exact_tail * errors[0]
     for _ in range(max_iter):
         if errors[-1] <= tol:
             return result(KnotStatus.CONVERGED)
-        step = None
-        if jacobian is not None and errors[-1] > tail:
-            try:
-                dq = newton_step(jacobian(q), G, cond_max)
-            except SingularJacobianError:
-                dq = None
-            if dq is not None:
-                step = line_search(dq, momenta[-1], preshape_halvings)
-            if step is None:
-                fallbacks += 1
-        if step is None:
-            dq = newton_step(exact_jacobian(q, r), G, cond_max)
-            if dq is None:
-                return result(KnotStatus.SINGULAR, f"momentum Jacobian is singular at q = {np.round(q, 6)}")
-            step = line_search(dq, momenta[-1], 40)
-        if step is None:
-            at_limit = np.any(np.isclose(q, lo) | np.isclose(q, hi))
-            if at_limit:
-                return result(KnotStatus.UNREACHABLE,
-                              f"iteration stalled at the joint limits (q = {np.round(q, 6)}): the contact "
-                              "is outside the workspace within the limits")
-            return result(KnotStatus.SINGULAR,
-                          f"no step reduces the momentum at q = {np.round(q, 6)} (singular region)")
+        use_jacobian = jacobian is not None and errors[-1] > tail
+        step, fell_back, failure = _knot_step(finger, model, contact, q, r, G, momenta[-1],
+                                              jacobian if use_jacobian else None, cond_max, preshape_halvings)
+        fallbacks += fell_back
+        if failure is not None:
+            return result(*failure)
         q, tipn, r, G, gn = step
         knots.append(q)
         errors.append(math.sqrt(float(r @ r)))
@@ -236,6 +197,57 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
         return result(KnotStatus.CONVERGED)
     return result(KnotStatus.MAX_ITER, f"{max_iter} knots without reaching the contact "
                                        f"(remaining error {errors[-1]:.3g} m)")
+
+
+def _line_search(finger, model, contact, q, dq, g0, halvings):
+    """``(q, tip, r, G, |G|)`` at the first of ``q + dq``, ``q + dq/2``, ... (clipped to the
+    joint limits, ``halvings`` tries) whose momentum is below ``g0``, or None."""
+    lo, hi = finger.lower, finger.upper
+    lam = 1.0
+    for _ in range(halvings):
+        qn = np.minimum(np.maximum(q + lam * dq, lo), hi)  # np.clip costs more on 4-vectors
+        tipn = finger.point(qn)
+        rn = tipn - contact
+        Gn = model.momentum(rn)
+        gn = math.sqrt(float(Gn @ Gn))
+        if gn < g0:  # False for NaN
+            return qn, tipn, rn, Gn, gn
+        lam *= 0.5
+    return None
+
+
+def _knot_step(finger, model, contact, q, r, G, g0, jacobian, cond_max, preshape_halvings):
+    """One knot of :func:`plan_knots` from ``q``: ``(step, fell_back, failure)``.
+
+    ``step`` is :func:`_line_search`'s tuple, taken along the Newton step of ``jacobian``
+    (None: the exact momentum Jacobian only) or, when that gives no decrease
+    (``fell_back``), of the exact one; ``failure`` is ``(status, message)`` when no step
+    decreases the momentum (``step`` then None).
+    """
+    step, fell_back = None, False
+    if jacobian is not None:
+        try:
+            dq = newton_step(jacobian(q), G, cond_max)
+        except SingularJacobianError:
+            dq = None
+        if dq is not None:
+            step = _line_search(finger, model, contact, q, dq, g0, preshape_halvings)
+        if step is None:
+            fell_back = True
+    if step is None:
+        dq = newton_step(model.gradient(r) @ finger.point_jacobian(q), G, cond_max)
+        if dq is None:
+            return None, fell_back, (KnotStatus.SINGULAR, f"momentum Jacobian is singular at q = {np.round(q, 6)}")
+        step = _line_search(finger, model, contact, q, dq, g0, 40)
+    if step is None:
+        lo, hi = finger.lower, finger.upper
+        if np.any(np.isclose(q, lo) | np.isclose(q, hi)):
+            return None, fell_back, (KnotStatus.UNREACHABLE,
+                                     f"iteration stalled at the joint limits (q = {np.round(q, 6)}): the contact "
+                                     "is outside the workspace within the limits")
+        return None, fell_back, (KnotStatus.SINGULAR,
+                                 f"no step reduces the momentum at q = {np.round(q, 6)} (singular region)")
+    return step, fell_back, None
 
 
 @dataclass(frozen=True)
@@ -257,126 +269,6 @@ def estimate_convergence(errors, floor: float = 1e-12, tail: int = 3) -> Converg
     ratios = e[1:] / e[:-1]
     orders = np.log(e[2:] / e[1:-1]) / np.log(e[1:-1] / e[:-2])
     return ConvergenceRate(float(np.median(orders[-tail:])), float(np.median(ratios[-tail:])))
-
-
-@dataclass(frozen=True)
-class JointTrajectory:
-    """Joint positions at increasing times, linearly interpolated between them.
-
-    ``times`` (K,) in s starting at 0; ``positions`` (K x n) in rad. The lead wraps these
-    in a Drake ``PiecewisePolynomial`` (``FirstOrderHold`` reproduces :meth:`value`).
-    """
-
-    times: np.ndarray
-    positions: np.ndarray
-
-    @property
-    def duration(self) -> float:
-        return float(self.times[-1])
-
-    def value(self, t) -> np.ndarray:
-        t = np.clip(np.asarray(t, dtype=float), self.times[0], self.times[-1])
-        return np.stack([np.interp(t, self.times, self.positions[:, j])
-                         for j in range(self.positions.shape[1])], axis=-1)
-
-    def fingertip_speeds(self, finger, samples: int = 400) -> tuple[np.ndarray, np.ndarray]:
-        """Mid-sample times and fingertip speeds (m/s) along the interpolated path."""
-        t = np.linspace(self.times[0], self.times[-1], samples + 1)
-        p = np.array([finger.point(q) for q in self.value(t)])
-        return 0.5 * (t[1:] + t[:-1]), np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
-
-    def arrival_speed(self, finger, window: float = 0.05) -> float:
-        """Mean fingertip speed over the last ``window`` fraction of the duration (m/s)."""
-        t0 = self.duration * (1 - window)
-        p0, p1 = finger.point(self.value(t0)), finger.point(self.positions[-1])
-        return float(np.linalg.norm(p1 - p0) / (self.duration - t0))
-
-
-def _check_duration(duration):
-    if not (np.isfinite(duration) and duration > 0):
-        raise InvalidInputError(f"duration must be a positive time (s), got {duration!r}")
-
-
-def min_momentum_trajectory(result: KnotResult, duration: float, *, finger=None, arrival_order: float = 3.0,
-                            samples: int = 200) -> JointTrajectory:
-    """Time the knot path so the fingertip decelerates to rest at the contact.
-
-    The remaining fraction ``rho`` of the fingertip path length follows
-    ``rho(t) = (1 - t/T)^p`` (``p = arrival_order``), so the fingertip speed
-    ``p L (1 - t/T)^(p-1) / T`` decreases monotonically to zero at ``T``.
-
-    Without ``finger`` each knot is timed by this law (``t_k = T (1 - rho_k^(1/p))``),
-    which suits the planar iteration's many geometrically shrinking knots. With
-    ``finger`` the path (joint-linear between knots, resampled by fingertip length) is
-    sampled at ``samples + 1`` equally spaced times, so the law also holds inside long
-    knot intervals (the spatial momentum converges in a few). Points closer in time
-    than ``1e-9 T`` are merged so the breaks stay strictly increasing.
-    """
-    _check_duration(duration)
-    if not arrival_order >= 1:
-        raise InvalidInputError(f"arrival_order must be >= 1, got {arrival_order!r}")
-    knots, tips = result.knots, result.tips
-    seg = np.linalg.norm(np.diff(tips, axis=0), axis=1)
-    if len(seg) == 0 or seg.sum() <= 0:
-        return JointTrajectory(np.array([0.0, duration]), np.array([knots[0], knots[-1]]))
-    if finger is None:
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        t = duration * (1 - np.clip(1 - s / s[-1], 0.0, 1.0) ** (1.0 / arrival_order))
-        keep = [0]
-        for k in range(1, len(t)):
-            if t[k] - t[keep[-1]] > 1e-9 * duration:
-                keep.append(k)
-        keep[-1] = len(t) - 1
-        t = t[keep]
-        t[-1] = duration
-        return JointTrajectory(t, knots[keep])
-    per = np.maximum(1, np.ceil(samples * seg / seg.sum()).astype(int))
-    # m points per knot interval, (1 - w) q_k + w q_{k+1} for w = 1/m .. 1, all at once
-    seg_of = np.repeat(np.arange(len(per)), per)
-    w = ((np.arange(1, len(seg_of) + 1) - (np.cumsum(per) - per)[seg_of]) / per[seg_of])[:, None]
-    qs = np.concatenate([knots[:1], (1 - w) * knots[seg_of] + w * knots[seg_of + 1]])
-    batch = getattr(finger, "points", None)  # all resampled points at once, if the finger can
-    tips = batch(qs) if batch is not None else np.array([finger.point(q) for q in qs])
-    diff = tips[1:] - tips[:-1]
-    d = np.sqrt((diff * diff).sum(axis=1))  # = np.linalg.norm(diff, axis=1)
-    if not (d > 0).all():
-        keep = np.concatenate([[True], d > 0])
-        qs, d = qs[keep], d[d > 0]
-    s = np.concatenate([[0.0], np.cumsum(d)])
-    t, law = _sample_law(float(duration), int(samples), float(arrival_order))
-    target = s[-1] * law
-    # np.interp of every joint column at once (s increases strictly, 0 <= target <= s[-1])
-    i = np.minimum(np.searchsorted(s, target, side="right") - 1, len(s) - 2)
-    frac = ((target - s[i]) / (s[i + 1] - s[i]))[:, None]
-    q = qs[i] + frac * (qs[i + 1] - qs[i])
-    q[-1] = knots[-1]
-    return JointTrajectory(t.copy(), q)
-
-
-@functools.lru_cache(maxsize=32)
-def _sample_law(duration: float, samples: int, arrival_order: float):
-    """Sample times ``t`` and the path fraction ``1 - (1 - t/T)^p`` covered at them (read-only)."""
-    t = np.linspace(0.0, duration, samples + 1)
-    law = 1 - (1 - t / duration) ** arrival_order
-    t.flags.writeable = law.flags.writeable = False
-    return t, law
-
-
-def linear_joint_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:
-    """Baseline: constant joint velocity from ``q0`` to ``q1`` (arrives at full speed)."""
-    _check_duration(duration)
-    tau = np.linspace(0.0, 1.0, samples)
-    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
-    return JointTrajectory(duration * tau, q0 + np.outer(tau, q1 - q0))
-
-
-def minimum_jerk_trajectory(q0, q1, duration: float, samples: int = 201) -> JointTrajectory:
-    """Baseline: ``q0 + (q1 - q0)(10 tau^3 - 15 tau^4 + 6 tau^5)`` (rest to rest)."""
-    _check_duration(duration)
-    tau = np.linspace(0.0, 1.0, samples)
-    h = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
-    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
-    return JointTrajectory(duration * tau, q0 + np.outer(h, q1 - q0))
 
 
 def time_plan(repeats: int = 200, seed: int = 0) -> dict[str, float]:
