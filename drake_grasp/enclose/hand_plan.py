@@ -263,55 +263,72 @@ def plan_enclose(kind, hand_q, contact, *, duration: float = 0.5, profile: str =
         hold = JointTrajectory(np.array([0.0, duration]), np.array([q0, q0]))
         return HandPlan(grasp.status, grasp.message or grasp.master.message, kind, profile, fingers, grasp,
                         hold, grasp.constraint_error, plan_time, time.perf_counter() - t_start, offsets, plan_cpu)
-    qf = q0.copy()
-    for name, knots in zip(fingers, grasp.knots):
-        qf[FINGER_SLICES[name]] = knots[-1]
-    solve = slave_samples if batched else slave_samples_reference
-    finals = [grasp.knots[i + 1][-1] for i in range(len(preshape.couplings))]
-    if offsets:  # the slaves' final configurations at their offset targets (as every sample)
-        targets = coupling_targets(master, preshape, grasp.knots[0][-1])
-        for i, (name, c) in enumerate(zip(fingers[1:], preshape.couplings)):
-            finals[i] = solve(c.finger, finals[i][None, :], (targets[i] + offsets[i])[None, :])[0][0]
-            qf[FINGER_SLICES[name]] = finals[i]
+    qf, finals = _final_configurations(master, preshape, grasp, q0, fingers, offsets, batched)
     if profile == "min_momentum":
-        stacked = np.hstack(grasp.knots)
-        res = KnotResult(grasp.status, stacked, grasp.master.errors, grasp.master.momenta, grasp.master.tips)
-        # every finger's knots joint-linearly interpolated at the samples: the master's
-        # path, and each slave's redundant joint (docs/enclose.md §3)
-        timed = min_momentum_trajectory(res, duration, finger=_Prefix(master, batched), samples=samples,
-                                        arrival_order=arrival_order)
-        n, inner = master.n, slice(1, len(timed.times) - 1)
-        qm_path = timed.positions[:, :n]
-        positions = np.repeat(q0[None, :], len(timed.times), axis=0)
-        positions[:, FINGER_SLICES[MASTER]] = qm_path
-        err = 0.0  # the coupling holds at every sample up to the IK's miss
-        if len(timed.times) > 2:
-            Qm = qm_path[inner]
-            targets = (coupling_targets_batch(master, preshape, Qm) if batched else
-                       [np.array(ts) for ts in zip(*(coupling_targets(master, preshape, q) for q in Qm))])
-            weights = offset_weight(_path_fraction(master, qm_path, batched))[inner, None] if offsets else None
-            items = [(c.finger, timed.positions[inner, n * (i + 1):n * (i + 2)],
-                      targets[i] + weights * offsets[i] if offsets else targets[i])
-                     for i, c in enumerate(preshape.couplings)]
-            solved = slave_samples_many(items) if batched else [slave_samples_reference(*it) for it in items]
-            for name, (Q, miss) in zip(fingers[1:], solved):
-                positions[inner, FINGER_SLICES[name]] = Q
-                err = max(err, float(miss.max()))
-        for name, qf_i in zip(fingers[1:], finals):
-            positions[-1, FINGER_SLICES[name]] = qf_i
-        traj = JointTrajectory(timed.times, positions)
-        # the start misses nothing (each slave at its q0, the target x_i(q_i0)); the final
-        # sample is each slave's final configuration
-        for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm_path[-1]))):
-            if offsets:
-                target = target + offsets[i]  # offset_weight(1) = 1
-            err = max(err, float(np.linalg.norm(c.finger.point(finals[i]) - target)))
+        traj, err = _min_momentum_path(master, preshape, grasp, q0, fingers, finals, offsets, duration=duration,
+                                       samples=samples, arrival_order=arrival_order, batched=batched)
     else:
         make = linear_joint_trajectory if profile == "linear" else minimum_jerk_trajectory
         traj = make(q0, qf, duration, samples + 1)
         err = path_constraint_error(preshape, traj.positions, offsets, batched=batched)
     return HandPlan(grasp.status, "", kind, profile, fingers, grasp, traj, err, plan_time,
                     time.perf_counter() - t_start, offsets, plan_cpu)
+
+
+def _final_configurations(master, preshape, grasp, q0, fingers, offsets, batched):
+    """The hand's final configuration (16, rad) and each slave's (4, rad), at its offset
+    target when ``offsets`` are given (as every sample)."""
+    qf = q0.copy()
+    for name, knots in zip(fingers, grasp.knots):
+        qf[FINGER_SLICES[name]] = knots[-1]
+    solve = slave_samples if batched else slave_samples_reference
+    finals = [grasp.knots[i + 1][-1] for i in range(len(preshape.couplings))]
+    if offsets:
+        targets = coupling_targets(master, preshape, grasp.knots[0][-1])
+        for i, (name, c) in enumerate(zip(fingers[1:], preshape.couplings)):
+            finals[i] = solve(c.finger, finals[i][None, :], (targets[i] + offsets[i])[None, :])[0][0]
+            qf[FINGER_SLICES[name]] = finals[i]
+    return qf, finals
+
+
+def _min_momentum_path(master, preshape, grasp, q0, fingers, finals, offsets, *, duration, samples,
+                       arrival_order, batched):
+    """The minimum-momentum profile (module docstring): the master's timed knot path, each
+    slave on its coupled target at every sample. Returns the trajectory and the largest
+    coupling miss (m)."""
+    stacked = np.hstack(grasp.knots)
+    res = KnotResult(grasp.status, stacked, grasp.master.errors, grasp.master.momenta, grasp.master.tips)
+    # every finger's knots joint-linearly interpolated at the samples: the master's
+    # path, and each slave's redundant joint (docs/enclose.md §3)
+    timed = min_momentum_trajectory(res, duration, finger=_Prefix(master, batched), samples=samples,
+                                    arrival_order=arrival_order)
+    n, inner = master.n, slice(1, len(timed.times) - 1)
+    qm_path = timed.positions[:, :n]
+    positions = np.repeat(q0[None, :], len(timed.times), axis=0)
+    positions[:, FINGER_SLICES[MASTER]] = qm_path
+    err = 0.0  # the coupling holds at every sample up to the IK's miss
+    if len(timed.times) > 2:
+        Qm = qm_path[inner]
+        targets = (coupling_targets_batch(master, preshape, Qm) if batched else
+                   [np.array(ts) for ts in zip(*(coupling_targets(master, preshape, q) for q in Qm))])
+        weights = offset_weight(_path_fraction(master, qm_path, batched))[inner, None] if offsets else None
+        items = [(c.finger, timed.positions[inner, n * (i + 1):n * (i + 2)],
+                  targets[i] + weights * offsets[i] if offsets else targets[i])
+                 for i, c in enumerate(preshape.couplings)]
+        solved = slave_samples_many(items) if batched else [slave_samples_reference(*it) for it in items]
+        for name, (Q, miss) in zip(fingers[1:], solved):
+            positions[inner, FINGER_SLICES[name]] = Q
+            err = max(err, float(miss.max()))
+    for name, qf_i in zip(fingers[1:], finals):
+        positions[-1, FINGER_SLICES[name]] = qf_i
+    traj = JointTrajectory(timed.times, positions)
+    # the start misses nothing (each slave at its q0, the target x_i(q_i0)); the final
+    # sample is each slave's final configuration
+    for i, (c, target) in enumerate(zip(preshape.couplings, coupling_targets(master, preshape, qm_path[-1]))):
+        if offsets:
+            target = target + offsets[i]  # offset_weight(1) = 1
+        err = max(err, float(np.linalg.norm(c.finger.point(finals[i]) - target)))
+    return traj, err
 
 
 @functools.cache
