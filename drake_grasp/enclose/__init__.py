@@ -2,12 +2,12 @@
 
 Pure numpy core (no Drake types). Reading order: :mod:`.momentum` (finger momentum and
 the knot velocity), :mod:`.knots` (Newton knot iteration), :mod:`.trajectory` (time
-parametrisation, baselines), :mod:`.preshape` (hand flux and curl, Preshape Jacobian),
-:mod:`.preshape2d` / :mod:`.preshape3d` (the papers' preshapes, limit grasps),
-:mod:`.master_slave` (all fingers' knots, collision check). Finger models:
-:mod:`.chain` and :mod:`.allegro_kinematics`. Derivations: ``docs/enclose.md``.
+parametrisation, baselines), :mod:`.preshape` (couplings, Preshape Jacobian),
+:mod:`.preshape_fields` (hand flux and curl), :mod:`.preshape2d` / :mod:`.preshape3d`
+(the papers' preshapes, limit grasps), :mod:`.master_slave` (all fingers' knots,
+collision check). Finger models: :mod:`.chain` and :mod:`.allegro_kinematics`.
+Derivations: ``docs/enclose.md``.
 """
-
 from drake_grasp.enclose.allegro_kinematics import (
     FINGER_JOINTS,
     FINGER_NAMES,
@@ -41,17 +41,13 @@ from drake_grasp.enclose.momentum import (
     finger_momentum,
     finger_momentum_jacobian,
 )
-from drake_grasp.enclose.preshape import (
-    Coupling,
+from drake_grasp.enclose.preshape import Coupling, Preshape, curl, divergence, preshape_jacobian
+from drake_grasp.enclose.preshape_fields import (
     FieldGradients,
     HandFluxCurl,
-    Preshape,
-    curl,
-    divergence,
     field_gradients,
     hand_flux_curl,
     preshape_gradients,
-    preshape_jacobian,
 )
 from drake_grasp.enclose.trajectory import (
     JointTrajectory,

@@ -11,7 +11,8 @@ from drake_grasp.enclose.hand_plan import EXACT_TAIL, FINGER_SLICES, PRESHAPE_TY
 from drake_grasp.enclose.knots import default_model, newton_step
 from drake_grasp.enclose.master_slave import plan_grasp
 from drake_grasp.enclose.momentum import SPATIAL
-from drake_grasp.enclose.preshape import preshape_jacobian, preshape_jacobian_reference
+from drake_grasp.enclose.preshape import preshape_jacobian
+from drake_grasp.enclose.preshape_fields import preshape_jacobian_reference
 from drake_grasp.enclose.preshape2d import hook, pinch, planar_hand, unilateral_pinch
 
 INDEX = allegro_finger("index")

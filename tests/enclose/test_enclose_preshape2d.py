@@ -4,8 +4,9 @@ import pytest
 from drake_grasp.enclose import (KnotStatus, MomentumModel, estimate_convergence, field_gradients,
                                  finger_momentum, hand_flux_curl, hook, pinch, plan_clearance,
                                  plan_grasp, planar_hand, preshape_jacobian, unilateral_pinch)
-from drake_grasp.enclose.preshape import (FieldGradients, assemble_preshape_jacobian, curl, divergence,
-                                          field_derivatives, slave_fields, spin, sym0)
+from drake_grasp.enclose.preshape import curl, divergence, spin, sym0
+from drake_grasp.enclose.preshape_fields import FieldGradients, assemble_preshape_jacobian, field_derivatives, \
+    slave_fields
 
 MODEL = MomentumModel("planar", knot_interval=0.1, curl_ratio=1.0)
 F1, F2 = planar_hand()

@@ -5,7 +5,7 @@ from drake_grasp.enclose import (LINK_RADIUS, TIP_RADIUS, KnotStatus, LimitGrasp
                                  allegro_finger, capping_rotation, classify_limit_grasp,
                                  cylindrical_grasp, fingertip_grasp, hand_motion, hook_grasp,
                                  plan_clearance, plan_grasp, preshape_jacobian)
-from drake_grasp.enclose.preshape import FieldGradients, assemble_preshape_jacobian, field_derivatives, \
+from drake_grasp.enclose.preshape_fields import FieldGradients, assemble_preshape_jacobian, field_derivatives, \
     slave_fields
 from drake_grasp.errors import InvalidInputError
 
@@ -115,7 +115,8 @@ def test_limit_grasps_from_hand_motions():
 @pytest.mark.parametrize("name", ["fingertip", "cylindrical", "hook"])
 def test_preshape_gradients_are_the_flux_curl_shear_decomposition(name):
     """The batched ``(R^H, L^H)`` equal the definition term by term (docs/enclose.md §4)."""
-    from drake_grasp.enclose.preshape import field_gradients, hand_flux_curl, preshape_gradients, spin, sym0
+    from drake_grasp.enclose.preshape import spin, sym0
+    from drake_grasp.enclose.preshape_fields import field_gradients, hand_flux_curl, preshape_gradients
 
     ps, _ = preshapes()[name]
     q = QF0 + np.array([0.05, 0.1, -0.05, 0.1])
