@@ -1,72 +1,33 @@
 """Alg. 1 of HFTS: surrogate-based stochastic hill climbing in Λ_Φ, then a realisable hand pose.
 
-Per run (``plan(rng)``), up to 1 + ``restarts`` descents, each:
+Per run (:meth:`HFTSPlanner.plan`), up to 1 + ``restarts`` descents, each:
 
-1. Start at a random node of the level below the root (the root level has one node, so
-   Alg. 1's line 3 "random from (Λ_Φ)_{l-1}" is taken one level down: the 20
-   partitions). All ~20³ triples of that level are evaluated once per object
-   (:meth:`HFTSPlanner.start_nodes`, offline like the hierarchy itself, with the
-   children of the best ``min_starts``) and the start is drawn uniformly from those with
-   θ > 0, or, when fewer are feasible (every object here), from the ``start_window``
-   best of the ``min_starts`` best (screen-passing first, then by w θ) not yet used in
-   this run: a run does not begin two descents at one start (``start_without_replacement``).
-2. On every level, ``max_iter`` iterations of stochastic hill climbing: propose
-   ``proposals`` random same-level neighbours (Eq. 8, drawn in one batch), evaluate them
-   in one batched call, take the best by w θ and switch to it with the probability of
-   Eq. 16, Pr(g, g') = 1 / (1 + exp((w_g θ(g) − w_g' θ(g')) / ζ)),
-   θ = Q − α R (Eq. 15, α in 1/m, R in m), w the node penalty (Eq. 7). Adaptability
-   (Eq. 14) is the second priority: the lookup returns the most adaptable of the
-   near-equal matches, and it breaks ties between proposals. The batch of proposals
-   is our change to the paper's one-neighbour step (a numpy call costs nearly the same
-   for 1 or 32 grasps). ``stop_theta`` / ``stop_residual`` are stopCondition; the
-   level-0 climb also ends once ``enough_candidates`` feasible nodes have been seen, and
-   goes on past ``max_iter`` (up to ``bottom_max_iter``) while it has none. A level on which
-   nearly every hierarchy node has a single child (``chain_level_fraction``; level 1 of our
-   trees, whose nodes are mostly single units) is descended without a climb: it repeats
-   the level below, where the climb runs.
-3. Descend (line 5): the children (all of them when there are at most
-   ``child_samples``, else that many random ones) are evaluated in one batch and the
-   best is taken (the paper takes one random child). A descent whose climb ends on an
-   infeasible node is abandoned (``abandon``), and so is one whose node on a level <=
-   ``abandon_unstable_below`` (2) is not force closure: the run restarts from another start node
-   (optionally after ``backtracks`` resumptions at the best unused feasible child; off by
-   default, it did not pay).
-4. Realise (:mod:`drake_grasp.synthesis.realise`): the level-0 nodes visited are ranked by
-   (θ, A) and the best few with Q > 0 and R <= ``max_residual`` are turned into a grasp
-   (palm pose, finger refinement, hand collision, the finger check attached with
-   :meth:`HFTSPlanner.set_finger_check`, the caller's ``arm_check``); the first that
-   passes every check ends the run.
+1. Start at a node of the level below the root (Alg. 1's line 3, one level down: the root
+   level has one node). All ~20³ triples of that level are evaluated once per object
+   (:meth:`HFTSPlanner.start_nodes`); the start is drawn from the feasible ones, or from
+   the ``start_window`` best unused ones when fewer than ``min_starts`` are feasible.
+2. On every level, ``max_iter`` iterations of stochastic hill climbing: ``proposals``
+   random same-level neighbours (Eq. 8) evaluated in one batch (our change to the paper's
+   one-neighbour step), the best by w θ taken with the probability of Eq. 16,
+   Pr(g, g') = 1 / (1 + exp((w_g θ(g) − w_g' θ(g')) / ζ)), θ = Q − α R (Eq. 15, α in 1/m,
+   R in m), w the node penalty (Eq. 7); adaptability (Eq. 14) breaks ties. ``stop_theta``
+   is stopCondition; the level-0 climb also ends at ``enough_candidates`` feasible nodes
+   and goes on up to ``bottom_max_iter`` while it has none. A level whose nodes nearly all
+   have a single child (``chain_level_fraction``) is descended without a climb.
+3. Descend (line 5): the best of the children (all, or ``child_samples`` random ones),
+   evaluated in one batch (the paper takes one random child). A descent whose climb ends
+   infeasible, or not force closure on a level <= ``abandon_unstable_below``, is
+   abandoned (``abandon``) and the run restarts from another start node.
+4. Realise (:mod:`drake_grasp.synthesis.realise`): the visited level-0 nodes ranked by
+   (θ, A); the first with Q > 0 and R <= ``max_residual`` that passes the palm pose,
+   finger refinement, hand collision, finger check (:meth:`HFTSPlanner.set_finger_check`)
+   and the caller's ``arm_check`` ends the run.
 
+Node values (:meth:`HFTSPlanner.evaluate`) pass the batched screens of
+:class:`~drake_grasp.synthesis.screens.HandScreen` before the Ferrari–Canny Q is computed;
+below force closure θ uses the signed epsilon so the climb has a slope towards closure.
 Settings: :class:`~drake_grasp.synthesis.planner_settings.PlannerSettings` (re-exported
 here, as is :class:`~drake_grasp.synthesis.realise.GraspCandidate`).
-
-**Screens before quality** (:class:`~drake_grasp.synthesis.screens.HandScreen`, batched,
-at the Kabsch palm pose of the looked-up table configuration, on every level): pair
-gap, table and approach cone, arm reachability of the palm orientation (with an
-:class:`~drake_grasp.synthesis.arm_reach.ArmReach` attached by :meth:`set_arm_reach`), R,
-pad angle and a depth-grid collision probe. A node that fails gets θ = −1 − (summed
-excess of its violations) and its Ferrari–Canny Q is never computed; only the survivors
-go through the batched epsilon. These are the failure causes of realisation moved inside
-the hill climbing, where they cost microseconds instead of milliseconds. (Screening the
-coarse levels less strictly, as before, made the start nodes "feasible" whose children
-all failed the finer screens: most descents were abandoned one level down.)
-
-**θ below force closure**: for a node that passes the screens but is not force closure,
-θ uses the signed epsilon (:func:`~drake_grasp.synthesis.quality.epsilon` with
-``signed=True``: minus the offset of the most violated facet) instead of 0, so the climb
-has a slope towards closure; with Q = 0 there, Eq. 15 is a plateau at −αR on which the
-climb wandered (most failed descents ended on such nodes). The Q reported is the
-paper's (0 when not force closure).
-
-**Q of triples with two parallel normals** (two fingers on one face of a box, or on
-opposite faces): the tangent wrenches are linearly dependent there and the vectorised
-facet enumeration does not apply; Q is the epsilon of the normals tilted by
-``quality_tilt`` (1e-4 rad; within ~2e-5 of the exact value) instead of qhull's, which
-cost 1.7 ms per triple (:func:`~drake_grasp.synthesis.quality.epsilon`, ``tilt``).
-
-**Node values** (screens, R, Q) are cached per run. With ``keep_node_values`` (off by
-default) they are also kept across runs; off, a run starts from the offline start-level
-values only, so the time of a run does not depend on the runs before it.
 """
 
 
@@ -347,8 +308,6 @@ class HFTSPlanner:
             g = graph.random_node(first, rng)
         iterations = evaluations = 0
         bottom: dict[HFTSNode, np.ndarray] = {}
-        alternatives: dict[int, list[HFTSNode]] = {}  # per level: the feasible children not taken yet
-        backtracks = 0
         level, descend = first, False
         while True:
             if descend:
@@ -359,7 +318,6 @@ class HFTSPlanner:
                     bottom.update(zip(kids, vals))  # evaluated level-0 nodes are candidates too
                 order = np.lexsort((vals[:, 2], vals[:, 1]))[::-1]
                 g = kids[int(order[0])]
-                alternatives[level] = [kids[k] for k in order[1:] if vals[k, 0] > -1.0 and kids[k] != g]
             vg = self.evaluate([g])[0]
             evaluations += 1
             if level == 0:
@@ -384,8 +342,6 @@ class HFTSPlanner:
                     g, vg = props[best], vals[best]
                 if s.stop_theta is not None and vg[0] >= s.stop_theta:
                     break
-                if s.stop_residual is not None and vg[4] > 0 and vg[5] <= s.stop_residual:
-                    break  # the paper's stopCondition (Fig. 13): stable and R < 6 mm
                 if level == 0 and s.enough_candidates and sum(v[4] > 0 for v in bottom.values()) >= s.enough_candidates:
                     break
             if level == 0:
@@ -393,14 +349,6 @@ class HFTSPlanner:
             else:
                 failed = s.abandon and level <= s.screen_levels and (
                     vg[0] <= -1.0 or (level <= s.abandon_unstable_below and vg[4] <= 0))
-            if failed and backtracks < s.backtracks:
-                # Back to the nearest level (this one or coarser) with a feasible child left.
-                up = next((lv for lv in range(level, first) if alternatives.get(lv)), None)
-                if up is not None:
-                    backtracks += 1
-                    level, descend = up, False
-                    g = alternatives[up].pop(0)
-                    continue
             if level == 0 or failed:
                 break  # failed: hill climbing ended on a screened-out node; the caller restarts
             level, descend = level - 1, True

@@ -159,6 +159,27 @@ def build_hierarchy(
     Raises:
         InvalidInputError: shapes, NaN, no units, or a parameter out of range.
     """
+    points, normals, penalties = _checked(points, normals, penalties, max_leaf_units=max_leaf_units,
+                                          top_partitions=top_partitions, branching=branching,
+                                          hop_limit=hop_limit, normal_scale=normal_scale, seed=seed)
+    features = np.hstack([points, normal_scale * normals])
+    top_down = _split_top_down(features, max_leaf_units, top_partitions, branching, seed)
+    bottom_up = top_down[::-1]
+    labels = tuple(lab for lab, _ in bottom_up)
+    # parents[i] maps level-i nodes to level i+1; the parent arrays were stored with the child level.
+    parents = tuple(par for _, par in top_down[1:][::-1]) + (np.array([-1]),)
+    sizes, positions, mean_normals, mean_penalties, children = _node_means(labels, parents, points, normals,
+                                                                           penalties)
+    groups = _sibling_groups(parents, sizes, hop_limit)
+    return Hierarchy(labels=labels, parents=parents, positions=tuple(positions),
+                     normals=tuple(mean_normals), penalties=tuple(mean_penalties),
+                     sizes=tuple(sizes), hop_limit=int(hop_limit),
+                     _children=tuple(children), _groups=tuple(groups))
+
+
+def _checked(points, normals, penalties, *, max_leaf_units, top_partitions, branching, hop_limit, normal_scale,
+             seed) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The inputs of :func:`build_hierarchy` as float arrays (penalties default 1), checked."""
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
@@ -178,10 +199,14 @@ def build_hierarchy(
         raise InvalidInputError(f"normal_scale must be >= 0 (m); got {normal_scale}")
     if not isinstance(seed, (int, np.integer)):
         raise InvalidInputError(f"seed must be an int (KMeans random_state); got {type(seed).__name__}")
+    return points, normals, penalties
 
-    n = len(points)
-    features = np.hstack([points, normal_scale * normals])
-    # Top-down: each entry is (labels over units, parent of each node in the level above).
+
+def _split_top_down(features: np.ndarray, max_leaf_units: int, top_partitions: int, branching: int,
+                    seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The levels from the root down, each (labels over units, parent of each node in the level
+    above), until every node is one unit (module docstring for the splitting rules)."""
+    n = len(features)
     top_down = [(np.zeros(n, dtype=int), np.array([-1]))]
     calls = 0
     while len(top_down[-1][1]) < n:  # stop when every node is one unit
@@ -201,12 +226,12 @@ def build_hierarchy(
             new_labels[members] = len(new_parents) + sub
             new_parents.extend([node] * (sub.max() + 1))
         top_down.append((new_labels, np.asarray(new_parents, dtype=int)))
+    return top_down
 
-    bottom_up = top_down[::-1]
-    labels = tuple(lab for lab, _ in bottom_up)
-    # parents[i] maps level-i nodes to level i+1; the parent arrays were stored with the child level.
-    parents = tuple(par for _, par in top_down[1:][::-1]) + (np.array([-1]),)
 
+def _node_means(labels, parents, points, normals, penalties):
+    """Per level (bottom up): node sizes, mean positions, normalised mean normals, mean
+    penalties (Eq. 5) and each node's children (empty at level 0)."""
     sizes, positions, mean_normals, mean_penalties, children = [], [], [], [], []
     for level, lab in enumerate(labels):
         count = np.bincount(lab).astype(float)
@@ -223,16 +248,18 @@ def build_hierarchy(
             order = np.argsort(below, kind="stable")
             split = np.searchsorted(below[order], np.arange(len(count) + 1))
             children.append(tuple(order[split[j]:split[j + 1]] for j in range(len(count))))
+    return sizes, positions, mean_normals, mean_penalties, children
 
+
+def _sibling_groups(parents, sizes, hop_limit: int) -> list[np.ndarray]:
+    """Per level, every node's ancestor ``hop_limit // 2`` levels up (or the root): nodes with the
+    same one are siblings (E^S, Eq. 3)."""
     groups = []
     up = hop_limit // 2
-    for level in range(len(labels)):
+    num_levels = len(sizes)
+    for level in range(num_levels):
         anc = np.arange(len(sizes[level]))
-        for k in range(min(up, len(labels) - 1 - level)):
+        for k in range(min(up, num_levels - 1 - level)):
             anc = parents[level + k][anc]
         groups.append(anc)
-
-    return Hierarchy(labels=labels, parents=parents, positions=tuple(positions),
-                     normals=tuple(mean_normals), penalties=tuple(mean_penalties),
-                     sizes=tuple(sizes), hop_limit=int(hop_limit),
-                     _children=tuple(children), _groups=tuple(groups))
+    return groups

@@ -21,8 +21,6 @@ class PlannerSettings:
     fine_iter_factor: int = 1  # the screened levels (<= screen_levels) get this many times max_iter
     proposals: int = 32  # neighbours evaluated per iteration (one batched call)
     stop_theta: float | None = None  # stopCondition: θ >= this ends a level; None: never
-    stop_residual: float | None = None  # stopCondition: Q > 0 (screens passed) and R <= this (m); the
-    # paper's 6 mm (Fig. 13) ends levels early but halved our success rate (shallower optimisation)
     mu: float = 0.5  # friction for Q (planning; the simulation uses its own)
     num_edges: int = 8
     # rad: node Q of triples with two parallel normals (box faces: C singular, the facet
@@ -48,9 +46,6 @@ class PlannerSettings:
     # ... or ends not force closure on a level <= this (-1: never): below level 2 the climb almost
     # never recovers closure (rivella T_p = 10: 0 of 76 such descents found a level-0 candidate).
     abandon_unstable_below: int = 2
-    # Before abandoning, this many times per descent: resume at the best feasible child not yet
-    # taken on the failed level (or the nearest coarser level with one), reusing the values computed.
-    backtracks: int = 0  # measured: 0 was as reliable and faster (milk, bottle2, spray)
     # The level-0 climb goes on past max_iter, up to this many iterations, while it has no
     # candidate (Q > 0, R <= max_residual): a few more neighbours cost far less than a new descent.
     bottom_max_iter: int = 6

@@ -134,3 +134,18 @@ def test_scalar_chain_ik_takes_the_same_steps_as_the_numpy_one():
             b, eb = solve_ik(NumpyOnly(f), q0, target, tol=1e-9)
             np.testing.assert_allclose(a, b, atol=1e-10)
             assert ea == pytest.approx(eb, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", FINGER_NAMES)
+def test_enclose_chains_agree_with_the_package_fk(name):
+    """The enclose chains and :mod:`drake_grasp.models.allegro_fk` read one description."""
+    from drake_grasp.models.allegro_fk import allegro_fingers, finger_jacobian
+
+    chain, finger = allegro_finger(name), allegro_fingers()[name]
+    np.testing.assert_array_equal(chain.lower, finger.lower)
+    np.testing.assert_array_equal(chain.upper, finger.upper)
+    rng = np.random.default_rng(11)
+    for q in rng.uniform(chain.lower, chain.upper, (5, 4)):
+        tip, _, jac = finger_jacobian(name, q)
+        np.testing.assert_allclose(fingertip_position(name, q), tip, atol=1e-12)
+        np.testing.assert_allclose(fingertip_jacobian(name, q), jac, atol=1e-12)

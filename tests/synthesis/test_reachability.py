@@ -1,5 +1,7 @@
 """Reachability table (HFTS Eqs. 10–12): encoding invariance, round trip, adaptability priority."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -89,3 +91,19 @@ def test_bad_parameters():
         build_reachability_table(0)
     with pytest.raises(InvalidInputError, match="min_adaptability"):
         build_reachability_table(10, min_adaptability=-1.0)
+
+
+def test_cache_key_follows_the_hand_description(tmp_path, monkeypatch):
+    from drake_grasp.models import allegro
+    from drake_grasp.synthesis import reachability
+
+    monkeypatch.setenv("DRAKE_GRASP_CACHE", str(tmp_path))
+    assert allegro.__file__ in reachability.HAND_SOURCES
+    before = reachability.table_path(1000, 0, 0.008, 0.005)
+    assert reachability.table_path(1000, 0, 0.008, 0.005) == before  # deterministic
+    assert reachability.table_path(1000, 1, 0.008, 0.005) != before  # the seed is in the key
+    changed = tmp_path / "allegro.py"
+    changed.write_text(Path(allegro.__file__).read_text().replace("TIP_RADIUS = 0.012", "TIP_RADIUS = 0.013"))
+    sources = tuple(str(changed) if s == allegro.__file__ else s for s in reachability.HAND_SOURCES)
+    monkeypatch.setattr(reachability, "HAND_SOURCES", sources)
+    assert reachability.table_path(1000, 0, 0.008, 0.005) != before  # a changed hand number rebuilds
