@@ -5,9 +5,10 @@ the knot velocity), :mod:`.knots` (Newton knot iteration), :mod:`.trajectory` (t
 parametrisation, baselines), :mod:`.preshape` (couplings, Preshape Jacobian),
 :mod:`.preshape_fields` (hand flux and curl), :mod:`.preshape2d` / :mod:`.preshape3d`
 (the papers' preshapes, limit grasps), :mod:`.master_slave` (all fingers' knots,
-collision check). Finger models: :mod:`.chain` and :mod:`.allegro_kinematics`.
-Derivations: ``docs/enclose.md``.
+collision check). Finger models: :mod:`.chain`, :mod:`.planar_finger` and
+:mod:`.allegro_kinematics`. Derivations: ``docs/enclose.md``.
 """
+
 from drake_grasp.enclose.allegro_kinematics import (
     FINGER_JOINTS,
     FINGER_NAMES,
@@ -17,7 +18,7 @@ from drake_grasp.enclose.allegro_kinematics import (
     fingertip_jacobian,
     fingertip_position,
 )
-from drake_grasp.enclose.chain import PlanarFinger, SerialChain
+from drake_grasp.enclose.chain import SerialChain
 from drake_grasp.enclose.knots import (
     ConvergenceRate,
     KnotResult,
@@ -41,6 +42,7 @@ from drake_grasp.enclose.momentum import (
     finger_momentum,
     finger_momentum_jacobian,
 )
+from drake_grasp.enclose.planar_finger import PlanarFinger
 from drake_grasp.enclose.preshape import Coupling, Preshape, curl, divergence, preshape_jacobian
 from drake_grasp.enclose.preshape_fields import (
     FieldGradients,

@@ -134,7 +134,7 @@ def plan_knots(finger, q0, contact, model: MomentumModel | None = None, *,
     """Knot points from ``q0`` to the configuration where the fingertip touches ``contact``.
 
     Args:
-        finger: a :class:`~drake_grasp.enclose.chain.PlanarFinger` or ``SerialChain``.
+        finger: a :class:`~drake_grasp.enclose.planar_finger.PlanarFinger` or ``SerialChain``.
         q0: start joint angles (rad), inside the joint limits.
         contact: desired contact point of the fingertip (m, hand frame).
         model: momentum model; default :func:`default_model`.
@@ -285,7 +285,7 @@ def time_plan(repeats: int = 200, seed: int = 0) -> dict[str, float]:
     Divide the ``plan_grasp`` times by the number of fingers for a per-finger figure.
     """
     from drake_grasp.enclose.allegro_kinematics import allegro_finger
-    from drake_grasp.enclose.chain import PlanarFinger
+    from drake_grasp.enclose.planar_finger import PlanarFinger
     from drake_grasp.enclose.master_slave import plan_grasp
     from drake_grasp.enclose.preshape2d import pinch, planar_hand
     from drake_grasp.enclose.preshape3d import cylindrical_grasp
@@ -338,7 +338,7 @@ def convergence_report() -> dict[str, ConvergenceRate]:
     position ratio 2/3); ``spatial``: ``G3`` on the Allegro index finger (order 2).
     """
     from drake_grasp.enclose.allegro_kinematics import allegro_finger
-    from drake_grasp.enclose.chain import PlanarFinger
+    from drake_grasp.enclose.planar_finger import PlanarFinger
 
     planar = PlanarFinger()
     index = allegro_finger("index")

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_grasp.enclose.chain import PlanarFinger
+from drake_grasp.enclose.planar_finger import PlanarFinger
 from drake_grasp.enclose.preshape import Coupling, Preshape
 
 MIRROR_Y_AXIS = np.diag([-1.0, 1.0])  # x -> -x: the symmetric second finger of a pinch
