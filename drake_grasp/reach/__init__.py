@@ -38,13 +38,11 @@ from drake_grasp.reach.field import (
     PAPER_SETTINGS,
     FieldResult,
     FieldStatus,
-    Reach3DResult,
     ReachField,
     gains_from_entropies,
-    pregrasp_point,
     reach_path_2d,
-    reach_path_3d,
 )
+from drake_grasp.reach.palm_field import Reach3DResult, pregrasp_point, reach_path_3d
 from drake_grasp.reach.prototypes import CLASSES, OBJECT_CLASSES, catalog_mesh, prototype_mesh
 from drake_grasp.reach.scene import ReachScene, SceneObject, load_scene
 from drake_grasp.reach.sensing import (

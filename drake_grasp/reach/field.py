@@ -1,50 +1,28 @@
-"""Attractor/repeller Newton field for the reach path (reach paper §2.2).
+"""Attractor/repeller Newton field for the reach path (reach paper §2.2), in any dimension.
 
-The paper's iteration (§2.2.2, damaged in the scan) is
+The paper's iteration (§2.2.2) sums separate Newton steps on the attractor polynomial
+``H_A(z) = prod_i (z - a_i)`` and on each obstacle set's ``H_Rj(z) = prod_k (z - r_jk)``;
+taken literally it diverges (``docs/reach.md``, deviations). Implemented instead is
+**one Newton step on the product**
 
-    x_{k+1} = x_k - g_A [∇H_A(x_k)]^-1 H_A(x_k) + sum_j g_Rj [∇H_Rj(x_k)]^-1 H_Rj(x_k)
+    F(z) = H_A(z) / prod_j H_Rj(z)^(κ_j w_j(z)),
+    z_{k+1} = z_k - F/F' = z_k - 1 / (H_A'/H_A - sum_j κ_j w_j H_Rj'/H_Rj),
 
-with polynomials ``H_A(z) = prod_i (z - a_i)`` (roots = attractors, the targets) and
-``H_Rj(z) = prod_k (z - r_jk)`` (roots = the repellers of obstacle set ``j``), the plane
-identified with the complex numbers, and gains set by class entropies ``v_A``, ``v_Rj``.
+whose zeros (the attractors) are reached quadratically and whose poles (the repellers)
+repel; ``F/F'`` points along ``-∇U``, ``U = log|F|``, so a path cannot pass through a
+repeller. ``w_j(z) = 1 - smoothstep(d_j(z) / influence_radius)`` confines each set's
+influence (frozen within a step). Gains come from class entropies (lower entropy,
+stronger pull or push), ``g = 1 / max(v, ENTROPY_FLOOR)``; under the step-length limit
+``max_step`` only the ratios ``κ_j = v_A / v_Rj`` shape the path (T: κ = 0.8; S: κ = 0.25).
 
-What is implemented, and why it differs from the literal sum of Newton steps:
+In vector form ``H'/H`` becomes ``conj`` of ``∇ log|H| = sum_k (x - r_k) / |x - r_k|^2`` and
+the step is ``Δx = -∇U / |∇U|^2``, the Newton step with the gradient pseudo-inverse on
+``f(x) = exp U(x)``: in 2D the complex step above; the same code runs in 3D
+(:mod:`.palm_field`).
 
-* Taken literally, the sum of separate Newton steps does not work: far from a root
-  cluster ``H/H' ≈ (z - centroid)/n`` grows linearly, so the repeller terms outgrow the
-  attractor term and the paper's T setting (v_A = 1, v_R = 1.25) diverges to infinity
-  from every start we tried, while in the S setting the fixed points sit ~0.4 away from
-  the attractors (measured with the example of §2.2.3).
-* We take instead **one Newton step on the product** (a rational function)
-
-      F(z) = H_A(z) / prod_j H_Rj(z)^(κ_j w_j(z)),
-      z_{k+1} = z_k - F/F' = z_k - 1 / (H_A'/H_A - sum_j κ_j w_j H_Rj'/H_Rj),
-
-  with ``H'/H = sum_k 1/(z - r_k)``. Zeros of F are the attractors (exact fixed points,
-  reached quadratically as in plain Newton), poles are the repellers (repelling fixed
-  points), and with ``w = 1`` this is the Newton map of a rational function, whose
-  basin boundaries are Julia sets — the paper's remark holds. ``F/F'`` points along
-  ``-∇U`` of the potential ``U = log|F|``, so in the continuous limit a path follows a
-  field line and cannot pass through a repeller.
-* ``w_j(z) = 1 - smoothstep(d_j(z) / influence_radius)`` (``d_j``: distance to the
-  nearest repeller of set ``j``) confines each obstacle set's influence; without it, the
-  far field has net charge ``n_A - sum_j κ_j n_j``, negative in the T setting, and paths
-  escape. ``w`` is frozen within a step (its gradient is not in the Newton step).
-* **Gains from entropies.** Lower entropy = more certain class = stronger pull or push
-  (the paper's S setting, lower attractor and higher repeller entropy, passes closer to
-  obstacles). Gains ``g = 1 / max(v, ENTROPY_FLOOR)``. Under a step-length limit only the
-  ratios ``κ_j = g_Rj / g_A = v_A / v_Rj`` shape the path (T: κ = 0.8; S: κ = 0.25); the
-  overall scale is taken by ``max_step`` instead, which keeps Newton's quadratic
-  convergence at the end.
-* **Any dimension.** In vector form ``H'/H`` becomes ``conj`` of ``∇ log|H| = sum_k (x - r_k)
-  / |x - r_k|^2``, and the step is ``Δx = -∇U / |∇U|^2``: the Newton step with the gradient
-  pseudo-inverse on the scalar ``f(x) = exp U(x) = prod_i |x - a_i| / prod_{j,k}
-  |x - r_jk|^(κ_j w_j)``. In 2D it equals the complex step above; the same code runs in 3D
-  (see :func:`reach_path_3d`).
-
-Units: positions in metres in the robot (SI); the 2D example of the paper uses abstract
-units. All lengths (``max_step``, ``tol``, ``influence_radius``, ``obstacle_radius``) are in
-the units of the positions.
+Units: positions in metres in the robot (SI); the paper's 2D example (``PAPER_*``) uses
+abstract units. All lengths (``max_step``, ``tol``, ``influence_radius``,
+``obstacle_radius``) are in the units of the positions.
 """
 
 from __future__ import annotations
@@ -111,7 +89,7 @@ def gains_from_entropies(v_attractor: float, v_repellers: Sequence[float]) -> np
     return v[0] / v[1:]
 
 
-def _points(name: str, x, dim: int | None) -> np.ndarray:
+def as_points(name: str, x, dim: int | None) -> np.ndarray:
     arr = np.asarray(x, dtype=float)
     if arr.ndim == 1:
         arr = arr[None, :]
@@ -168,9 +146,9 @@ class ReachField:
         stall_fraction: float = 0.02,
         divergence_factor: float = 10.0,
     ):
-        a = _points("attractors", attractors, None)
+        a = as_points("attractors", attractors, None)
         dim = a.shape[1]
-        sets = [_points(f"repeller_sets[{j}]", r, dim) for j, r in enumerate(repeller_sets)]
+        sets = [as_points(f"repeller_sets[{j}]", r, dim) for j, r in enumerate(repeller_sets)]
         if entropies is None:
             entropies = (1.0, [1.0] * len(sets))
         v_a, v_r = entropies
@@ -376,7 +354,7 @@ class ReachField:
         Runs ``iterations`` (default ``max_iterations``) steps on all points together; a
         point counts as converged once it is within ``tol`` of an attractor.
         """
-        x = _points("points", points, self.dim).copy()
+        x = as_points("points", points, self.dim).copy()
         label = np.full(len(x), -1)
         active = np.ones(len(x), dtype=bool)
         for _ in range(iterations or self.max_iterations):
@@ -395,77 +373,6 @@ class ReachField:
 def reach_path_2d(start, attractors, repeller_sets, entropies, **kwargs) -> FieldResult:
     """Run the 2D field from ``start``; kwargs go to :class:`ReachField`."""
     return ReachField(attractors, repeller_sets, entropies, **kwargs).run(start)
-
-
-@dataclass(frozen=True)
-class Reach3DResult:
-    """Result of :func:`reach_path_3d`: the field result and the pre-grasp point."""
-
-    field: FieldResult
-    pregrasp: np.ndarray
-    approach: np.ndarray
-
-
-def pregrasp_point(start, target_position, standoff: float, approach=None) -> tuple[np.ndarray, np.ndarray]:
-    """The stand-off point ``p_T + standoff * u`` and the unit approach direction ``u``.
-
-    Default ``u``: horizontal, from the target towards the start (a side approach); +z
-    when the start is (nearly) straight above the target.
-    """
-    start = _points("start", start, 3)[0]
-    p = _points("target_position", target_position, 3)[0]
-    if not (np.isfinite(standoff) and standoff >= 0):
-        raise InvalidInputError(f"standoff must be finite and >= 0 (m), got {standoff}")
-    if approach is None:
-        u = start - p
-        u[2] = 0.0
-        u = u if np.linalg.norm(u) > 1e-9 else np.array([0.0, 0.0, 1.0])
-    else:
-        u = _points("approach", approach, 3)[0]
-        if np.linalg.norm(u) < 1e-12:
-            raise InvalidInputError("approach direction must be non-zero")
-    u = u / np.linalg.norm(u)
-    return p + standoff * u, u
-
-
-def reach_path_3d(
-    start,
-    target_position,
-    obstacle_positions: Sequence,
-    entropies: tuple[float, Sequence[float]],
-    standoff: float,
-    *,
-    approach=None,
-    influence_radius: float = 0.15,
-    obstacle_radius: float = 0.04,
-    max_step: float = 0.01,
-    tol: float = 1e-4,
-    **kwargs,
-) -> Reach3DResult:
-    """Palm path (m) among objects on the table to a pre-grasp stand-off point.
-
-    The attractor is the stand-off point at ``standoff`` (m) from ``target_position``
-    along ``approach`` (:func:`pregrasp_point`); each obstacle set (one per recognised
-    class, positions in m in the world frame) repels with the strength of its class
-    entropy. The vector Newton step of the module docstring runs in 3D; the target
-    object itself is not a repeller.
-
-    Args:
-        obstacle_positions: one (n_j, 3) array per obstacle set.
-        entropies: ``(v_target_class, [v_set_1, ...])``.
-    """
-    pre, u = pregrasp_point(start, target_position, standoff, approach)
-    rf = ReachField(
-        pre[None, :],
-        obstacle_positions,
-        entropies,
-        influence_radius=influence_radius,
-        obstacle_radius=obstacle_radius,
-        max_step=max_step,
-        tol=tol,
-        **kwargs,
-    )
-    return Reach3DResult(field=rf.run(start), pregrasp=pre, approach=u)
 
 
 #: The reach paper's 2D example (§2.2.3). Repellers as printed; the attractor

@@ -8,7 +8,6 @@ from drake_grasp.reach import (
     PAPER_SETTINGS,
     FieldStatus,
     ReachField,
-    reach_path_3d,
 )
 
 STARTS = [(0.2, 0.2), (0.2, 5.0), (5.5, 5.5), (5.8, 0.3), (0.0, 2.5), (3.0, 5.5), (1.5, 0.2), (-0.2, -0.4)]
@@ -98,12 +97,3 @@ def test_bad_start_raises():
         field.run((2.55, 2.0))
     with pytest.raises(InvalidInputError, match="finite"):
         field.step([np.inf, 0.0])
-
-
-def test_3d_reach_ends_at_standoff():
-    obstacles = [np.array([[0.25, 0.1, 0.1], [0.2, 0.2, 0.12]]), np.array([[0.35, 0.2, 0.1]])]
-    target = np.array([0.0, 0.0, 0.1])
-    r = reach_path_3d([0.6, 0.3, 0.4], target, obstacles, (0.2, (0.5, 1.0)), standoff=0.08)
-    assert r.field.converged
-    assert np.linalg.norm(r.field.final - target) == pytest.approx(0.08, abs=2e-4)
-    assert min(r.field.min_clearance) > 0.04
