@@ -4,7 +4,7 @@ two-finger planar hand of the papers' 2-link fingers.
 The appendices are OCR-damaged and are not transcribed; the Jacobians here are the
 general construction of :mod:`.preshape` applied to three couplings, derived from the
 finger kinematics (second derivatives of the forward kinematics) and checked against
-central finite differences in ``tests/enclose/test_preshape2d.py``.
+central finite differences in ``tests/enclose/test_enclose_preshape2d.py``.
 
 =================  ===================================  ============  ==================
 preshape           slave 2 follows                      s_div         s_curl (v and r)
@@ -26,10 +26,8 @@ flux and curls configuration dependent.
 orientation of the hand's link slice is a convention; we keep the paper's *relative*
 sign (slave against master) and orient the hand curl with the master's own curl, so
 that the Preshape Jacobian reduces to the finger's when the slave contribution
-vanishes: ``s = (1, -1)`` for (master, slave). With the paper's overall sign the hand
-curl turns the master's Newton direction against its own curl: on 40 random problems
-the preshape step then fails to decrease the momentum at 28 % of the knots (11 % with
-ours) and the master needs twice as many knots (``docs/enclose.md`` §5).
+vanishes: ``s = (1, -1)`` for (master, slave). The paper's overall sign turns the
+master's Newton direction against its own curl (twice the knots, ``docs/enclose.md`` §5).
 """
 
 from __future__ import annotations

@@ -14,22 +14,17 @@ holds), ``V`` the desired spatial velocity [angular (rad/s), linear (m/s)] in W,
 diagonal weight (angular rows ``angular_weight`` m/rad, linear rows 1), ``lam`` a small
 damping that also resolves the redundancy towards ``q_nominal``.
 
-Why not Drake's ``DoDifferentialInverseKinematics`` (which this module used before):
-its QP keeps the palm velocity on the commanded direction, ``J v = alpha V``, and
-pydrake 1.51 exposes no way to add linear constraints to it. With a collision
-constraint active on a wrist link the only way to keep ``J v`` parallel to ``V`` is
-usually ``alpha -> 0``: the palm stops in front of the obstacle. In the least-squares
-form above the palm slides along the constraint instead, the field controller sees
-the measured palm point leave its path and restarts the field from there
-(``ReachFieldController``'s resync), so the path bends around the wrist's obstacle too.
-This is the formulation of Drake's newer ``DifferentialInverseKinematicsSystem``
-(LeastSquaresCost + JointCenteringCost + CollisionConstraint + limits), written out
-here because that system needs a ``SceneGraphCollisionChecker`` over a RobotDiagram
-of its own (with the wrist/mount overlap filtered again) and outputs velocities only.
-The acceleration limit is a hard box, so the QP without dampers is always feasible
-(``v = v_prev`` clipped to the position and velocity limits is a solution); the old
-formulation's one infeasible tick, when the palm braked at the pre-grasp point, cannot
-occur (see ``ReachFieldController``'s braking, which removes its cause).
+Why not Drake's ``DoDifferentialInverseKinematics``: its QP keeps the palm velocity on
+the commanded direction, ``J v = alpha V``, and pydrake 1.51 exposes no way to add
+linear constraints to it; with a collision constraint active on a wrist link, ``alpha ->
+0`` and the palm stops in front of the obstacle. In the least-squares form above the
+palm slides along the constraint instead, and the field controller restarts the field
+from the measured palm point (``ReachFieldController``'s resync), so the path bends
+around the wrist's obstacle too. This is the formulation of Drake's newer
+``DifferentialInverseKinematicsSystem``, written out here because that system needs a
+``SceneGraphCollisionChecker`` over a RobotDiagram of its own and outputs velocities
+only. The acceleration limit is a hard box, so the QP without dampers is always feasible
+(``v = v_prev`` clipped to the position and velocity limits is a solution).
 """
 
 from __future__ import annotations
