@@ -49,13 +49,13 @@ from drake_grasp.enclose.trajectory import (
     minimum_jerk_trajectory,
 )
 from drake_grasp.errors import InvalidInputError, UnknownNameError
+from drake_grasp.models.allegro import JOINT_SLICES as FINGER_SLICES
 
 PRESHAPE_TYPES = ("pinch", "fingertip", "cylindrical", "hook")  # integer code = index
 PROFILES = ("min_momentum", "linear", "minimum_jerk")
 MASTER = "index"
 SLAVES = {"pinch": ("thumb",), "fingertip": ("middle", "thumb"),
           "cylindrical": ("middle", "ring"), "hook": ("middle", "ring")}
-FINGER_SLICES = {name: slice(4 * k, 4 * k + 4) for k, name in enumerate(FINGER_NAMES)}
 
 _I3 = np.eye(3)
 _Z3 = np.zeros((3, 3))
