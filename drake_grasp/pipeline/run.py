@@ -56,7 +56,7 @@ class PipelineResult:
 
 def stability_summary(times, data, t_hold: float, threshold: float | None) -> dict:
     """The estimator's (score, m_d, nearest, decision) samples from the hold's start on: the
-    score (:meth:`~drake_grasp.adaptation.stability.StabilityModel.score`: Eq. 18's log p, or
+    score (:meth:`~drake_grasp.adaptation.stability_model.StabilityModel.score`: Eq. 18's log p, or
     its ratio to Θ_u for v7 on) at the first sample with data (None if none has), its min and
     median, the threshold, and the fraction of samples that were not "stable" (decision 1
     adapt or 2 gait; 3 no_data left out)."""
@@ -103,9 +103,6 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         mass_schedule: a callable, time since the hold began (s; negative before) → object
             mass (kg), applied every ``record_period`` s; None keeps the object's mass.
     """
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import EventStatus
-
     from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
 
     if not (np.isfinite(record_period) and record_period > 0):
@@ -119,13 +116,54 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         meshcat.SetCameraPose(p + [0.35, -1.0, 0.65], p + [-0.15, 0, 0.1])
     asset_dir = Path(replay).parent / "assets" if replay is not None else None
     pd = build_pipeline_diagram(scenario=scenario, seed=seed, meshcat=meshcat, asset_dir=asset_dir)
-    station = pd.station
     dot_path = None
     if dot is not None:
         dot_path = save_diagram(pd.diagram, dot).get("dot")
     context = pd.diagram.CreateDefaultContext()
-    station.set_initial_state(context, iiwa_q=pd.iiwa_q0, hand_q=pd.hand_q)
+    pd.station.set_initial_state(context, iiwa_q=pd.iiwa_q0, hand_q=pd.hand_q)
     build = time.perf_counter() - build
+    sampler = None
+    if record is not None or mass_schedule is not None:
+        seq_ctx = pd.sequencer.GetMyContextFromRoot(context)
+        sampler = _PipelineHold(pd, context, seq_ctx, mass_schedule, slip_distance, contact_loss_time)
+    run = _simulate(pd, context, _horizon(scenario, pd), sampler, record_period)
+    if record is not None:
+        record(sampler.record(finite=run.crash is None, wall=run.wall))
+    replay_path = None
+    if meshcat is not None and replay is not None:
+        replay_path = str(save_replay(meshcat, pd.station.visualizer, replay))
+    return _result(scenario, pd, context, run, build=build, replay=replay_path, dot=dot_path)
+
+
+def _horizon(scenario, pd) -> float:
+    """The simulated time (s) after which the run stops whatever the phase."""
+    tm = scenario.timing
+    horizon = (tm.reach_timeout + tm.approach + tm.approach_settle + tm.enclose + tm.enclose_settle + tm.close
+               + 1.0 + tm.grip_settle + tm.lift + tm.hold + 0.5)
+    if pd.move is not None:
+        horizon += pd.move.duration + pd.sequencer.config.turn_settle
+    return horizon
+
+
+@dc.dataclass
+class _Run:
+    """What :func:`_simulate` measured: the phase switches ``marks`` ((phase index, sim t,
+    wall, cpu); the last one (None, end, ...)), the crash message or None, wall and CPU
+    time of the simulation (s) and its end time (s)."""
+
+    marks: list
+    crash: str | None
+    wall: float
+    cpu: float
+    t_end: float
+
+
+def _simulate(pd, context, horizon: float, sampler, record_period: float) -> _Run:
+    """Simulates ``pd`` from ``context`` until the sequencer is done or failed, or ``horizon``;
+    with a ``sampler``, in steps of ``record_period`` s, sampling after each."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import EventStatus
+
     seq_ctx = pd.sequencer.GetMyContextFromRoot(context)
     marks = []  # (phase index, sim t, wall, cpu) at each switch
 
@@ -137,21 +175,13 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
             return EventStatus.ReachedTermination(None, PHASES[s.phase])
         return EventStatus.Succeeded()
 
-    tm = scenario.timing
-    horizon = (tm.reach_timeout + tm.approach + tm.approach_settle + tm.enclose + tm.enclose_settle + tm.close
-               + 1.0 + tm.grip_settle + tm.lift + tm.hold + 0.5)
-    if pd.move is not None:
-        horizon += pd.move.duration + pd.sequencer.config.turn_settle
     simulator = Simulator(pd.diagram, context)
     simulator.set_target_realtime_rate(0)
     simulator.set_monitor(monitor)
-    if station.visualizer is not None:
-        station.visualizer.StartRecording(False)
+    if pd.station.visualizer is not None:
+        pd.station.visualizer.StartRecording(False)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     crash = None
-    sampler = None
-    if record is not None or mass_schedule is not None:
-        sampler = _PipelineHold(pd, context, seq_ctx, mass_schedule, slip_distance, contact_loss_time)
     try:
         simulator.Initialize()
         if sampler is None:
@@ -166,11 +196,14 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     except RuntimeError as exc:  # a diverged or failed solve: a failed run, reported as such
         crash = f"simulation error at t = {context.get_time():.3f} s: {str(exc).splitlines()[0]}"
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    if record is not None:
-        record(sampler.record(finite=crash is None, wall=wall))
     t_end = float(context.get_time())
     marks.append((None, t_end, time.perf_counter(), time.process_time()))
     marks[0] = (marks[0][0], 0.0, wall0, cpu0)
+    return _Run(marks, crash, wall, cpu, t_end)
+
+
+def _phase_times(marks) -> dict:
+    """Per phase, the simulated, wall and CPU time spent in it (s), from the switch marks."""
     phases = {}
     for (k, t0, w0, c0), (_, t1, w1, c1) in zip(marks[:-1], marks[1:]):
         if k in (DONE, FAILED):
@@ -178,6 +211,24 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         p = phases.setdefault(PHASES[k], {"sim_s": 0.0, "wall_s": 0.0, "cpu_s": 0.0})
         for key, value in (("sim_s", t1 - t0), ("wall_s", w1 - w0), ("cpu_s", c1 - c0)):
             p[key] = round(p[key] + value, 3)
+    return phases
+
+
+def _classification(pd, context) -> dict:
+    """Per scene object, the perception's last label (entropy)."""
+    history = pd.perception.GetOutputPort("classification_history").Eval(pd.perception.GetMyContextFromRoot(context))
+    labels = {}
+    if history:
+        for entry in history[-1]["objects"]:
+            if "label" in entry:
+                labels[f"{entry['role']}:{entry['object']}"] = f"{entry['label']} ({entry['entropy']:.2f})"
+    return labels
+
+
+def _result(scenario, pd, context, run: _Run, *, build: float, replay, dot) -> PipelineResult:
+    """The :class:`PipelineResult` read from the final ``context`` and the logs."""
+    station = pd.station
+    seq_ctx = pd.sequencer.GetMyContextFromRoot(context)
     s = pd.sequencer.state(seq_ctx)
     pc = station.plant_context(context)
     X_WH = plant_hand(station).EvalPoseInWorld(pc)
@@ -191,15 +242,7 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
     target_in_reach = bool(np.any(data[0, times <= min(t_approach, t_enclose)] <= 0.0)) if data.size else False
     sup_ctx = pd.supervisor.GetMyContextFromRoot(context)
     status = pd.enclose.GetOutputPort("plan_status").Eval(pd.enclose.GetMyContextFromRoot(context))
-    history = pd.perception.GetOutputPort("classification_history").Eval(pd.perception.GetMyContextFromRoot(context))
-    labels = {}
-    if history:
-        for entry in history[-1]["objects"]:
-            if "label" in entry:
-                labels[f"{entry['role']}:{entry['object']}"] = f"{entry['label']} ({entry['entropy']:.2f})"
-    replay_path = None
-    if meshcat is not None and replay is not None:
-        replay_path = str(save_replay(meshcat, station.visualizer, replay))
+    crash, wall, t_end = run.crash, run.wall, run.t_end
     failure = crash or next((r for t, f, to, r in s.log if to == "failed"), None)
     stability = {}
     if pd.stability_log is not None:
@@ -213,13 +256,13 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         held=bool(crash is None and s.phase == DONE and rise >= 0.8 * scenario.lift_height),
         obstacle_touched=bool(obstacles_min <= 0.0), min_clearance_obstacles_m=round(obstacles_min, 4),
         palm_error_final_m=round(palm_final, 4),
-        target_touched_in_reach=target_in_reach, phase_log=[list(e) for e in s.log], phases=phases,
+        target_touched_in_reach=target_in_reach, phase_log=[list(e) for e in s.log], phases=_phase_times(run.marks),
         supervisor_log=[list(e) for e in pd.supervisor.GetOutputPort("switch_log").Eval(sup_ctx)],
         enclose_status=status.status, enclose_message=status.message,
-        gaits=int(pd.supervisor.GetOutputPort("phase").Eval(sup_ctx)[2]), classification=labels,
-        sim_time_s=round(t_end, 3), wall_time_s=round(wall, 3), cpu_time_s=round(cpu, 3),
+        gaits=int(pd.supervisor.GetOutputPort("phase").Eval(sup_ctx)[2]), classification=_classification(pd, context),
+        sim_time_s=round(t_end, 3), wall_time_s=round(wall, 3), cpu_time_s=round(run.cpu, 3),
         build_time_s=round(build, 3), realtime_factor=round(t_end / wall, 3) if wall > 0 else float("inf"),
-        replay=replay_path, diagram_dot=dot_path, stability=stability)
+        replay=replay, diagram_dot=dot, stability=stability)
 
 
 class _PipelineHold:
