@@ -51,7 +51,8 @@ class EncloseKnotPlanner(LeafSystem):
     Output ports (in declaration order):
         ``hand_trajectory`` (abstract ``PiecewisePolynomial``, 16 rows, rad): the planned
             joint trajectory in simulation time (breaks from the plan's start time;
-            first-order hold of the samples). Before the first plan, a constant at zero.
+            first-order hold of the samples). Before the first plan, a constant at
+            ``initial_q`` (zeros by default).
         ``hand_state_desired`` (32): the trajectory's position (rad) and its derivative
             (rad/s) at the current time; the final position at rest after the end. Feed
             it to the station's ``hand_state_desired``.
@@ -60,17 +61,17 @@ class EncloseKnotPlanner(LeafSystem):
     State: one abstract state holding ``(preshape, contact, EnclosePlanStatus,
     PiecewisePolynomial)``, changed only by unrestricted updates — at initialization and
     every ``period`` s, where a new plan is made if the preshape changed or the contact
-    moved by more than ``replan_tol``. A plan that does not converge, or whose path
+    moved by more than ``replan_tol`` (with ``plan_once``, only the first time). A plan that does not converge, or whose path
     brings two fingers closer than ``collision_margin`` (Drake signed distance, checked
     when ``check_collisions``), is rejected: the hand holds its configuration at that
     moment and ``plan_status`` says why. Before rejecting, a slave that comes too close to
     another finger is steered away (:func:`~.collision.plan_avoiding_collisions`, up to
     12 mm); ``plan_status.message`` then says which slave was offset and by how much.
 
-    Optional input port (declared last, only with ``enable_port``):
-        ``enabled`` (1): > 0.5 lets the planner plan; before it first does, no plan is
-            made and ``hand_state_desired`` holds ``initial_q`` (a hand selector may
-            switch to this system a sample before its enable arrives).
+    Optional input port (declared after the outputs above, only with ``enable_port``):
+        ``enabled`` (1): > 0.5 lets the planner plan; while it is not, no plan is made
+            (before the first one ``hand_state_desired`` holds ``initial_q``: a hand
+            selector may switch to this system a sample before its enable arrives).
 
     Args:
         duration: ``T`` of each plan (s).
