@@ -113,7 +113,7 @@ def main(argv=None) -> int:
           f"({results['capacity_median_ms_all'] / results['gait_median_ms_all']:.0f}x)")
 
     from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS, VirtualFrameImpedanceController
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     ctrl = VirtualFrameImpedanceController()
     q = np.array([-0.01, 0.49, 0.7, 0.75, 0, 0.64, 0.65, 0.58, 0, 0.05, 0.1, 0.1, 1.36, 0.35, 0.38, 0.74])

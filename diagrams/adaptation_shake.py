@@ -73,7 +73,7 @@ def markdown_tables(summary: dict) -> str:
 def main(argv=None) -> int:
     from drake_grasp.experiments.weight import _scenario, plot_time_series, score_label
     from drake_grasp.experiments.shake import AXES, ShakeProfile, ShakeRun, plot_max_accelerations, shake_run, summarise
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
     from drake_grasp.station import make_station
     from drake_grasp.station.replay import save_replay, start_meshcat

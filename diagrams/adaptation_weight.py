@@ -20,7 +20,7 @@ def main(argv=None) -> int:
     from drake_grasp.experiments.weight import (MAX_STIFFNESS, UNSTABLE_STOP, gait_search_options,
                                                     plot_time_series, score_label, weight_controller)
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
     from drake_grasp.station import load_scenario, make_station
     from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat

@@ -24,7 +24,9 @@ from drake_grasp.adaptation.impedance import (
     impedance_forces,
     joint_torques,
 )
-from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityModel, gmr
+from drake_grasp.adaptation.mixture import gmr
+from drake_grasp.adaptation.stability_model import StabilityModel
+from drake_grasp.adaptation.stability_system import GmmStabilityEstimator
 from drake_grasp.adaptation.supervisor import PHASES, Supervisor, SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise, TactileSensor, electrode_directions, electrode_readings
 from drake_grasp.adaptation.virtual_frame import DegenerateFrameError, VirtualFrame, rest_lengths, virtual_frame

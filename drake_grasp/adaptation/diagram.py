@@ -20,7 +20,8 @@ import dataclasses
 import numpy as np
 
 from drake_grasp.adaptation.impedance import ImpedanceParams, VirtualFrameImpedanceController
-from drake_grasp.adaptation.stability import GmmStabilityEstimator, StabilityModel
+from drake_grasp.adaptation.stability_model import StabilityModel
+from drake_grasp.adaptation.stability_system import GmmStabilityEstimator
 from drake_grasp.adaptation.supervisor import Supervisor, SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise, TactileSensor
 

@@ -1,5 +1,5 @@
 """Features of the grasp state g = (K, L, S) for the stability model Θ
-(:mod:`~drake_grasp.adaptation.stability`): tactile reductions and the history features
+(:mod:`~drake_grasp.adaptation.stability_model`): tactile reductions and the history features
 of the rest lengths. Pure numpy; see that module's docstring for what each is for.
 """
 

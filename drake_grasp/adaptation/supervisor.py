@@ -134,7 +134,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_grasp.adaptation.grasp import HAND_CLOSED, HAND_PRESHAPE
 from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
-from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
+from drake_grasp.adaptation.stability_model import ADAPT, GAIT, STABLE
 from drake_grasp.errors import InvalidInputError
 
 __all__ = ["PHASES", "ADAPTATION_MODES", "Supervisor", "SupervisorConfig", "SupervisorState", "close_to_contact",

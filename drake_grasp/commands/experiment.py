@@ -44,7 +44,7 @@ def run(args) -> int:
     from drake_grasp.experiments.weight import (check_runs, plot_time_series, plot_weights, run_weight_experiment,
                                                    score_label)
     from drake_grasp.experiments.weight import gait_summary, report, summarise, weight_run
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     args.out = args.out or Path("out") / args.which
     if args.which == "shake":
@@ -94,7 +94,7 @@ def run(args) -> int:
 def _run_shake(args) -> int:
     from drake_grasp.experiments.shake import ShakeProfile, check_runs, plot_max_accelerations, run_shake_experiment
     from drake_grasp.experiments.shake import summarise
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     if args.seeds < 1:
         raise InvalidInputError(f"--seeds must be >= 1, got {args.seeds}")

@@ -94,9 +94,11 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.adaptation.stability import StabilityModel, parse_history
-    from drake_grasp.experiments.stability_training import (DESIGN, collect, cross_validate, labelled_samples, score_on,
-                                                 train_selected)
+    from drake_grasp.adaptation.stability_features import parse_history
+    from drake_grasp.adaptation.stability_model import StabilityModel
+    from drake_grasp.experiments.stability_training import train_selected
+    from drake_grasp.experiments.stability_validation import cross_validate, score_on
+    from drake_grasp.experiments.training_data import DESIGN, collect, labelled_samples
 
     for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
         if getattr(args, name) < 1:

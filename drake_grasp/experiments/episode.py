@@ -19,7 +19,7 @@ import numpy as np
 from drake_grasp.adaptation.diagram import build_adaptation_diagram
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE, GraspTiming, plan_fingertip_grasp
 from drake_grasp.adaptation.impedance import ImpedanceParams
-from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.stability_model import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import InvalidInputError

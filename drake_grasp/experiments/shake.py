@@ -43,7 +43,7 @@ import numpy as np
 
 from drake_grasp.experiments.weight import save_figure
 from drake_grasp.experiments.run_log import RunLog
-from drake_grasp.adaptation.stability import ADAPT, GAIT, StabilityModel
+from drake_grasp.adaptation.stability_model import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.experiments.shake_motion import (ACCELERATIONS, AXES, TURN, PalmPath, ShakeProfile,
                                                  shake_arm_trajectory, shake_direction, shake_path, turn_path)

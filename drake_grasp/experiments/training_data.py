@@ -256,7 +256,7 @@ def _run_one(args) -> tuple[int, dict]:
     extra: dict = {}
     if design == 4:
         from drake_grasp.adaptation.gaiting import gaiting_planner_for
-        from drake_grasp.adaptation.stability import StabilityModel
+        from drake_grasp.adaptation.stability_model import StabilityModel
 
         base = Scenario()
         overrides["object.position"] = list(np.asarray(base.object.position) + np.r_[p["offset"], 0.0])

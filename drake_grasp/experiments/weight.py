@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.experiments.run_log import RunLog
-from drake_grasp.adaptation.stability import StabilityModel
+from drake_grasp.adaptation.stability_model import StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError

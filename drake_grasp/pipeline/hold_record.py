@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_grasp.adaptation.stability import NO_DATA
+from drake_grasp.adaptation.stability_model import NO_DATA
 
 __all__ = ["EpisodeRecord", "HoldSampler", "loss_check"]
 

@@ -5,7 +5,7 @@ import pytest
 
 from drake_grasp.experiments.episode import run_episode
 from drake_grasp.adaptation.impedance import DEFAULT_STIFFNESS
-from drake_grasp.adaptation.stability import StabilityModel
+from drake_grasp.adaptation.stability_model import StabilityModel
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.station import Scenario
 from drake_grasp.station.scenario import apply_overrides

@@ -6,15 +6,9 @@ from scipy.stats import multivariate_normal
 
 from drake_grasp.errors import InvalidInputError
 
-from drake_grasp.adaptation.stability import (
-    ADAPT,
-    GAIT,
-    NO_DATA,
-    STABLE,
-    GmmStabilityEstimator,
-    StabilityModel,
-    gmr,
-)
+from drake_grasp.adaptation.mixture import gmr
+from drake_grasp.adaptation.stability_model import ADAPT, GAIT, NO_DATA, STABLE, StabilityModel
+from drake_grasp.adaptation.stability_system import GmmStabilityEstimator
 
 
 def test_gmr_matches_a_hand_computed_two_component_case():
@@ -121,7 +115,7 @@ def test_standardised_tactile_pca_is_folded_into_the_saved_projection(tmp_path):
     plain = StabilityModel.fit(K, L, S, n_components=2, n_tactile=3, tactile_kind="centroid", log_stiffness=True)
     std = StabilityModel.fit(K, L, S, n_components=2, n_tactile=3, tactile_kind="centroid", log_stiffness=True,
                              standardise_tactile=True)
-    from drake_grasp.adaptation.stability import tactile_features
+    from drake_grasp.adaptation.stability_features import tactile_features
     from sklearn.decomposition import PCA
 
     T = tactile_features(S, "centroid")
@@ -146,7 +140,7 @@ def _history_model(spec="absdL:0.04,dL:0.1"):
 
 
 def test_history_features_need_past_rest_lengths_and_survive_a_file(tmp_path):
-    from drake_grasp.adaptation.stability import history_features, parse_history
+    from drake_grasp.adaptation.stability_features import history_features, parse_history
     from drake_grasp.errors import InvalidInputError
 
     assert parse_history("absdL:0.1,ndL:0.1,dL:1") == (("absdL", 0.1), ("ndL", 0.1), ("dL", 1.0))
@@ -206,7 +200,7 @@ def _tactile_history_model():
 
 
 def test_tactile_history_is_the_change_of_the_centroid_features():
-    from drake_grasp.adaptation.stability import history_features, tactile_features
+    from drake_grasp.adaptation.stability_features import history_features, tactile_features
     from drake_grasp.errors import InvalidInputError
 
     rng = np.random.default_rng(2)

@@ -7,7 +7,7 @@ import pytest
 
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
 from drake_grasp.adaptation.impedance import impedance_forces
-from drake_grasp.adaptation.stability import ADAPT, GAIT, STABLE
+from drake_grasp.adaptation.stability_model import ADAPT, GAIT, STABLE
 from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, gait_goal,
                                                grasp_stiffness, lifted_target, step)
 from drake_grasp.errors import InvalidInputError, UnknownNameError
@@ -354,7 +354,7 @@ def test_a_gait_commands_an_isotropic_k_and_restores_it_afterwards():
 def test_a_gait_without_stability_estimates_ends_and_restores_k():
     """No estimate (decision no_data) during a gait for gait_abort_time: the gait ends, the
     gait spring is released and K is back to its pre-gait value."""
-    from drake_grasp.adaptation.stability import NO_DATA
+    from drake_grasp.adaptation.stability_model import NO_DATA
 
     s, plan = _gaiting()
     K_before = s.stiffness_before_gait.copy()

@@ -5,8 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from drake_grasp.experiments import stability_training as training
-from drake_grasp.experiments.stability_training import HOLD_TIME
+from drake_grasp.experiments.training_data import DESIGN, HOLD_TIME
 from drake_grasp.cli import main
 
 
@@ -16,7 +15,7 @@ def test_train_stability_on_a_cached_dataset(tmp_path, capsys, fake_episode):
     rng = np.random.default_rng(0)
     for i in range(16):
         fake_episode(folder, i, rng, drop=i % 2 == 0)
-    (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": training.DESIGN}))
+    (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": DESIGN}))
     code = main(["train-stability", "--grasps", "16", "--out", str(tmp_path), "--components", "2",
                  "--no-progress", "--json"])
     assert code == 0
@@ -33,7 +32,7 @@ def test_train_stability_scores_the_model_on_new_test_grasps(tmp_path, capsys, f
         folder.mkdir(parents=True)
         for i in range(n):
             fake_episode(folder, i, rng, drop=i % 2 == 0)
-        (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": training.DESIGN}))
+        (folder / "seed.json").write_text(json.dumps({"seed": 0, "hold_time": HOLD_TIME, "design": DESIGN}))
         folders[name] = folder.parent
     base = ["train-stability", "--grasps", "16", "--out", str(folders["train"]), "--components", "2",
             "--unstable-components", "0,1", "--no-progress"]
@@ -43,7 +42,7 @@ def test_train_stability_scores_the_model_on_new_test_grasps(tmp_path, capsys, f
     assert t["grasps"] == 8 and t["dropping_grasps"] >= 1 and t["folders"] == [str(folders["new"])]
     assert 0.0 <= t["auc_ci95"][0] <= t["auc"] <= t["auc_ci95"][1] <= 1.0
     assert 0.0 <= t["fpr"] <= 1.0 and 0.0 <= t["tpr"] <= 1.0 and np.isfinite(t["baseline_auc"])
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     assert StabilityModel.load(folders["train"] / "stability_model.npz").info["auc_test"] == t["auc"]
     # A test set must not be a training folder.

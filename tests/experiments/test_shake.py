@@ -118,7 +118,7 @@ def test_gait_statistics_from_a_switch_log():
 
 
 def test_short_shake_tracks_the_commanded_acceleration_without_nan(kinematics):
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     profile = ShakeProfile(accelerations=(4.0,), cycles=1)
     r = shake_run("rivella", "gait", 0, axis="vertical", payload=0.02, model=StabilityModel.load(),

@@ -6,24 +6,26 @@ import json
 import numpy as np
 import pytest
 
-from drake_grasp.adaptation.stability import StabilityModel
+from drake_grasp.adaptation.stability_model import StabilityModel
 from drake_grasp.experiments.stability_training import (
+    ModelConfig,
+    fit_config,
+    grasp_folds,
+    select_config,
+    train,
+    train_selected,
+)
+from drake_grasp.experiments.stability_validation import cross_validate
+from drake_grasp.experiments.training_data import (
     DESIGN2_MAX_STIFFNESS,
     HORIZON,
     LAGS,
     SAMPLE_PERIOD,
-    TRAINING_MAX_STIFFNESS,
     SETTLE,
-    ModelConfig,
+    TRAINING_MAX_STIFFNESS,
     collect,
-    cross_validate,
     episode_parameters,
-    fit_config,
-    grasp_folds,
     labelled_samples,
-    select_config,
-    train,
-    train_selected,
 )
 from drake_grasp.errors import InvalidInputError
 
@@ -271,11 +273,11 @@ def test_samples_carry_their_design_and_cv_reports_subsets(fake_folder, tmp_path
     assert cv.subsets["new"]["grasps"] == 12
     json.dumps(cv.to_json())
     # training restricted to the old grasps: same folds, other models
-    from drake_grasp.experiments import stability_training as training
+    from drake_grasp.experiments import stability_validation as validation
 
     fitted = []
-    real_fit = training.fit_config
-    monkeypatch.setattr(training, "fit_config", lambda d, mask, c, seed=0: (fitted.append(mask.copy()),
+    real_fit = validation.fit_config
+    monkeypatch.setattr(validation, "fit_config", lambda d, mask, c, seed=0: (fitted.append(mask.copy()),
                                                                            real_fit(d, mask, c, seed))[1])
     within = cross_validate(both, cfg, folds=3, repeats=1, seed=0, n_boot=20, subsets={"old": old},
                             train_within=old)
@@ -337,7 +339,7 @@ def test_train_stability_defaults_choose_among_ratio_models_fitted_on_held_grasp
 
 
 def test_pooled_fits_make_one_mixture_of_every_seeded_fit(fake_folder):
-    from drake_grasp.adaptation.stability import _fit_mixture
+    from drake_grasp.adaptation.mixture import fit_mixture
 
     d = labelled_samples(fake_folder)
     one = fit_config(d, np.ones(len(d["y"]), bool), ModelConfig(n_components=2, n_tactile=2, unstable_components=1))
@@ -359,7 +361,7 @@ def test_pooled_fits_make_one_mixture_of_every_seeded_fit(fake_folder):
     np.testing.assert_allclose(np.exp(pooled.log_likelihood(z)), np.mean(dens, axis=0), rtol=1e-9)
     np.testing.assert_allclose(pooled.score(z), fit_config(d, np.ones(len(d["y"]), bool), cfg).score(z))  # seeded
     with pytest.raises(InvalidInputError, match="n_fits"):
-        _fit_mixture(z, 1, 0, 0)
+        fit_mixture(z, 1, 0, 0)
 
 
 def test_design_5_draws_pipeline_episodes_within_their_ranges():

@@ -51,7 +51,7 @@ def test_old_result_lines_still_load():
 
 def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_model(tmp_path):
     from drake_grasp.experiments.weight import settings_fingerprint
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     model = StabilityModel.load(None)
     base = settings_fingerprint(model)
@@ -136,7 +136,7 @@ def test_an_episode_refuses_a_supervisor_bound_the_controller_does_not_apply():
 
 def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, monkeypatch):
     import drake_grasp.experiments.weight as ex
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.errors import InvalidInputError
 
     model = StabilityModel.load(None)
@@ -163,7 +163,7 @@ def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, mo
 
 def test_without_planner_options_the_fingerprint_of_earlier_rows_is_kept(monkeypatch):
     import drake_grasp.experiments.weight as ex
-    from drake_grasp.adaptation.stability import StabilityModel
+    from drake_grasp.adaptation.stability_model import StabilityModel
 
     model = StabilityModel.load(None)
     with_options = ex.settings_fingerprint(model)

@@ -1,50 +1,28 @@
-"""Grasp stability from a Gaussian mixture over g = (K, L, S) (HFTS Eq. 18) and
-Gaussian mixture regression of the stiffness (HFTS §IV, after Li et al. 2014).
+"""The stability model Θ (HFTS Eq. 18, §IV): a Gaussian mixture over the grasp state
+g = (K, L, S) with its feature transform, score, decision and file format.
 
-**Features.** g = (K (3, N/m), L (3, m), S (57, N)). The 57 tactile readings are
-reduced to their first ``n_tactile`` principal components (PCA fitted on the training
-grasps; default 4), because 57 correlated dimensions need far more training grasps than
-we simulate; optionally the PCA acts on 12 tactile moments instead of the raw readings
-(:func:`tactile_features`), and K enters as log K. Every feature is then standardised (training mean and standard deviation),
-so z = ((K, L, PCA(S)) - mean) / scale, and the mixture Θ lives in z. (The shipped
-model, v9 (v8's features, trained also on the pipeline's grasps), uses log K, L and all 12 ``centroid`` features (v6 and earlier: 4 principal
-components of them); the choice and the alternatives measured are in
-``docs/stability.md``.)
+**Features** (:mod:`~drake_grasp.adaptation.stability_features`). g = (K (3, N/m),
+L (3, m), S (57, N)); K may enter as log K; S is reduced to tactile features (raw
+readings, 12 moments or 12 ``centroid`` features) and those to their first principal
+components; optional history features of L's (and S's) recent past follow. Every
+feature is standardised with the training mean and deviation, so
+z = ((K, L, PCA(S), history) - mean) / scale, and the mixtures live in z. The shipped
+model's choice, and the alternatives measured, are in ``docs/stability.md``.
 
-**History features** (v5 on; :func:`parse_history`). g may end with features of the
-measured rest lengths' recent past: log(10 µm + |L - L(t - 0.1 s)|) (a fingertip that
-moves over 0.1 s is slipping or being dragged) and L - L(t - 1 s) (the grasp's drift:
-an object sliding in the hand changes L before it is lost). They are part of the
-density Θ like the rest, so Eq. 18, the Mahalanobis gating and GMR (K given everything
-else) are unchanged; :class:`GmmStabilityEstimator` keeps the past L it needs. Since
-v8 (session 7) also ``dT:0.5``: the change of the 12 tactile centroid features over
-0.5 s (how each fingertip's pressure, and its centroid, moved; the estimator then keeps
-the past S too). Earlier tactile-rate screens on the Eq. 18 models did not help; on the
-likelihood ratio they did (``docs/stability.md``, "Session 7").
-
-**Likelihood.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised
-units, so its values and threshold are ours, not the paper's -100: the threshold is
-calibrated on labelled simulated grasps (:func:`drake_grasp.experiments.stability_training.train`).
-
-**Stability score, and Θ_u (session 6).** A model may carry a second mixture Θ_u fitted
-on the *unstable* training samples, in the same standardised units. Its score is then
-the log-likelihood ratio log p(z | Θ) − log p(z | Θ_u) (Bayes' rule with two mixtures:
-Eq. 18 against a density of grasps about to be lost) instead of Eq. 18 alone; without Θ_u
-the score is Eq. 18. Θ (the stable grasps) is unchanged and alone drives the rest of
-the decision: the Mahalanobis gating, GMR and L*. Why: a density of stable grasps scores
-how *typical* a grasp is, and a grasp about to be lost is typical in every coordinate
-but a few (docs/stability.md, "Session 6"): on the same features the ratio's held-out
-AUC is 0.90 where Eq. 18 alone reaches 0.80. Θ_u ends with a broad background component
-(:data:`BACKGROUND`, :meth:`StabilityModel.with_unstable`) so that a grasp far from every
-training grasp scores "unstable", as it does under Eq. 18 alone, instead of letting the
-ratio of two quadratic forms run to +∞.
+**Score.** log p(z | Θ) = log Σ_i π_i N(z | μ_i, Σ_i) (Eq. 18), in standardised units,
+so its values and threshold are ours, not the paper's -100: the threshold is calibrated
+on labelled simulated grasps (:mod:`drake_grasp.experiments.stability_training`). A
+model may carry a second mixture Θ_u fitted on the *unstable* training samples; its score
+is then the log-likelihood ratio log p(z | Θ) − log p(z | Θ_u) (Bayes' rule with two
+mixtures). Θ_u ends with a broad background component (:data:`BACKGROUND`) so that a
+grasp far from every training grasp scores "unstable" instead of letting the ratio of
+two quadratic forms run to +∞. Θ alone drives the rest of the decision.
 
 **Decision** (HFTS §IV): score >= threshold → stable. Otherwise let m_d be the smallest
-Mahalanobis distance of z to a component. "Within two standard deviations" is read as
-inside that component's 95.45 % probability region (the 1-D 2σ mass) in our d
-dimensions: m_d <= sqrt(χ²_d⁻¹(0.9545)) → force adaptation with
-K ← E[K | L, S] (GMR); beyond it → finger gaiting toward the rest length L* of the
-nearest component's mean.
+Mahalanobis distance of z to a component of Θ. "Within two standard deviations" is read
+as inside that component's 95.45 % probability region (the 1-D 2σ mass) in d
+dimensions: m_d <= sqrt(χ²_d⁻¹(0.9545)) → force adaptation with K ← E[K | L, S] (GMR);
+beyond it → finger gaiting toward the rest length L* of the nearest component's mean.
 """
 
 from __future__ import annotations
@@ -54,130 +32,19 @@ import json
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_grasp.adaptation.stability_features import (HISTORY_KINDS, TACTILE_FEATURES, history_features,
-                                                       history_width, needs_tactile_history, parse_history,
-                                                       tactile_features)
+from drake_grasp.adaptation.mixture import Mixture, Regression, check_weights, fit_mixture
+from drake_grasp.adaptation.stability_features import (history_features, history_width, needs_tactile_history,
+                                                       parse_history, tactile_features)
 from drake_grasp.errors import InvalidInputError
 
-__all__ = ["STABLE", "ADAPT", "GAIT", "NO_DATA", "HISTORY_KINDS", "TACTILE_FEATURES", "GmmStabilityEstimator",
-           "StabilityModel", "gmr", "history_features", "history_width", "parse_history", "tactile_features"]
+__all__ = ["ADAPT", "BACKGROUND", "DECISIONS", "GAIT", "NO_DATA", "STABLE", "StabilityModel"]
 
 STABLE, ADAPT, GAIT, NO_DATA = 0, 1, 2, 3
 BACKGROUND = (1e-3, 3.0)
 """Θ_u's broad component (weight, scale in standardised units): see :meth:`StabilityModel.with_unstable`."""
 DECISIONS = ("stable", "adapt", "gait", "no_data")
 TWO_SIGMA_MASS = 0.9545
-
-
-def _check_weights(w: np.ndarray, what: str) -> None:
-    if not (np.all(np.isfinite(w)) and np.all(w > 0) and abs(float(np.sum(w)) - 1.0) < 1e-6):
-        raise InvalidInputError(f"{what} weights must be finite, > 0 and sum to 1; got {np.round(w, 6).tolist()}")
-
-
-def _fit_mixture(z: np.ndarray, n_components: int, seed: int, n_fits: int = 1):
-    """(weights, means, covariances) of a full-covariance Gaussian mixture fitted on z
-    (scikit-learn, ``reg_covar`` 1e-3, 2 initialisations). ``n_fits`` > 1 pools that many
-    fits with seeds seed … seed + n_fits − 1 into one mixture of n_fits × n_components
-    components, each fit's weights divided by n_fits (seed-bagging: the average of the
-    fits' densities, itself a mixture, so Eq. 18, the Mahalanobis gating and GMR keep their
-    form; measured on new grasps in docs/stability.md, "Session 6")."""
-    from sklearn.mixture import GaussianMixture
-
-    if int(n_fits) != n_fits or n_fits < 1:
-        raise InvalidInputError(f"n_fits must be a whole number >= 1, got {n_fits}")
-    fits = [GaussianMixture(n_components=n_components, covariance_type="full", reg_covar=1e-3,
-                            random_state=seed + i, n_init=2).fit(z) for i in range(int(n_fits))]
-    return (np.concatenate([g.weights_ for g in fits]) / len(fits), np.vstack([g.means_ for g in fits]),
-            np.concatenate([g.covariances_ for g in fits]))
-
-
-class _Mixture:
-    """A Gaussian mixture with its Cholesky factors computed once: the estimator evaluates
-    the same mixture every sample, and a seed-bagged model has 40–60 components (the
-    factorisations were most of the 6 ms an update took)."""
-
-    def __init__(self, weights, means, covariances):
-        self.log_weights = np.log(np.asarray(weights, float))
-        self.means = np.atleast_2d(np.asarray(means, float))
-        covariances = np.asarray(covariances, float)
-        d = self.means.shape[1]
-        chol = np.linalg.cholesky(covariances)
-        self.inv_chol = np.linalg.solve(chol, np.broadcast_to(np.eye(d), chol.shape))  # L⁻¹, (n, d, d)
-        self.log_norm = -np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1) - 0.5 * d * np.log(2 * np.pi)
-
-    def log_gaussians(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
-        z = np.atleast_2d(np.asarray(z, float))
-        n = len(self.means)
-        if len(z) * n <= 4096:  # a few samples: all components at once
-            y = np.einsum("kij,knj->kni", self.inv_chol, z[None, :, :] - self.means[:, None, :])
-            m2 = np.sum(y * y, axis=2).T
-        else:  # training-sized batches: one component at a time (memory)
-            m2 = np.empty((len(z), n))
-            for i in range(n):
-                y = (z - self.means[i]) @ self.inv_chol[i].T
-                m2[:, i] = np.sum(y * y, axis=1)
-        return self.log_norm[None, :] - 0.5 * m2, m2
-
-    def log_likelihood(self, z, logn: np.ndarray | None = None) -> np.ndarray | float:
-        """log Σ_i w_i N(z | μ_i, Σ_i): a float for one z (d,), else (N,)."""
-        z = np.asarray(z, float)
-        if logn is None:
-            logn, _ = self.log_gaussians(z)
-        ll = _logsumexp(self.log_weights[None, :] + logn, axis=1)
-        return float(ll[0]) if z.ndim == 1 else ll
-
-
-class _Regression:
-    """GMR of the first ``out_dims`` coordinates on the rest (see :func:`gmr`), with the
-    marginal mixture over x and the gains Σ_yx Σ_xx⁻¹ computed once."""
-
-    def __init__(self, weights, means, covariances, out_dims: int):
-        means, covariances = np.atleast_2d(np.asarray(means, float)), np.asarray(covariances, float)
-        k = self.k = int(out_dims)
-        self.marginal = _Mixture(weights, means[:, k:], covariances[:, k:, k:])
-        self.mean_y, self.mean_x = means[:, :k], means[:, k:]
-        self.gain = np.transpose(np.linalg.solve(covariances[:, k:, k:], covariances[:, k:, :k]), (0, 2, 1))  # (n, k, d-k)
-
-    def predict(self, x) -> np.ndarray:
-        x = np.asarray(x, float)
-        single = x.ndim == 1
-        x = np.atleast_2d(x)
-        logn, _ = self.marginal.log_gaussians(x)
-        logh = self.marginal.log_weights[None, :] + logn
-        h = np.exp(logh - _logsumexp(logh, axis=1)[:, None])  # (N, n)
-        y = np.zeros((len(x), self.k))
-        for i in range(len(h[0])):
-            y += h[:, i:i + 1] * (self.mean_y[i] + (x - self.mean_x[i]) @ self.gain[i].T)
-        return y[0] if single else y
-
-
-def _log_gaussians(z: np.ndarray, means: np.ndarray, covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """log N(z | μ_i, Σ_i) (N, n) and squared Mahalanobis distances (N, n)."""
-    return _Mixture(np.ones(len(means)) / len(means), means, covariances).log_gaussians(z)
-
-
-def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
-    m = np.max(a, axis=axis, keepdims=True)
-    return (m + np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True))).squeeze(axis)
-
-
-def gmr(weights, means, covariances, x, out_dims) -> np.ndarray:
-    """Gaussian mixture regression E[y | x] with y = the first ``out_dims`` coordinates.
-
-    E[y | x] = Σ_i h_i(x) (μ_y,i + Σ_yx,i Σ_xx,i⁻¹ (x - μ_x,i)),
-    h_i(x) ∝ π_i N(x | μ_x,i, Σ_xx,i).
-
-    Args:
-        weights: π (n,); means (n, d); covariances (n, d, d).
-        x: the conditioning coordinates (N, d - out_dims) or (d - out_dims,).
-        out_dims: how many leading coordinates are regressed.
-    Returns:
-        (N, out_dims), or (out_dims,) for one x.
-    """
-    return _Regression(weights, means, covariances, out_dims).predict(x)
 
 
 def _cached(owner, name: str, arrays: tuple, build):
@@ -205,10 +72,10 @@ class StabilityModel:
         tactile_kind: ``pca`` or ``moments`` (:func:`tactile_features`), reduced by the PCA.
         log_stiffness: the K coordinates are log K (K is drawn log-uniformly in training).
         history: features of L's recent past after the tactile block (:func:`parse_history`;
-            empty for the models before v5): ``assess`` then needs L at those lags.
+            may be empty): ``assess`` then needs L at those lags.
         info: training metadata (counts, AUC, seed...).
         unstable_weights, unstable_means, unstable_covariances: Θ_u, a mixture of unstable
-            samples in the same z (empty: the score is Eq. 18 alone; v1–v6 files).
+            samples in the same z (empty: the score is Eq. 18 alone).
     """
 
     weights: np.ndarray
@@ -238,7 +105,7 @@ class StabilityModel:
             raise InvalidInputError(f"mixture shapes disagree: weights {self.weights.shape}, means "
                                     f"{self.means.shape}, covariances {self.covariances.shape}")
         self.history = parse_history(self.history)
-        _check_weights(self.weights, "mixture")
+        check_weights(self.weights, "mixture")
         parts = (self.unstable_weights, self.unstable_means, self.unstable_covariances)
         given = [p is not None and np.size(p) > 0 for p in parts]
         if not any(given):
@@ -256,7 +123,7 @@ class StabilityModel:
                 raise InvalidInputError(f"unstable mixture shapes disagree with d = {d}: weights "
                                         f"{self.unstable_weights.shape}, means {self.unstable_means.shape}, "
                                         f"covariances {self.unstable_covariances.shape}")
-            _check_weights(self.unstable_weights, "unstable mixture")
+            check_weights(self.unstable_weights, "unstable mixture")
         # The evaluation caches its factorisations per array object (``_cached``): an array
         # changed in place would be evaluated stale, so the mixtures are read-only (assign
         # new arrays, or use dataclasses.replace, to change a model).
@@ -324,17 +191,17 @@ class StabilityModel:
         """log p(z | Θ) (Eq. 18), standardised units."""
         return self._theta().log_likelihood(z)
 
-    def _theta(self) -> _Mixture:
+    def _theta(self) -> Mixture:
         arrays = (self.weights, self.means, self.covariances)
-        return _cached(self, "theta", arrays, lambda: _Mixture(*arrays))
+        return _cached(self, "theta", arrays, lambda: Mixture(*arrays))
 
-    def _theta_u(self) -> _Mixture:
+    def _theta_u(self) -> Mixture:
         arrays = (self.unstable_weights, self.unstable_means, self.unstable_covariances)
-        return _cached(self, "theta_u", arrays, lambda: _Mixture(*arrays))
+        return _cached(self, "theta_u", arrays, lambda: Mixture(*arrays))
 
-    def _regression(self) -> _Regression:
+    def _regression(self) -> Regression:
         arrays = (self.weights, self.means, self.covariances)
-        return _cached(self, "gmr", arrays, lambda: _Regression(*arrays, 3))
+        return _cached(self, "gmr", arrays, lambda: Regression(*arrays, 3))
 
     @property
     def has_unstable(self) -> bool:
@@ -438,7 +305,7 @@ class StabilityModel:
         ``history`` (lag s → L that long before each sample, or L and S side by side for
         ``dT`` features: :meth:`encode`) supplies them. ``n_fits`` > 1:
         Θ is that many mixtures fitted with seeds ``seed``, ``seed + 1``, ... on the same z and
-        pooled into one (each fit's weights / n_fits; see :func:`_fit_mixture`).
+        pooled into one (each fit's weights / n_fits; see :func:`fit_mixture`).
         """
         from sklearn.decomposition import PCA
 
@@ -463,7 +330,7 @@ class StabilityModel:
         mean, scale = g.mean(axis=0), g.std(axis=0)
         scale = np.where(scale > 1e-9, scale, 1.0)
         z = (g - mean) / scale
-        weights, means, covs = _fit_mixture(z, n_components, seed, n_fits)
+        weights, means, covs = fit_mixture(z, n_components, seed, n_fits)
         return cls(weights=weights, means=means, covariances=covs, feature_mean=mean,
                    feature_scale=scale, pca_mean=pca_mean, pca_components=components,
                    threshold=float(threshold), tactile_kind=tactile_kind, log_stiffness=log_stiffness,
@@ -490,7 +357,7 @@ class StabilityModel:
         if len(z) < max(2 * n_components, self.dim + 1):
             raise InvalidInputError(f"{len(z)} unstable samples are too few for {n_components} components "
                                     f"in {self.dim} dimensions")
-        weights, means, covs = _fit_mixture(z, n_components, seed, n_fits)
+        weights, means, covs = fit_mixture(z, n_components, seed, n_fits)
         info = dict(self.info, n_unstable=int(len(z)))
         if background is not None:
             eps, sigma = (float(v) for v in background)
@@ -502,92 +369,3 @@ class StabilityModel:
             info["unstable_background"] = [eps, sigma]
         return dataclasses.replace(self, unstable_weights=weights, unstable_means=means,
                                    unstable_covariances=covs, info=info)
-
-
-class GmmStabilityEstimator(LeafSystem):
-    """Monitors g = (K, L, S) with a :class:`StabilityModel`, sampled at ``period`` (s).
-
-    A model with history features (v5 on) needs L at fixed lags: the system keeps the
-    last max(lag)/period samples of L in its state (a ring buffer, filled from the first
-    update; until it is full the oldest sample stands in), and of S as well for tactile
-    history features (``dT``). Every lag must be a whole number of periods. Where a sample's
-    L or S is non-finite, or S is flagged invalid, the last stored value stands in (the
-    lags stay aligned in time; a dropout's zeros are never compared with later readings).
-
-    Ports:
-        input ``stiffness`` (3, N/m): the current K.
-        input ``rest_length`` (3, m): the measured L.
-        input ``tactile`` (57, N): the readings S.
-        input ``tactile_valid`` (3, 0/1): per fingertip; any 0 → decision ``no_data``.
-        output ``stability`` (4): the score compared with the threshold (Eq. 18's
-            log-likelihood, or its ratio to Θ_u: :meth:`StabilityModel.score`), m_d, nearest component,
-            decision (0 stable, 1 adapt, 2 gait, 3 no_data).
-        output ``stiffness_adapted`` (3, N/m): E[K | L, S] (the input K when no_data).
-        output ``rest_length_target`` (3, m): L* of the nearest component.
-    """
-
-    def __init__(self, model: StabilityModel, *, period: float = 0.02):
-        super().__init__()
-        if not (np.isfinite(period) and period > 0):
-            raise InvalidInputError(f"estimator period must be > 0 s, got {period}")
-        self.model = model
-        self._steps = {}
-        for lag in model.history_lags:
-            n = lag / period
-            if abs(n - round(n)) > 1e-6 or round(n) < 1:
-                raise InvalidInputError(f"history lag {lag:g} s is not a whole number of estimator periods "
-                                        f"({period:g} s)")
-            self._steps[lag] = int(round(n))
-        self._depth = max(self._steps.values(), default=0) + 1 if self._steps else 0
-        self._width = 60 if model.tactile_history else 3  # one stored sample: L, or L and S
-        self._K = self.DeclareVectorInputPort("stiffness", 3)
-        self._L = self.DeclareVectorInputPort("rest_length", 3)
-        self._S = self.DeclareVectorInputPort("tactile", 57)
-        self._valid = self.DeclareVectorInputPort("tactile_valid", 3)
-        # [outputs (10), samples stored (1), ring buffer (depth x width: L, or L and S), newest first]
-        self._state = self.DeclareDiscreteState(np.r_[0.0, 0.0, 0.0, NO_DATA, np.zeros(6), 0.0,
-                                                      np.zeros(self._width * self._depth)])
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareForcedDiscreteUpdateEvent(self._update)
-        ticket = {self.discrete_state_ticket(self._state)}
-        for name, lo, hi in (("stability", 0, 4), ("stiffness_adapted", 4, 7), ("rest_length_target", 7, 10)):
-            self.DeclareVectorOutputPort(name, BasicVector(hi - lo), self._reader(lo, hi), ticket)
-
-    def _reader(self, lo, hi):
-        def calc(context, output):
-            output.SetFromVector(context.get_discrete_state(self._state).value()[lo:hi])
-        return calc
-
-    def _update(self, context, discrete_state):
-        K, L, S = self._K.Eval(context), self._L.Eval(context), self._S.Eval(context)
-        valid = self._valid.Eval(context)
-        old = context.get_discrete_state(self._state).value()
-        count, ring = int(old[10]), old[11:].reshape(self._depth, self._width)
-        history = None
-        if self._depth:
-            now = np.r_[L, S] if self._width == 60 else np.asarray(L, float)
-            # An unusable part (non-finite L or S, or readings flagged invalid: the tactile
-            # system reports a dropout as 0 N with valid = 0) repeats the last stored one,
-            # so every lag still points at the same time and no dropout zeros are stored.
-            bad = ~np.isfinite(now)
-            if self._width == 60 and np.any(valid < 0.5):
-                bad[3:] = True
-            if count > 0:
-                now = np.where(bad, ring[0], now)
-            if count > 0 or not np.any(bad):
-                ring = np.vstack([now[None, :], ring[:-1]])
-                count = min(count + 1, self._depth)
-            history = {lag: ring[min(n, max(count - 1, 0))] for lag, n in self._steps.items()}
-        finite = np.all(np.isfinite(K)) and np.all(np.isfinite(L)) and np.all(np.isfinite(S))
-        a = None
-        if finite and not np.any(valid < 0.5) and not (self._depth and count == 0):
-            a = self.model.assess(K, L, S, history)
-            if not (np.isfinite(a["score"]) and np.isfinite(a["mahalanobis"])):
-                a = None  # a non-finite score counts as no data
-        if a is None:
-            # Finite sentinels (no NaN leaves this system): very unlikely, far, no component.
-            x = np.r_[-1e9, 1e9, -1, NO_DATA, np.where(np.isfinite(K), K, 0.0), np.where(np.isfinite(L), L, 0.0)]
-        else:
-            x = np.r_[a["score"], a["mahalanobis"], a["nearest"], a["decision"], a["stiffness"],
-                      a["rest_length_target"]]
-        discrete_state.get_mutable_vector(self._state).SetFromVector(np.r_[x, count, ring.ravel()])
