@@ -1,56 +1,23 @@
 """Training data for the stability model Θ (HFTS §IV, Eq. 18): randomised simulated
-grasps, cached one file each, and their labelled samples. Training and the honest
-measurement are :mod:`~drake_grasp.experiments.stability_training`.
+grasps (episodes), cached one file each, and their labelled samples. Training is
+:mod:`~drake_grasp.experiments.stability_training`.
 
-**Data** (:func:`collect`, design ``DESIGN`` = 3; design 2 made the v4 cache). Each
-randomised grasp (episode ``i`` of seed ``s`` draws its parameters from
-``numpy.random.default_rng([s, i])``) picks an object from ``TRAINING_OBJECTS``, a
-friction coefficient μ ~ U(0.7, 1.0), a stiffness K = K_x (1, r_y/6, r_z/6) with K_x
-log-uniform in ``STIFFNESS_RANGE`` (design 2: 150–800 N/m; design 3: 300–1200 N/m,
-complementing design 2 up to beyond the weight experiment's 1000 N/m) and r ~ U(0.7,
-1.3), an added mass (the paper's pepper beans) of U(0, ``MAX_ADDED_MASS`` · f) kg in the
-object before it is lifted plus a slow further filling of U(0, ``MAX_MASS_RATE`` · f)
-kg/s during the hold (f = 1 in design 2, (K_x / 240 N/m)^0.6 in design 3: a firmer grasp
-carries more, so it still drops now and then), tactile noise of ``TACTILE_NOISE`` N per
-electrode (as in the weight experiment), and, with probability 0.3, a horizontal push
-of U(0.2, 0.8) N for 0.3 s, U(0.5, 3) s into the hold. The load is in place before the
-first labelled sample (a sudden step of the load made the object slip at once), so the
-state at a sample carries most of what decides the outcome. The grasp runs without
-adaptation (fixed K) for ``HOLD_TIME`` s of hold or until the object is lost
-(:mod:`~drake_grasp.experiments.episode`). Episodes are cached one file each
-(``episodes/ep_00012.npz``), so an interrupted run resumes where it stopped; a folder
-holds one seed, hold time and design.
-
-**Design 4** (``--design 4``; the v6 cache): the states the estimator meets in use. Each
-episode is a weight-experiment run (``experiments.weight_controller``: force adaptation
-escalating K to a bound, with gaiting in ``DESIGN4_GAIT_SHARE`` of them) with the v5 model
-(``data/stability_model_v5.npz``, fixed so the cache stays reproducible) in the loop and
-no stop rule, for ``DESIGN4_HOLD_TIME`` = 8 s of hold: K0 the package default (half of
-the episodes) or K_x log-uniform 150–500 N/m, the bound U(600, 1200) N/m, the escalation
-rate log-uniform 600–3000 N/m/s after U(0.05, 0.3) s, an added mass U(0, 0.4) kg and a
-filling of U(0.04, 0.16) kg/s (the experiment: 0.1), the object moved by ±5 mm and
-±0.1 rad on the table as the experiment's seeds do, no push. The K recorded is the K the
-controller applied (bounded at the episode's bound); labels as below.
-
-**Design 5** (``--design 5``): the pipeline's own grasps, whose contacts the scripted
-close of designs 2–4 does not produce (docs/pipeline.md, "Session 8"). Each episode is one
-:func:`~drake_grasp.pipeline.run_pipeline` run in the default scene with the target replaced
-by one of ``DESIGN5_OBJECTS`` (views and IK seeded per episode), the scripted fingertip grasp
-or (``DESIGN5_HFTS_SHARE``) an HFTS grasp, force adaptation (or, in ``DESIGN4_GAIT_SHARE`` of
-them, force plus gaiting) with the v7 model in the loop and the package's bound (600 N/m),
-tactile noise as above, an added mass U(0, 0.3) kg in the object from the start and a
-filling of U(0.02, 0.12) kg/s from the hold in the air on, for ``DESIGN5_HOLD_TIME`` s of
-hold. The pipeline's record (``run_pipeline(record=...)``) uses the episodes' loss rule, so
-the labels below apply unchanged; a draw the pipeline cannot plan leaves an episode without
-samples. The table friction is the scene's (not randomised).
+**Episodes** (:func:`collect`). Episode ``i`` of seed ``s`` draws its parameters from
+``numpy.random.default_rng([s, i])`` by a *design* (:func:`episode_parameters`, one of
+``DESIGNS``, default ``DESIGN``): designs 2 and 3 hold a scripted fingertip grasp at a
+fixed stiffness K while the object fills, without adaptation; design 4 is a
+weight-experiment run (force adaptation, sometimes gaiting) with a fixed model in the
+loop; design 5 is a pipeline run (reach, enclose, grip, lift) filled in the air. Each
+design's draw is spelled out in its function's docstring. The load is in place before
+the first labelled sample, so the state at a sample carries most of what decides the
+outcome. Episodes are cached one file each (``episodes/ep_00012.npz``), so an
+interrupted run resumes where it stopped; a folder holds one seed, hold time and design.
 
 **The K recorded is the K applied.** The impedance controller clips every component of
-K at ``ImpedanceParams.max_stiffness`` (600 N/m by default), while an episode records
-the supervisor's command. Design 3 runs with the controller's bound raised to
-``TRAINING_MAX_STIFFNESS`` (≥ every K drawn) and stores ``ImpedanceParams.applied_stiffness``
-of the command (also the raw command as ``K_commanded``); design-2 episodes (bound
-600 N/m, commanded K up to 800) are clipped back to 600 N/m when they are read
-(:func:`labelled_samples`), so their samples carry the stiffness that acted.
+K at ``ImpedanceParams.max_stiffness``; an episode stores
+``ImpedanceParams.applied_stiffness`` of the supervisor's command (the raw command as
+``K_commanded``). Design-2 episodes recorded the command (bound 600 N/m, K up to
+800 N/m) and are clipped back when read (:func:`labelled_samples`).
 
 **Labels.** Every hold sample g = (K, L, S) taken ``SETTLE`` s after the hold began is
 *unstable* if the object is lost within ``HORIZON`` = 2 s after it, *stable* if it is
@@ -75,43 +42,42 @@ __all__ = ["DESIGN", "HOLD_TIME", "HORIZON", "LAGS", "SAMPLE_PERIOD", "TRAINING_
            "episode_parameters", "labelled_samples"]
 
 TRAINING_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug", "box", "cylinder")
-DESIGN = 3  # version of the random draw below; a cache folder holds one design
+DESIGN = 3  # the default design of new episodes; a cache folder holds one design
 DESIGNS = (2, 3, 4, 5)
 HOLD_TIME = 6.0  # s
 HORIZON = 2.0  # s: "a drop within 2 s"
 SETTLE = 0.5  # s after the hold began
 SAMPLE_PERIOD = 0.05  # s
-# Since the impedance law holds the grasp centre (impedance.py) a fingertip grasp carries
-# 250 g and more at K0; the old 0.15 kg bound produced almost no drops.
 MAX_ADDED_MASS = 0.4  # kg (design 2; design 3 scales it with K, see episode_parameters)
 MAX_MASS_RATE = 0.04  # kg/s (design 2; design 3 scales it with K)
 TACTILE_NOISE = 0.01  # N per electrode, as in the weight experiment
-# Design 3 draws K_x up to 1200 N/m (force adaptation in the weight experiment goes to
-# 1000 N/m) and raises the impedance controller's bound for the run to the same value, so
-# the K recorded is the K applied. Design-2 episodes ran with the controller's default
-# bound (600 N/m) while recording the commanded K; labelled_samples clips them back.
 STIFFNESS_RANGE = {2: (150.0, 800.0), 3: (300.0, 1200.0)}  # N/m, K_x log-uniform (design 3 complements design 2)
-TRAINING_MAX_STIFFNESS = 1200.0  # N/m, ImpedanceParams.max_stiffness during design-3 runs
+TRAINING_MAX_STIFFNESS = 1200.0  # N/m, ImpedanceParams.max_stiffness during design-3 runs (>= every K drawn)
 DESIGN2_MAX_STIFFNESS = 600.0  # N/m, the controller bound design-2 episodes ran with
 LOAD_EXPONENT = 0.6  # design 3: load bounds x (K_x / 240 N/m)^0.6 (a firmer grasp carries more)
-# Design 4: the states the estimator meets in use. The weight experiment's controller
-# (experiments.weight_controller: force adaptation escalating to a bound, optionally
-# gaiting) runs with the v5 estimator in the loop while the object fills; bound, escalation
-# rate, K0, fill rate and placement are randomised (episode_parameters). No stop rule: the
-# labels are what happened next, exactly as for designs 2 and 3.
-DESIGN4_MODEL = "stability_model_v5.npz"  # the estimator in the loop (adaptation/data), fixed for reproducibility
+DESIGN4_MODEL = "stability_model_v5.npz"  # the estimator in the loop (experiments/data), fixed for reproducibility
 DESIGN4_HOLD_TIME = 8.0  # s
 DESIGN4_GAIT_SHARE = 0.3  # of the episodes run with force adaptation plus gaiting (the rest force only)
-# Design 5: the pipeline's own grasps (reach, enclose, grip from the enclosed hand, lift),
-# held and filled in the air. The estimator in the loop is v7 (fixed, as design 4's v5).
 DESIGN5_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug")  # the pipeline's targets
-DESIGN5_MODEL = "stability_model_v7.npz"
+DESIGN5_MODEL = "stability_model_v7.npz"  # the estimator in the loop, fixed as design 4's
 DESIGN5_HOLD_TIME = 6.0  # s in the air
 DESIGN5_HFTS_SHARE = 0.3  # of the episodes grasped with an HFTS grasp (the rest: the scripted fingertip grasp)
 
 
 def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
-    """The random draw of one training grasp (JSON-serialisable) of ``design`` (``DESIGNS``)."""
+    """The random draw of one training grasp (JSON-serialisable) of ``design`` (``DESIGNS``).
+
+    Designs 2 and 3 (the scripted grasp at fixed K, :func:`~drake_grasp.experiments.episode.run_episode`,
+    for ``HOLD_TIME`` s of hold or until the object is lost): an object from
+    ``TRAINING_OBJECTS``, friction μ ~ U(0.7, 1.0), K = K_x (1, r_y/6, r_z/6) with K_x
+    log-uniform in ``STIFFNESS_RANGE`` and r ~ U(0.7, 1.3), an added mass of
+    U(0, ``MAX_ADDED_MASS`` · f) kg before the lift and a filling of
+    U(0, ``MAX_MASS_RATE`` · f) kg/s during the hold (f = 1 in design 2,
+    (K_x / 240 N/m)^``LOAD_EXPONENT`` in design 3: a firmer grasp carries more, so it still
+    drops now and then), tactile noise ``TACTILE_NOISE``, and with probability 0.3 a
+    horizontal push of U(0.2, 0.8) N for 0.3 s, U(0.5, 3) s into the hold. Design 3 runs
+    with the controller's bound raised to ``TRAINING_MAX_STIFFNESS``.
+    """
     if design not in DESIGNS:
         raise InvalidInputError(f"training design must be one of {DESIGNS}, got {design}")
     rng = np.random.default_rng([seed, index])
@@ -144,7 +110,13 @@ def episode_parameters(seed: int, index: int, design: int = DESIGN) -> dict:
 
 
 def _design4_parameters(rng) -> dict:
-    """Design 4: a weight-experiment run (force adaptation, sometimes gaiting) with random settings."""
+    """Design 4, the states the estimator meets in use: a weight-experiment run (force
+    adaptation escalating K to a bound, with gaiting in ``DESIGN4_GAIT_SHARE`` of them) with
+    the ``DESIGN4_MODEL`` estimator in the loop and no stop rule, for ``DESIGN4_HOLD_TIME`` s:
+    K0 the package default (half of the episodes) or K_x log-uniform 150–500 N/m, the bound
+    U(600, 1200) N/m, the escalation rate log-uniform 600–3000 N/m/s after U(0.05, 0.3) s,
+    an added mass U(0, 0.4) kg, a filling of U(0.04, 0.16) kg/s, the object moved by ±5 mm
+    and ±0.1 rad on the table, no push."""
     from drake_grasp.adaptation.supervisor import DEFAULT_STIFFNESS
 
     if rng.random() < 0.5:
@@ -172,9 +144,8 @@ def _design4_parameters(rng) -> dict:
     }
 
 
-# Design 4's gaiting rule, fixed: the supervisor's defaults before session 9's last-resort
-# rule and session 11's proactive lifted gait entered experiments.WEIGHT_SUPERVISOR (so the
-# design-4 cache stays reproducible); the gait spring as then (experiments.WEIGHT_GAIT_GAIN).
+# Design 4's gaiting rule and gait spring, fixed as they were when the design-4 cache was
+# made, so that it stays reproducible whatever the weight experiment's own rule becomes.
 DESIGN4_GAIT_RULE = {"gait_last_resort": float("inf"), "gait_friction": 0.5, "gait_proactive": float("inf"),
                      "gait_reactive": True, "gait_lift": 0.0}
 DESIGN4_GAIT_GAIN = 2000.0
@@ -183,7 +154,7 @@ DESIGN4_GAIT_GAIN = 2000.0
 def design4_controller(p: dict):
     """(ImpedanceParams, SupervisorConfig overrides) of a design-4 episode with parameters ``p``: the
     weight experiment's controller with the gaiting rule and gait spring as when the cache was made
-    (sessions 9 and 11 changed the experiment's), so the cached episodes stay reproducible."""
+    (not the experiment's current ones), so the cached episodes stay reproducible."""
     from drake_grasp.experiments.weight import weight_controller
 
     impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
@@ -193,7 +164,14 @@ def design4_controller(p: dict):
 
 
 def _design5_parameters(rng) -> dict:
-    """Design 5: a pipeline run (default scene, the target replaced) held and filled in the air."""
+    """Design 5, the pipeline's own grasps: one :func:`~drake_grasp.pipeline.run_pipeline` run
+    in the default scene with the target one of ``DESIGN5_OBJECTS`` (views and IK seeded per
+    episode), the scripted fingertip grasp or (``DESIGN5_HFTS_SHARE``) an HFTS grasp, force
+    adaptation (``DESIGN4_GAIT_SHARE``: force plus gaiting) with the ``DESIGN5_MODEL``
+    estimator and the package's bound (600 N/m), an added mass U(0, 0.3) kg from the start
+    and a filling of U(0.02, 0.12) kg/s from the hold in the air on, for
+    ``DESIGN5_HOLD_TIME`` s. A draw the pipeline cannot plan leaves an episode without
+    samples; the table friction is the scene's."""
     return {
         "design": 5,
         "object": str(rng.choice(DESIGN5_OBJECTS)),

@@ -223,8 +223,8 @@ def test_design_4_keeps_the_controller_its_cache_was_made_with():
 
     p = episode_parameters(13, 5, design=4)
     impedance, settings = design4_controller(p)
-    # the weight experiment's controller of session 8 (before the last-resort rule, the pinch and
-    # session 11's proactive lifted gait with its stiff spring): a later experiment change must not leak in
+    # the weight experiment's controller as the design-4 cache was made (before the last-resort rule, the pinch and
+    # the proactive lifted gait with its stiff spring): a later experiment change must not leak in
     assert impedance.gait_pinch is False and impedance.gait_gain == 2000.0
     assert impedance.max_stiffness == p["max_stiffness"]
     cfg = SupervisorConfig(**settings)
