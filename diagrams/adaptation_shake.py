@@ -71,7 +71,8 @@ def markdown_tables(summary: dict) -> str:
 
 
 def main(argv=None) -> int:
-    from drake_grasp.experiments.weight import _scenario, plot_time_series, score_label
+    from drake_grasp.experiments.plots import plot_time_series, score_label
+    from drake_grasp.experiments.weight import seeded_scenario
     from drake_grasp.experiments.shake import AXES, ShakeProfile, ShakeRun, plot_max_accelerations, shake_run, summarise
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -106,7 +107,7 @@ def main(argv=None) -> int:
     profile = ShakeProfile(cycles=args.cycles)
     for condition in args.conditions:
         meshcat = None if args.no_replay else start_meshcat()
-        station = make_station(scenario=_scenario(args.object, args.seed, 1.0), meshcat=meshcat)
+        station = make_station(scenario=seeded_scenario(args.object, args.seed, 1.0), meshcat=meshcat)
         tag = f"{args.object}_{args.axis}_{condition}"
 
         def start(root, ad, station=station):

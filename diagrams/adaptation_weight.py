@@ -17,8 +17,8 @@ import numpy as np
 
 def main(argv=None) -> int:
     from drake_grasp.experiments.episode import run_episode
-    from drake_grasp.experiments.weight import (MAX_STIFFNESS, UNSTABLE_STOP, gait_search_options,
-                                                    plot_time_series, score_label, weight_controller)
+    from drake_grasp.experiments.plots import plot_time_series, score_label
+    from drake_grasp.experiments.weight import UNSTABLE_STOP, weight_controller
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -33,8 +33,9 @@ def main(argv=None) -> int:
     parser.add_argument("--condition", choices=ADAPTATION_MODES, default="gait")
     parser.add_argument("--rate", type=float, default=0.1, help="filling rate (kg/s, default 0.1)")
     parser.add_argument("--duration", type=float, default=15.0, help="longest hold (s, default 15)")
-    parser.add_argument("--max-stiffness", type=float, default=MAX_STIFFNESS,
-                        help=f"force adaptation's bound (N/m, default {MAX_STIFFNESS:.0f} as the weight experiment)")
+    parser.add_argument("--controller", type=Path, help="the controller's YAML (default the weight experiment's, "
+                        "drake_grasp/experiments/weight.yaml)")
+    parser.add_argument("--max-stiffness", type=float, help="force adaptation's bound (N/m, default the controller's)")
     parser.add_argument("--model", type=Path, help="stability model .npz (default: the shipped one)")
     parser.add_argument("--out", type=Path, default=Path("out/adaptation"))
     parser.add_argument("--no-replay", action="store_true")
@@ -43,10 +44,10 @@ def main(argv=None) -> int:
     scenario = load_scenario(args.scenario)
     noise = None
     if args.object:
-        from drake_grasp.experiments.weight import _scenario
+        from drake_grasp.experiments.weight import seeded_scenario
         from drake_grasp.adaptation.tactile import TactileNoise
 
-        scenario = _scenario(args.object, args.seed, scenario.plant.friction)
+        scenario = seeded_scenario(args.object, args.seed, scenario.plant.friction)
         noise = TactileNoise(noise=0.01, seed=args.seed)
     model = StabilityModel.load(args.model)
     meshcat = None if args.no_replay else start_meshcat()
@@ -59,14 +60,16 @@ def main(argv=None) -> int:
         if station.visualizer is not None:
             station.visualizer.StartRecording(False)
 
-    impedance, settings = weight_controller(args.max_stiffness)  # the weight experiment's controller
-    search = gait_search_options()  # and its gait planner's options
+    controller = weight_controller(args.controller)  # the weight experiment's controller and planner options
+    if args.max_stiffness is not None:
+        controller.impedance.max_stiffness = args.max_stiffness
+        controller.validate()
 
     def planner(st):
-        return gaiting_planner_for(st, **search)
+        return gaiting_planner_for(st, config=controller.gait_search)
     rec = run_episode(scenario, duration=args.duration, model=model, adaptation=args.condition, station=station,
                       mass_schedule=lambda t: m0 + args.rate * max(t, 0.0), unstable_stop=UNSTABLE_STOP,
-                      on_start=start, impedance=impedance, supervisor=settings, tactile_noise=noise,
+                      on_start=start, controller=controller, tactile_noise=noise,
                       planner_factory=planner if args.condition == "gait" else None)
     plot = plot_time_series(rec, args.out / f"time_{tag}.png", f"{scenario.object.name}, {args.condition}",
                             model.threshold, score_label(model))

@@ -2,16 +2,20 @@
 grip → GMM stability monitoring → force adaptation or finger gaiting in the HFTS.
 
 Modules, in data-flow order: :mod:`tactile`, :mod:`virtual_frame`, :mod:`impedance`,
-:mod:`stability`, :mod:`gaiting`, :mod:`supervisor`; :mod:`grasp` scripts the grasp to
-adapt, :mod:`diagram` wires everything around the station, :mod:`training` and
-:mod:`experiments` run the simulations.
+:mod:`stability_model` / :mod:`stability_system`, :mod:`gaiting` (with :mod:`workspace`,
+:mod:`load_capacity`, :mod:`gait_search_config`), the supervisor (:mod:`supervisor_config`,
+:mod:`supervisor_state`, :mod:`supervisor_step`, :mod:`gait_phase`, :mod:`supervisor`);
+:mod:`controller_config` is the controller's one typed configuration; :mod:`grasp` scripts
+the grasp to adapt and :mod:`diagram` wires everything around the station.
 """
 
+from drake_grasp.adaptation.controller_config import ControllerConfig, load_controller_config
 from drake_grasp.adaptation.gaiting import (
     FingertipWorkspace,
     GaitingPlanner,
     GaitPlan,
     GaitSearch,
+    GaitSearchConfig,
     fingertip_workspace,
     gait_search_for,
     gaiting_planner_for,
@@ -32,10 +36,12 @@ from drake_grasp.adaptation.tactile import TactileNoise, TactileSensor, electrod
 from drake_grasp.adaptation.virtual_frame import DegenerateFrameError, VirtualFrame, rest_lengths, virtual_frame
 
 __all__ = [
+    "ControllerConfig",
     "DEFAULT_STIFFNESS",
     "FingertipWorkspace",
     "GaitPlan",
     "GaitSearch",
+    "GaitSearchConfig",
     "GaitingPlanner",
     "fingertip_workspace",
     "gait_search_for",
@@ -57,6 +63,7 @@ __all__ = [
     "gmr",
     "impedance_forces",
     "joint_torques",
+    "load_controller_config",
     "rest_lengths",
     "virtual_frame",
 ]

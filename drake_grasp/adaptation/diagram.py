@@ -124,7 +124,7 @@ def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel |
         model: the stability model Θ; None → always "stable".
         config: supervisor constants (close timing, K0, adaptation mode).
         tactile_noise: sensor faults.
-        impedance: impedance constants.
+        impedance: impedance constants (also the supervisor's bound on K and its load estimate).
         planner: a :class:`~drake_grasp.adaptation.gaiting.GaitingPlanner` system or None.
     """
     from pydrake.systems.framework import DiagramBuilder
@@ -134,7 +134,8 @@ def build_adaptation_diagram(station, arm_trajectory, *, model: StabilityModel |
     st = b.AddNamedSystem("station", station.diagram)
     arm = b.AddNamedSystem("arm_trajectory", TrajectorySource(arm_trajectory, output_derivative_order=1))
     b.Connect(arm.get_output_port(), st.GetInputPort("iiwa_state_desired"))
-    systems = wire_adaptation(b, st, station, Supervisor(config), model=model, tactile_noise=tactile_noise,
+    systems = wire_adaptation(b, st, station, Supervisor(config, impedance=impedance), model=model,
+                              tactile_noise=tactile_noise,
                               impedance=impedance, planner=planner)
     b.Connect(systems.supervisor.GetOutputPort("hand_state_desired"), st.GetInputPort("hand_state_desired"))
     diagram = b.Build()

@@ -7,59 +7,27 @@ fingertip force (N, in the fingertips' frame) is
 
     F_i = R_o diag(K) R_o^T (ℓ_i - d_i) u_i  -  (1/3) Σ_j (same for j),
 
-K = (K_x, K_y, K_z) the grasp stiffness in the virtual frame (N/m). Subtracting the
-mean leaves only internal (squeezing) forces: two fingers against one thumb would
-otherwise push the object toward the thumb (we saw it slide 10 cm along the fingers
-in 3 s without this term). Commanding ℓ_i a
-little shorter than the contact distance (the *squeeze depth*) presses the fingertips
-into the object with about K·depth; if the object slips away the fingers close only to
-ℓ_i, not to the palm.
-
-**Holding the grasp centre.** The squeeze alone has zero net force, so moving all three
-fingertips together (the grasp, object included, sinking in the hand) is free: nothing
-but the joints' 0.05 N·m·s/rad damping resists the object's weight, and we measured the
-rivella sinking at ~3 mm/s from the first second of the hold whatever K was (the "creep"
-blamed on contact; a held object's contact creep is 0.1–0.5 mm/s, docs/contact.md). So
-every fingertip also gets the same spring-damper toward the centre reference c (the
-virtual frame's origin when the hold began, H frame):
-
-    F_i += k_c (c - o) - d_c ȯ,
-
-ȯ the mean fingertip velocity. k_c and d_c are fixed constants (not K): they carry the
-object's weight, while K (the squeeze, hence the friction available) is what force
-adaptation changes. k_c = 400 N/m per fingertip lets a 0.5 kg load sag ~4 mm.
-
-A gaiting fingertip f_o gets an extra spring toward its new
-location p̂ with stiffness k = d_p̂ Γ, d_p̂ = |p̂ - p_fo| (HFTS §V-A):
-
-    F_fo += Γ d_p̂ (p̂ - p_fo).
-
-**Two-fingertip pinch during a gait** (``ImpedanceParams.gait_pinch``, session 9, off by
-default). Subtracting the mean over all three fingertips assumes all three press on the
-object. Once the gaiting fingertip lets go, the other two still push with
-F_a + F_b = -F_fo (the lifted tip's command, which the object no longer feels): a net
-push toward where the gaiting tip was, of the size of its squeeze (~10 N at
-K = 1000 N/m). With ``gait_pinch`` the squeeze is balanced between the two holding
-fingertips only (F_a, F_b minus their own mean, so F_a + F_b = 0), the gaiting fingertip
-gets no squeeze spring, only the gait spring below, and the centre spring and damper are
-shared by the two holding fingertips (3/2 k_c and 3/2 d_c each, so the weight they carry
-keeps its stiffness; ȯ is then their mean velocity, the gaiting tip's excluded). The
-sliding gait's light touch (``SupervisorConfig.gait_touch_depth``) works through the
-gaiting tip's squeeze spring, so with the pinch it has no effect.
+K = (K_x, K_y, K_z) the grasp stiffness in the virtual frame (N/m). Subtracting the mean
+leaves only internal (squeezing) forces (two fingers against one thumb would otherwise
+push the object toward the thumb). Commanding ℓ_i a little shorter than the contact
+distance (the *squeeze depth*) presses the fingertips into the object with about K·depth.
+The squeeze has zero net force, so every fingertip also gets the same spring-damper toward
+the centre reference c (the virtual frame's origin when the hold began, H frame),
+F_i += k_c (c - o) - d_c ȯ (ȯ the mean fingertip velocity): k_c and d_c carry the object's
+weight (k_c = 400 N/m per fingertip lets 0.5 kg sag ~4 mm), while K, hence the friction
+available, is what force adaptation changes. A gaiting fingertip f_o gets an extra spring
+toward its new location p̂, F_fo += Γ d_p̂ (p̂ - p_fo), d_p̂ = |p̂ - p_fo| (HFTS §V-A).
+With ``ImpedanceParams.gait_pinch`` the squeeze during a gait is balanced between the two
+holding fingertips only, and they share the centre spring and damper (3/2 k_c, 3/2 d_c each).
 
 Joint torques are τ = Σ_i J_i^T F_i (J_i the translational Jacobian of tip centre i with
 respect to the 16 hand joints), clipped to the Allegro's ±0.7 N·m effort limit; the
-station adds gravity compensation.
-
-**Our K.** The paper starts every grasp at K = (12, 2, 2) in its controller's units.
-We keep its 6 : 1 : 1 ratio and scale it to our hand: K0 = (240, 40, 40) N/m with a
-10 mm squeeze depth gives ≈ 2.4 N along v_x (index → thumb, the squeeze axis). That is
-about 4x the normal force the heaviest empty paper object needs (jug, 112 g:
-m g / (2 μ) ≈ 0.55 N at μ = 1) and about a third of what a fingertip can push before a
-joint reaches 0.7 N·m (≈ 7 N at a 0.1 m lever), leaving room for force adaptation.
+station adds gravity compensation. K0 = (240, 40, 40) N/m keeps the paper's 6 : 1 : 1
+ratio: with a 10 mm squeeze about 2.4 N along v_x (index → thumb), room to adapt before
+a joint reaches 0.7 N·m.
 """
 
-from __future__ import annotations
+# No `from __future__ import annotations`: yaml_load_typed reads ImpedanceParams's field types.
 
 import dataclasses
 
@@ -83,11 +51,14 @@ TIP_NAMES = ("thumb", "index", "middle")
 NO_GAIT = -1
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class ImpedanceParams:
-    """Controller constants. ``torque_limit`` N·m; ``gait_gain`` Γ in N/m²;
-    ``max_stiffness`` N/m bounds every component of K. (The squeeze depth, ℓ = L − depth,
-    is the supervisor's: :class:`~drake_grasp.adaptation.supervisor.SupervisorConfig`.)"""
+    """Controller constants, the one home of the bounds the supervisor also uses.
+    ``torque_limit`` N·m; ``gait_gain`` Γ in N/m²; ``max_stiffness`` N/m bounds every
+    component of K (the controller clips K to it; the supervisor's force adaptation stops
+    there); ``centre_stiffness`` k_c N/m per fingertip (the supervisor's load estimate too).
+    (The squeeze depth, ℓ = L − depth, is the supervisor's:
+    :class:`~drake_grasp.adaptation.supervisor_config.SupervisorConfig`.)"""
 
     torque_limit: float = 0.7
     gait_gain: float = 2000.0

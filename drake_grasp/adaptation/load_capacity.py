@@ -1,5 +1,5 @@
 """How much weight a set of fingertip contacts can carry, and whether two can hold alone
-(pure numpy / scipy; used by the gait planner's ``capacity`` objective, session 10).
+(pure numpy / scipy; used by the gait planner's ``capacity`` objective and pendulum check).
 
 **Gravity-load capacity** :func:`gravity_capacity`: the largest upward force, with zero
 torque about the centre of mass, that the contacts can apply when each contact's normal
@@ -13,10 +13,8 @@ force (m). One linear programme per grasp (scipy HiGHS, ~1 ms):
 
 with w_ik the edge wrenches about the COM and u the upward unit vector. A grasp whose
 capacity is 0 cannot carry any weight without turning within the linearised cones (the
-COM's torque is outside what they can balance; the true cone may hold a little). On eight scripted grasps of the weight experiment (μ = 1; one per
-object, two more of bottle1 and rivella) the capacity at the start of the hold ranked the
-weight the force condition went on to hold with Spearman ρ = 0.81 (docs/adaptation.md,
-"Session 10"); it leaves out the fingers' strength (joint torque limits).
+COM's torque is outside what they can balance; the true cone may hold a little). It
+leaves out the fingers' strength (joint torque limits).
 
 **Pendulum margin** :func:`pendulum_margin`: two contacts alone let the object turn about
 the line through them (a point contact resists no torque about it). The object then hangs
@@ -24,11 +22,7 @@ from that axis like a pendulum when its COM lies below the axis, and falls over 
 inverted one when it lies above. The margin is the COM's offset from the axis along the
 direction it would swing to (down, with the axis component removed; its length is the sine
 of the axis's angle to the vertical), in m: > 0 hanging, < 0 inverted, 0 with a vertical
-axis (no restoring torque). In the scripted grasps the index is above the middle fingertip:
-lifting the index left pairs with 2–6 mm, lifting the middle 21–27 mm. In early gaits with
-the capacity objective (the object at 60–100 g) the first dropped the object by 320 g in 38
-of 41 runs, the second in 4 of 79; with Alg. 2's targets 7 of 24 and 7 of 16, so the margin
-is one factor, not the whole story (docs/adaptation.md, "Session 10").
+axis (no restoring torque).
 """
 
 from __future__ import annotations

@@ -28,6 +28,8 @@ def add_arguments(p) -> None:
     p.add_argument("--workers", type=int, default=1, help="weight: parallel simulation processes (default 1)")
     p.add_argument("--plot-object", help="weight: the object of the Fig. 18-style time plots (seed 0 of each "
                    "condition; default the first of --objects)")
+    p.add_argument("--controller", type=Path, help="weight: the controller's YAML (a ControllerConfig; default "
+                   "drake_grasp/experiments/weight.yaml)")
     p.add_argument("--out", type=Path, help="output folder (default out/<experiment>)")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     shake = p.add_argument_group("shake (HFTS Figs. 20, 21)")
@@ -41,9 +43,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from drake_grasp.experiments.weight import (check_runs, plot_time_series, plot_weights, run_weight_experiment,
-                                                   score_label)
-    from drake_grasp.experiments.weight import gait_summary, report, summarise, weight_run
+    from drake_grasp.experiments.plots import plot_time_series, plot_weights, score_label
+    from drake_grasp.experiments.weight import (check_runs, gait_summary, report, run_weight_experiment, summarise,
+                                                weight_controller, weight_run)
     from drake_grasp.adaptation.stability_model import StabilityModel
 
     args.out = args.out or Path("out") / args.which
@@ -61,16 +63,18 @@ def run(args) -> int:
     if plot_object not in args.objects:
         raise InvalidInputError(f"--plot-object {plot_object!r} is not one of --objects {args.objects}")
     model = StabilityModel.load(args.model)
+    controller = weight_controller(args.controller)  # InvalidInputError naming a bad field
     records = {(plot_object, c, 0): None for c in args.conditions}  # for the Fig. 18-style plots
     runs = run_weight_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), model=model,
                                  out_dir=args.out, rate=args.rate, max_time=args.max_time, workers=args.workers,
-                                 records=records)
+                                 records=records, controller=controller)
     figure = plot_weights(runs, args.out / "weight.png")
     for (name, condition, seed), rec in records.items():  # seed 0 of the first object
         def plot(rec, c=condition):
             plot_time_series(rec, args.out / f"time_{name}_{c}.png", f"{name}, {c}", model.threshold, score_label(model))
         if rec is None:  # done in an earlier, resumed run: simulate it again
-            weight_run(name, condition, seed, model=model, rate=args.rate, max_time=args.max_time, record=plot)
+            weight_run(name, condition, seed, model=model, rate=args.rate, max_time=args.max_time, record=plot,
+                       controller=controller)
         else:
             plot(rec)
     table = summarise(runs)

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.experiments.weight import save_figure
+from drake_grasp.experiments.plots import save_figure
 from drake_grasp.experiments.run_log import RunLog
 from drake_grasp.adaptation.stability_model import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -201,21 +201,10 @@ def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal",
     from drake_grasp.experiments.episode import run_episode
     from drake_grasp.experiments.weight import seeded_scenario
     from drake_grasp.adaptation.gaiting import gaiting_planner_for
-    from drake_grasp.adaptation.grasp import HAND_PRESHAPE
     from drake_grasp.adaptation.tactile import TactileNoise
     from drake_grasp.objects import get_object
 
-    if condition not in ADAPTATION_MODES:
-        raise UnknownNameError("condition", condition, ADAPTATION_MODES)
-    if axis not in AXES:
-        raise UnknownNameError("shake axis", axis, AXES)
-    if not (np.isfinite(payload) and 0 <= payload <= 0.5):
-        raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {payload}")
-    if not (np.isfinite(settle) and settle >= 0.05):
-        raise InvalidInputError(f"settle must be >= 0.05 s, got {settle}")
-    turn = (TURN if axis == "horizontal" else 0.0) if turn is None else float(turn)
-    if not (np.isfinite(turn) and abs(turn) <= np.pi and np.isfinite(turn_time) and turn_time > 0):
-        raise InvalidInputError(f"turn must be in [-pi, pi] rad and turn_time > 0 s, got {turn}, {turn_time}")
+    turn = _checked_turn(condition, axis, payload, settle, turn, turn_time)
     profile = profile or ShakeProfile()
     m0 = get_object(name).mass
     scenario = seeded_scenario(name, seed, friction)
@@ -225,45 +214,15 @@ def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal",
         planners.append(gaiting_planner_for(st))
         return planners[-1]
 
-    def plan_arm(arm, timing, kin):
-        q = arm.value(timing.hold_start).ravel()
-        turning = turn_path(kin, q, HAND_PRESHAPE, turn) if turn != 0 else None
-        if turning is not None:
-            q = turning.q_knots[-1]
-        direction = shake_direction(axis, kin.palm_pose(q, HAND_PRESHAPE))
-        path = shake_path(kin, q, HAND_PRESHAPE, direction, profile.stroke)
-        traj, t_shake, info = shake_arm_trajectory(
-            arm, timing.hold_start, profile, path, kp=scenario.gains.arm_kp, kd=scenario.gains.arm_kd,
-            turn=turning, turn_time=turn_time, settle=settle, feedforward=feedforward, t_end=timing.total)
-        arm_info.update(info)
-        shake.update(t0=t_shake, direction=direction)
-        return traj
-
-    rows: dict = {"t": [], "p": [], "a": [], "tips": [], "gait_target": []}
-    hand_body = {}
-
-    def sample(t, root, ad):
-        st = ad.station
-        pc = st.plant_context(root)
-        if "hand" not in hand_body:
-            hand_body["hand"] = st.plant.GetBodyByName("hand_root", st.robot.allegro)
-        hand = hand_body["hand"]
-        rows["t"].append(t)
-        rows["p"].append(hand.EvalPoseInWorld(pc).translation().copy())
-        acc = st.plant.get_body_spatial_accelerations_output_port().Eval(pc)[int(hand.index())]
-        rows["a"].append(acc.translational().copy())
-        rows["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
-            ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
-        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_goal").Eval(
-            ad.supervisor.GetMyContextFromRoot(root)).copy())
-
+    plan_arm = _arm_planner(axis, turn, turn_time, settle, feedforward, profile, scenario, arm_info, shake)
+    sampler = _PalmSampler()
     wall = time.perf_counter()
     hold = (turn_time if turn != 0 else 0.0) + settle + profile.duration + 0.1
     rec = run_episode(scenario, duration=hold, model=model, adaptation=condition,
                       mass_schedule=lambda t: m0 + payload, tactile_noise=TactileNoise(noise=0.01, seed=seed),
                       planner_factory=factory if condition == "gait" else None, unstable_stop=None,
                       slip_distance=slip_distance, record_period=record_period, station=station,
-                      kinematics=kinematics, on_start=on_start, on_sample=sample, arm_plan=plan_arm)
+                      kinematics=kinematics, on_start=on_start, on_sample=sampler, arm_plan=plan_arm)
     wall = time.perf_counter() - wall
     if record is not None:
         record(rec)
@@ -283,25 +242,11 @@ def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal",
     held, dropped_at = _outcome(lost, starts, levels)
     rest = (rec.t >= shake["t0"] - settle) & (rec.t < shake["t0"])
     unstable_rest = float(np.mean(np.isin(rec.stability[rest, 3], (ADAPT, GAIT)))) if rest.any() else float("nan")
-    end = lost  # the achieved acceleration is measured until the object is lost
-    t = np.asarray(rows["t"])
-    x = (np.asarray(rows["p"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
-    a = (np.asarray(rows["a"]).reshape(-1, 3) @ shake["direction"]) if len(t) else np.zeros(0)
-    commanded, achieved, sampled = [], [], []
-    for k, (lo, hi) in enumerate(zip(starts[:-1], starts[1:])):
-        inside = (t >= lo) & (t < min(hi, end))
-        if inside.sum() < 6:
-            break
-        w = profile.omegas[k]
-        commanded.append(float(levels[k]))
-        achieved.append(round(_fit_amplitude(t[inside] - lo, x[inside], w) * w**2, 3))
-        sampled.append(round(float(np.max(np.abs(a[inside]))), 3))
-    samples = {"t": t, "tips": np.asarray(rows["tips"]).reshape(-1, 3, 3),
-               "gait_target": np.asarray(rows["gait_target"]).reshape(-1, 4)}
+    samples = sampler.arrays()
+    commanded, achieved, sampled = _achieved_levels(samples, shake["direction"], starts, levels, profile, lost)
     stats = gait_statistics(rec, samples)
     if trace is not None:
-        trace.update(t=t, p=np.asarray(rows["p"]).reshape(-1, 3), direction=shake["direction"], t0=shake["t0"],
-                     profile=profile)
+        trace.update(t=samples["t"], p=samples["p"], direction=shake["direction"], t0=shake["t0"], profile=profile)
     plans = planners[0].plans if planners else []
     return ShakeRun(object=name, condition=condition, axis=axis, payload_kg=float(payload), seed=int(seed),
                     max_acceleration=max_acc, failed_at=failed_at, reason=reason, max_acceleration_held=held,
@@ -312,6 +257,89 @@ def shake_run(name: str, condition: str, seed: int, *, axis: str = "horizontal",
                     plan_times_ms=[round(1000 * p.plan_time, 3) for p in plans],
                     nodes_explored=[int(p.nodes_explored) for p in plans], **stats,
                     arm={k: v for k, v in arm_info.items()} | {"feedforward": bool(feedforward)}, code=_CODE)
+
+
+def _checked_turn(condition, axis, payload, settle, turn, turn_time) -> float:
+    """Checks :func:`shake_run`'s inputs; returns the palm turn (rad; default by axis)."""
+    if condition not in ADAPTATION_MODES:
+        raise UnknownNameError("condition", condition, ADAPTATION_MODES)
+    if axis not in AXES:
+        raise UnknownNameError("shake axis", axis, AXES)
+    if not (np.isfinite(payload) and 0 <= payload <= 0.5):
+        raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {payload}")
+    if not (np.isfinite(settle) and settle >= 0.05):
+        raise InvalidInputError(f"settle must be >= 0.05 s, got {settle}")
+    turn = (TURN if axis == "horizontal" else 0.0) if turn is None else float(turn)
+    if not (np.isfinite(turn) and abs(turn) <= np.pi and np.isfinite(turn_time) and turn_time > 0):
+        raise InvalidInputError(f"turn must be in [-pi, pi] rad and turn_time > 0 s, got {turn}, {turn_time}")
+    return turn
+
+
+def _arm_planner(axis, turn, turn_time, settle, feedforward, profile, scenario, arm_info: dict, shake: dict):
+    """The episode's ``arm_plan``: the grasp's arm trajectory, then the turn, settle and shake;
+    fills ``arm_info`` and ``shake`` (``t0``, ``direction``)."""
+    from drake_grasp.adaptation.grasp import HAND_PRESHAPE
+
+    def plan_arm(arm, timing, kin):
+        q = arm.value(timing.hold_start).ravel()
+        turning = turn_path(kin, q, HAND_PRESHAPE, turn) if turn != 0 else None
+        if turning is not None:
+            q = turning.q_knots[-1]
+        direction = shake_direction(axis, kin.palm_pose(q, HAND_PRESHAPE))
+        path = shake_path(kin, q, HAND_PRESHAPE, direction, profile.stroke)
+        traj, t_shake, info = shake_arm_trajectory(
+            arm, timing.hold_start, profile, path, kp=scenario.gains.arm_kp, kd=scenario.gains.arm_kd,
+            turn=turning, turn_time=turn_time, settle=settle, feedforward=feedforward, t_end=timing.total)
+        arm_info.update(info)
+        shake.update(t0=t_shake, direction=direction)
+        return traj
+    return plan_arm
+
+
+class _PalmSampler:
+    """The episode's ``on_sample``: palm position and acceleration (W), fingertips and gait goal (H)."""
+
+    def __init__(self):
+        self.rows: dict = {"t": [], "p": [], "a": [], "tips": [], "gait_target": []}
+        self._hand = None
+
+    def __call__(self, t, root, ad):
+        st = ad.station
+        pc = st.plant_context(root)
+        if self._hand is None:
+            self._hand = st.plant.GetBodyByName("hand_root", st.robot.allegro)
+        rows = self.rows
+        rows["t"].append(t)
+        rows["p"].append(self._hand.EvalPoseInWorld(pc).translation().copy())
+        acc = st.plant.get_body_spatial_accelerations_output_port().Eval(pc)[int(self._hand.index())]
+        rows["a"].append(acc.translational().copy())
+        rows["tips"].append(ad.impedance.GetOutputPort("fingertip_positions").Eval(
+            ad.impedance.GetMyContextFromRoot(root)).reshape(3, 3).copy())
+        rows["gait_target"].append(ad.supervisor.GetOutputPort("gait_goal").Eval(
+            ad.supervisor.GetMyContextFromRoot(root)).copy())
+
+    def arrays(self) -> dict:
+        r = self.rows
+        return {"t": np.asarray(r["t"]), "p": np.asarray(r["p"]).reshape(-1, 3), "a": np.asarray(r["a"]).reshape(-1, 3),
+                "tips": np.asarray(r["tips"]).reshape(-1, 3, 3), "gait_target": np.asarray(r["gait_target"]).reshape(-1, 4)}
+
+
+def _achieved_levels(samples: dict, direction, starts, levels, profile, end: float):
+    """(commanded, achieved, sampled peak) acceleration per level started before ``end``, m/s²:
+    the fitted palm amplitude × ω² and the largest sampled palm acceleration along the axis."""
+    t = samples["t"]
+    x = (samples["p"] @ direction) if len(t) else np.zeros(0)
+    a = (samples["a"] @ direction) if len(t) else np.zeros(0)
+    commanded, achieved, sampled = [], [], []
+    for k, (lo, hi) in enumerate(zip(starts[:-1], starts[1:])):
+        inside = (t >= lo) & (t < min(hi, end))
+        if inside.sum() < 6:
+            break
+        w = profile.omegas[k]
+        commanded.append(float(levels[k]))
+        achieved.append(round(_fit_amplitude(t[inside] - lo, x[inside], w) * w**2, 3))
+        sampled.append(round(float(np.max(np.abs(a[inside]))), 3))
+    return commanded, achieved, sampled
 
 
 def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), axes=("horizontal",),

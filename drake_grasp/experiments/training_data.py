@@ -152,15 +152,20 @@ DESIGN4_GAIT_GAIN = 2000.0
 
 
 def design4_controller(p: dict):
-    """(ImpedanceParams, SupervisorConfig overrides) of a design-4 episode with parameters ``p``: the
-    weight experiment's controller with the gaiting rule and gait spring as when the cache was made
-    (not the experiment's current ones), so the cached episodes stay reproducible."""
+    """The ControllerConfig of a design-4 episode with parameters ``p``: the weight experiment's
+    controller with the gaiting rule and gait spring as when the cache was made (not
+    the experiment's current ones), so the cached episodes stay reproducible (the planner: defaults)."""
+    from drake_grasp.adaptation.controller_config import ControllerConfig
+    from drake_grasp.adaptation.gait_search_config import GaitSearchConfig
     from drake_grasp.experiments.weight import weight_controller
 
-    impedance, settings = weight_controller(p["max_stiffness"], {"stiffness_rate": p["stiffness_rate"],
-                                                                 "escalate_after": p["escalate_after"],
-                                                                 **DESIGN4_GAIT_RULE})
-    return dataclasses.replace(impedance, gait_pinch=False, gait_gain=DESIGN4_GAIT_GAIN), settings
+    c = weight_controller()
+    return ControllerConfig(
+        impedance=dataclasses.replace(c.impedance, max_stiffness=p["max_stiffness"], gait_pinch=False,
+                                      gait_gain=DESIGN4_GAIT_GAIN),
+        supervisor=dataclasses.replace(c.supervisor, stiffness_rate=p["stiffness_rate"],
+                                       escalate_after=p["escalate_after"], **DESIGN4_GAIT_RULE),
+        gait_search=GaitSearchConfig())
 
 
 def _design5_parameters(rng) -> dict:
@@ -218,6 +223,7 @@ def _run_one(args) -> tuple[int, dict]:
     index, seed, folder, hold_time, design = args
     import logging
 
+    from drake_grasp.adaptation.controller_config import ControllerConfig
     from drake_grasp.experiments.episode import run_episode
     from drake_grasp.adaptation.impedance import ImpedanceParams
     from drake_grasp.adaptation.tactile import TactileNoise
@@ -239,9 +245,10 @@ def _run_one(args) -> tuple[int, dict]:
         base = Scenario()
         overrides["object.position"] = list(np.asarray(base.object.position) + np.r_[p["offset"], 0.0])
         overrides["object.yaw"] = p["yaw"]
-        impedance, settings = design4_controller(p)
+        controller = design4_controller(p)
+        impedance = controller.impedance
         extra = {"model": StabilityModel.load(Path(__file__).parent / "data" / p["model"]),
-                 "adaptation": p["adaptation"], "supervisor": settings,
+                 "adaptation": p["adaptation"], "controller": controller,
                  "planner_factory": gaiting_planner_for if p["adaptation"] == "gait" else None}
     scenario = apply_overrides(Scenario(), overrides)
     m0 = get_object(p["object"]).mass
@@ -252,7 +259,8 @@ def _run_one(args) -> tuple[int, dict]:
     push = None if p["push"] is None else (p["push"][0], p["push"][1], np.array(p["push"][2]))
     noise = TactileNoise(noise=p.get("tactile_noise", 0.0), seed=int(seed) * 1_000_003 + int(index))
     rec = run_episode(scenario, duration=hold_time, stiffness=p["stiffness"], mass_schedule=mass, push=push,
-                      record_period=SAMPLE_PERIOD, tactile_noise=noise, impedance=impedance, **extra)
+                      record_period=SAMPLE_PERIOD, tactile_noise=noise,
+                      **{"controller": ControllerConfig(impedance=impedance), **extra})
     return _save_episode(folder, index, p, rec, impedance)
 
 

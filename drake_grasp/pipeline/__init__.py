@@ -12,7 +12,7 @@ from drake_grasp.pipeline.builder import PipelineDiagram, build_pipeline_diagram
 from drake_grasp.pipeline.grasps import GRASPS, GraspChoice, choose_grasp, fingertip_choice, hfts_choice
 from drake_grasp.pipeline.commands import HandCommandSelector, PalmCommand, PhaseAtLeast, PhaseWindow, palm_command
 from drake_grasp.pipeline.enclose import FingertipContacts, fingertip_contacts
-from drake_grasp.pipeline.grip import PipelineSupervisor, close_step
+from drake_grasp.pipeline.grip import close_step, grip_supervisor
 from drake_grasp.pipeline.run import PipelineResult, run_pipeline
 from drake_grasp.pipeline.scenario import PipelineScenario, PipelineTiming, load_pipeline_scenario
 from drake_grasp.pipeline.sequencer import PHASES, PhaseSequencer, SequencerConfig, SequencerState, sequencer_step
@@ -20,7 +20,7 @@ from drake_grasp.pipeline.turn import JointMove, plan_joint_move, plan_turn
 
 __all__ = [
     "PHASES", "FingertipContacts", "HandCommandSelector", "JointMove", "plan_joint_move", "plan_turn", "PalmCommand", "PhaseAtLeast", "PhaseWindow", "PhaseSequencer",
-    "PipelineDiagram", "PipelineResult", "PipelineScenario", "PipelineSupervisor",
-    "PipelineTiming", "SequencerConfig", "SequencerState", "build_pipeline_diagram", "close_step",
+    "PipelineDiagram", "PipelineResult", "PipelineScenario",
+    "PipelineTiming", "SequencerConfig", "SequencerState", "build_pipeline_diagram", "close_step", "grip_supervisor",
     "fingertip_contacts", "GRASPS", "GraspChoice", "choose_grasp", "fingertip_choice", "hfts_choice", "load_pipeline_scenario", "palm_command", "run_pipeline", "sequencer_step",
 ]

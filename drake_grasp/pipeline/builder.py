@@ -77,9 +77,7 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_grasp.adaptation.diagram import wire_adaptation
-    from drake_grasp.adaptation.impedance import ImpedanceParams
-    from drake_grasp.adaptation.supervisor import SupervisorConfig
-    from drake_grasp.pipeline.grip import PipelineSupervisor
+    from drake_grasp.pipeline.grip import grip_supervisor
     from drake_grasp.reach.monitor import BodyPoseSelector
     from drake_grasp.reach.scene import make_reach_station
     from drake_grasp.station.kinematics import RobotKinematics
@@ -101,11 +99,10 @@ def build_pipeline_diagram(*, scenario: PipelineScenario, seed: int = 0, meshcat
     enclose = _add_enclose(b, st, phase, grasp, timing)
 
     # -- grip, monitor, adapt (the adaptation diagram's wiring) -----------------------------
-    impedance = ImpedanceParams()
-    cfg = SupervisorConfig(close_duration=timing.close, adaptation=scenario.adaptation)
-    cfg.centre_stiffness = impedance.centre_stiffness
+    impedance, cfg = scenario.controller.impedance, scenario.supervisor_config()
     model, gait_planner, noise = _adaptation_parts(scenario, station, seed)
-    loop = wire_adaptation(b, st, station, PipelineSupervisor(cfg, period=CONTROL_PERIOD, q_closed=grasp.q_closed),
+    loop = wire_adaptation(b, st, station, grip_supervisor(cfg, impedance=impedance, period=CONTROL_PERIOD,
+                                                           q_closed=grasp.q_closed),
                            model=model, impedance=impedance, planner=gait_planner, tactile_noise=noise)
     tactile, imp, sup, estimator, planner = loop.tactile, loop.impedance, loop.supervisor, loop.estimator, loop.planner
     b.Connect(phase, sup.GetInputPort("pipeline_phase"))
@@ -236,7 +233,7 @@ def _adaptation_parts(scenario, station, seed):
     if scenario.adaptation == "gait":
         from drake_grasp.adaptation.gaiting import gaiting_planner_for
 
-        gait_planner = gaiting_planner_for(station)
+        gait_planner = gaiting_planner_for(station, config=scenario.controller.gait_search)
     noise = None
     if scenario.tactile_noise > 0:
         from drake_grasp.adaptation.tactile import TactileNoise

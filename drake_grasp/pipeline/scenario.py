@@ -6,6 +6,7 @@ keep their defaults), e.g.::
     scene: {target: {name: bottle1, position: [0.62, 0.0, 0.0]}}
     timing: {hold: 3.0}
     adaptation: gait
+    controller: {impedance: {max_stiffness: 800.0}, supervisor: {stiffness_rate: 1200.0}}
 
 The scene is a :class:`~drake_grasp.reach.scene.ReachScene` (target and two to four
 welded obstacles; the target is the station's free object and the object grasped).
@@ -18,10 +19,11 @@ import dataclasses as dc
 import math
 from pathlib import Path
 
+from drake_grasp.adaptation.controller_config import ControllerConfig
+from drake_grasp.adaptation.supervisor_config import ADAPTATION_MODES
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 from drake_grasp.reach.scene import ReachScene
 
-ADAPTATION_MODES = ("none", "force", "gait")
 GRASPS = ("fingertip", "hfts")
 
 
@@ -84,6 +86,10 @@ class PipelineScenario:
             field's reach; 180 switches it off.
         tactile_noise: Gaussian noise per electrode (N, seeded by the run's seed; 0: none;
             the adaptation experiments and training grasps use 0.01).
+        controller: the adaptation controller's gains, bounds and gait-planner options
+            (:class:`~drake_grasp.adaptation.controller_config.ControllerConfig`); its
+            supervisor's ``adaptation`` and ``close_duration`` are replaced by ``adaptation``
+            and ``timing.close``, its ``close_start`` and ``monitor_start`` by the phases'.
     """
 
     scene: ReachScene = dc.field(default_factory=ReachScene)
@@ -96,6 +102,11 @@ class PipelineScenario:
     drop_height: float = 0.5
     turn_threshold_deg: float = 90.0
     tactile_noise: float = 0.0
+    controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
+
+    def supervisor_config(self):
+        """The controller's supervisor constants with this scenario's ``adaptation`` and ``timing.close``."""
+        return dc.replace(self.controller.supervisor, close_duration=self.timing.close, adaptation=self.adaptation)
 
     def validate(self):
         """Raises InvalidInputError naming the bad field; returns self."""
@@ -115,6 +126,11 @@ class PipelineScenario:
             raise InvalidInputError(f"turn_threshold_deg must be 0-180 deg, got {self.turn_threshold_deg}")
         if not (math.isfinite(self.tactile_noise) and 0 <= self.tactile_noise <= 1):
             raise InvalidInputError(f"tactile_noise must be 0-1 N per electrode, got {self.tactile_noise}")
+        try:
+            ControllerConfig(impedance=self.controller.impedance, supervisor=self.supervisor_config(),
+                             gait_search=self.controller.gait_search).validate()
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"controller: {exc}") from exc
         return self
 
 

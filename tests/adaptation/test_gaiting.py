@@ -160,33 +160,6 @@ def test_a_grasp_that_already_carries_enough_is_not_relocated(cylinder_search):
         cylinder_search(capacity_below=1.2)  # Eq. 19's objective
 
 
-def test_the_squeeze_cone_keeps_only_locations_where_the_squeeze_presses_into_every_contact(cylinder_search):
-    tips, up, L = _cyl_tips(), np.array([0.0, 0.0, 1.0]), np.full(3, 0.05)
-    free = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05)
-    plan = free.plan(tips, RigidTransform(), L, up)
-    units = free.current_units(tips)
-
-    def worst(search, p):  # the largest squeeze-normal angle of the planned grasp (deg)
-        k = int(np.argmin(np.linalg.norm(search._unit_tips - p.p_hat, axis=1)))
-        return float(search._squeeze_angle(p.finger, units, np.array([k]))[0])
-    free_angle = worst(free, plan)
-    # on a cylinder the centroid of three tips at different heights pulls them up or down the wall
-    assert plan.improves and free_angle > 5.0
-    cone = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05, squeeze_cone=free_angle - 1e-6)
-    limited = cone.plan(tips, RigidTransform(), L, up)
-    assert not limited.improves or worst(cone, limited) <= free_angle - 1e-6  # never the excluded plan
-    wide = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05, squeeze_cone=90.0)
-    assert np.allclose(wide.plan(tips, RigidTransform(), L, up).p_hat, plan.p_hat)  # nothing excluded
-    tight = cylinder_search(objective="capacity", max_move=0.03, capacity_gain=0.05, squeeze_cone=0.01)
-    t = tight.plan(tips, RigidTransform(), L, up)
-    assert not t.improves and t.nodes_explored == 0  # no location left: no gait
-    for bad in (0.0, 91.0, float("nan")):
-        with pytest.raises(InvalidInputError, match="squeeze_cone"):
-            cylinder_search(objective="capacity", squeeze_cone=bad)
-    with pytest.raises(InvalidInputError, match="squeeze_cone acts only"):
-        cylinder_search(squeeze_cone=45.0)
-
-
 def test_a_fingertip_is_not_lifted_when_the_other_two_would_let_the_object_turn_over(cylinder_search):
     tips, up = _cyl_tips(), np.array([0.0, 0.0, 1.0])
     search = cylinder_search(min_margin=0.0)  # Alg. 2's objective, with the pendulum check
@@ -204,6 +177,8 @@ def test_a_fingertip_is_not_lifted_when_the_other_two_would_let_the_object_turn_
 def test_load_aware_options_are_validated(cylinder_search):
     with pytest.raises(InvalidInputError, match="objective"):
         cylinder_search(objective="fastest")
+    with pytest.raises(InvalidInputError, match="unknown gait planner option.*min_margn"):
+        cylinder_search(min_margn=0.01)
     with pytest.raises(InvalidInputError, match="max_move"):
         cylinder_search(max_move=0.0)
     with pytest.raises(InvalidInputError, match="com"):

@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 
 from drake_grasp.adaptation.grasp import HAND_PRESHAPE
-from drake_grasp.adaptation.impedance import impedance_forces
+from drake_grasp.adaptation.controller_config import ControllerConfig
+from drake_grasp.adaptation.impedance import ImpedanceParams, impedance_forces
 from drake_grasp.adaptation.stability_model import ADAPT, GAIT, STABLE
 from drake_grasp.adaptation.supervisor import (PHASES, Supervisor, SupervisorConfig, SupervisorState, gait_goal,
                                                grasp_stiffness, lifted_target, step)
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 CFG = SupervisorConfig(close_start=0.1, close_duration=0.5, monitor_delay=0.0, gait_when_stiffness=0.0)
+IMP = ImpedanceParams()  # the impedance controller's bound on K (max_stiffness) and centre spring
 TIPS = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]]).ravel()
 
 
@@ -20,7 +22,7 @@ def _inputs(**kw):
     base = dict(hand_q=HAND_PRESHAPE.copy(), tip_force=np.zeros(3), tactile_valid=np.ones(3),
                 rest_length=np.full(3, 0.05), stability=np.array([0.0, 0.0, 0.0, STABLE]),
                 estimate=np.r_[400.0, 60.0, 60.0, 0.05, 0.05, 0.05], plan=np.r_[0, -1, np.zeros(6)],
-                fingertips=TIPS, dt=0.01)
+                fingertips=TIPS, dt=0.01, impedance=IMP)
     base.update(kw)
     return base
 
@@ -147,18 +149,18 @@ def test_escalation_raises_k_when_the_regression_answers_the_current_k():
     np.testing.assert_allclose(s.stiffness / s.stiffness[0], K0 / K0[0])  # the shape of K is kept
     for k in range(300):
         s = step(s, CFG, 1.4 + 0.01 * k, **_inputs(stability=unstable, estimate=same))
-    assert s.stiffness[0] == pytest.approx(CFG.max_stiffness)
+    assert s.stiffness[0] == pytest.approx(IMP.max_stiffness)
 
 
 def test_gaiting_waits_until_force_adaptation_is_exhausted():
     cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, escalate=False)
     s = _in_hold(cfg)
     unstable = np.array([-80.0, 9.0, 1, GAIT])
-    firm = np.r_[cfg.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    firm = np.r_[IMP.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
     s = step(s, cfg, 0.4, **_inputs(stability=unstable, estimate=firm))
     assert _phase(s) == "adapt" and s.request_id == 0  # K0 is far below the bound: adapt the force first
     k = 0
-    while s.stiffness[0] < 0.9 * cfg.max_stiffness:
+    while s.stiffness[0] < 0.9 * IMP.max_stiffness:
         k += 1
         s = step(s, cfg, 0.4 + 0.01 * k, **_inputs(stability=unstable, estimate=firm))
     s = step(s, cfg, 0.41 + 0.01 * k, **_inputs(stability=unstable, estimate=firm))
@@ -215,56 +217,43 @@ def test_system_ports_and_config_checks():
                      "impedance_enabled", "grasp_centre", "gait_request", "phase", "switch_log"]
     with pytest.raises(UnknownNameError, match="valid: force, gait, none"):
         SupervisorConfig(adaptation="always").validate()
+    grip = Supervisor(CFG, start_phase=4)  # the pipeline's: started by its sequencer's phase
+    inputs = [grip.get_input_port(i).get_name() for i in range(grip.num_input_ports())]
+    assert inputs == ["hand_state", "tactile", "tactile_valid", "rest_length_measured", "fingertip_positions",
+                      "stability", "stiffness_adapted", "rest_length_target", "gait_plan", "pipeline_phase"]
+    assert [grip.get_output_port(i).get_name() for i in range(grip.num_output_ports())] == names
+    assert sup.num_input_ports() == len(inputs) - 1
 
 
 def test_the_weight_experiments_escalation_reaches_the_bound_within_a_third_of_a_second():
     from drake_grasp.experiments.weight import weight_controller
 
-    _, settings = weight_controller()
-    cfg = dataclasses.replace(CFG, **settings)
+    controller = weight_controller()
+    cfg = dataclasses.replace(controller.supervisor, close_start=CFG.close_start, close_duration=CFG.close_duration,
+                              monitor_delay=CFG.monitor_delay, gait_when_stiffness=CFG.gait_when_stiffness)
+    imp = controller.impedance
     s = _in_hold(cfg)
     same = np.r_[s.stiffness, 0.05, 0.05, 0.05]  # the regression answers the current K
     unstable = np.array([-50.0, 1.0, 0, ADAPT])
     t = 0.4
-    while s.stiffness[0] < cfg.max_stiffness and t < 2.0:
-        s = step(s, cfg, t, **_inputs(stability=unstable, estimate=np.r_[s.stiffness, 0.05, 0.05, 0.05]))
+    while s.stiffness[0] < imp.max_stiffness and t < 2.0:
+        s = step(s, cfg, t, **_inputs(stability=unstable, estimate=np.r_[s.stiffness, 0.05, 0.05, 0.05],
+                                      impedance=imp))
         t += 0.01
-    assert s.stiffness[0] == pytest.approx(cfg.max_stiffness) and t - 0.4 <= 0.35
+    assert s.stiffness[0] == pytest.approx(imp.max_stiffness) and t - 0.4 <= 0.35
     assert same[0] < s.stiffness[0]
 
 
 def test_escalation_keeps_the_shape_of_k_at_the_bound():
-    # Session 5: scaling on and clipping each component drove K_y, K_z to the bound as well
+    # Scaling on and clipping each component drove K_y, K_z to the bound as well
     # (spray: K = (1000, 1000, 1000) N/m, then stopped by the 2 s rule at ~400 g).
     s = _in_hold()
     unstable = np.array([-50.0, 1.0, 0, ADAPT])
     for k in range(1000):
         s = step(s, CFG, 0.4 + 0.01 * k, **_inputs(stability=unstable, estimate=np.r_[s.stiffness, 0.05, 0.05, 0.05]))
     K0 = np.asarray(CFG.stiffness)
-    assert s.stiffness[0] == pytest.approx(CFG.max_stiffness)
-    np.testing.assert_allclose(s.stiffness, K0 * CFG.max_stiffness / K0[0])
-
-
-def test_an_exhausted_force_adaptation_asks_for_a_gait_only_when_told_to():
-    unstable = np.array([-50.0, 1.0, 0, ADAPT])  # within 2σ: force adaptation
-    firm = np.r_[CFG.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
-    for after, mode, asked in ((np.inf, "gait", False), (0.3, "gait", True), (0.3, "force", False)):
-        cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_when_exhausted=after, adaptation=mode)
-        s = _in_hold(cfg)
-        t, exhausted, requested = 0.4, None, None
-        for _ in range(200):
-            s = step(s, cfg, t, **_inputs(stability=unstable, estimate=firm))
-            if exhausted is None and np.max(s.stiffness) >= 0.9 * cfg.max_stiffness - 1e-9:
-                exhausted = t
-            if requested is None and s.request_id > 0:
-                requested = t
-            t += 0.01
-        assert s.stiffness[0] == pytest.approx(cfg.max_stiffness)
-        assert (requested is not None) == asked, (after, mode)
-        if asked:  # the unstable time is counted from the exhaustion of force adaptation, not before
-            assert exhausted is not None and 0.3 - 0.015 <= requested - exhausted <= 0.3 + 0.025
-    with pytest.raises(Exception, match="gait_when_exhausted"):
-        SupervisorConfig(gait_when_exhausted=-1.0).validate()
+    assert s.stiffness[0] == pytest.approx(IMP.max_stiffness)
+    np.testing.assert_allclose(s.stiffness, K0 * IMP.max_stiffness / K0[0])
 
 
 def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted():
@@ -273,7 +262,7 @@ def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted
     # shorter than stable_time do not restart the count; then any unstable decision asks.
     beyond = np.array([-50.0, 5.0, 0, GAIT])
     within = np.array([-50.0, 1.0, 0, ADAPT])
-    firm = np.r_[CFG.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    firm = np.r_[IMP.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
     for wait in (np.inf, 1.0):
         cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_last_resort=wait)
         s = _in_hold(cfg)
@@ -287,7 +276,7 @@ def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted
             if requested is None and s.request_id > 0:
                 requested = t
             t += 0.01
-        assert _phase(s) == "adapt" and s.stiffness[0] == pytest.approx(cfg.max_stiffness)
+        assert _phase(s) == "adapt" and s.stiffness[0] == pytest.approx(IMP.max_stiffness)
         if np.isinf(wait):  # the shipped rule: the first gaiting decision with force exhausted asks
             assert requested is not None and requested - entered < 0.5
         else:
@@ -311,10 +300,10 @@ def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted
         SupervisorConfig(gait_last_resort=0.0).validate()
 
 
-def test_a_plan_for_the_other_fingertip_switches_the_gait_unless_switching_is_off():
+def test_a_plan_for_the_other_fingertip_switches_the_gait():
     unstable = np.array([-80.0, 9.0, 1, GAIT])
-    for switch, finger in ((True, 2), (False, 1)):
-        cfg = dataclasses.replace(CFG, gait_switch_finger=switch)
+    for switch, finger in ((True, 2),):
+        cfg = CFG
         s, plan = _gaiting(cfg)
         assert _phase(s) == "gait" and int(s.gait_plan[0]) == 1
         s = step(s, cfg, 1.0, **_inputs(stability=unstable, plan=plan))  # a new request (cooldown over)
@@ -377,72 +366,6 @@ def _gaiting_with(cfg, force):
     return s, plan, unstable
 
 
-def test_a_gait_aborts_when_a_holding_fingertip_unloads_if_told_to():
-    """gait_abort_unload (off by default): a fingertip that is not gaiting feeling less
-    than that fraction of its force at the gait's start ends the gait at once."""
-    cfg = dataclasses.replace(CFG, gait_abort_unload=0.5)
-    start = np.array([4.0, 3.0, 2.0])
-    s, plan, unstable = _gaiting_with(cfg, start)
-    np.testing.assert_allclose(s.gait_force0, start)
-    s = step(s, cfg, 0.45, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 1.2])))
-    assert _phase(s) == "gait"  # the gaiting index may unload; the middle is at 0.6 of its start
-    s = step(s, cfg, 0.46, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 0.9])))
-    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: a holding fingertip unloads" and s.gait[0] == -1
-    assert not np.any(np.isfinite(s.stiffness_before_gait))  # K restored
-    s, plan, unstable = _gaiting_with(CFG, start)  # the default: no such abort
-    s = step(s, CFG, 0.46, **_inputs(stability=unstable, plan=plan, tip_force=np.array([4.0, 0.0, 0.1])))
-    assert _phase(s) == "gait"
-
-
-def test_a_sliding_gait_ramps_only_the_gaiting_fingertip_to_a_light_touch():
-    """gait_touch_depth (off by default): the two holding fingertips keep their commanded
-    rest lengths (no re-set, no extra squeeze); the gaiting one's ℓ ramps over the
-    pre-grip from its command to L - touch depth and then tracks its measured L."""
-    cfg = dataclasses.replace(CFG, gait_touch_depth=0.001, gait_isotropic=False)
-    s0 = _in_hold(cfg)
-    s, plan, unstable = _gaiting_with(cfg, np.ones(3))
-    ell0 = s0.rest_length.copy()
-    np.testing.assert_allclose(s.rest_length, ell0)  # nothing re-set at the start
-    L = np.full(3, 0.05)
-    s = step(s, cfg, 0.41 + cfg.gait_pregrip / 2, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3)))
-    assert s.rest_length[1] == pytest.approx(ell0[1] + 0.5 * (L[1] - 0.001 - ell0[1]))
-    np.testing.assert_allclose(s.rest_length[[0, 2]], ell0[[0, 2]])
-    L2 = np.array([0.05, 0.056, 0.05])  # the index slid outward
-    s = step(s, cfg, 0.41 + cfg.gait_pregrip + 0.05, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
-                                                                rest_length=L2))
-    assert s.gait[0] == 1 and s.rest_length[1] == pytest.approx(0.055)
-    np.testing.assert_allclose(s.rest_length[[0, 2]], ell0[[0, 2]])
-
-
-def test_the_sliding_gait_and_unload_abort_settings_are_validated():
-    from drake_grasp.errors import InvalidInputError
-
-    for bad in (dict(gait_touch_depth=-0.001), dict(gait_touch_depth=float("inf")), dict(gait_abort_unload=-0.1),
-                dict(gait_abort_unload=float("nan"))):
-        with pytest.raises(InvalidInputError, match=next(iter(bad))):
-            SupervisorConfig(**bad).validate()
-    SupervisorConfig(gait_touch_depth=0.002, gait_abort_unload=0.5).validate()
-
-
-def test_a_switch_of_fingertip_keeps_the_unload_references_of_the_gait_start():
-    """On a switch the old gaiting tip is lifted (~0 N): its reference for gait_abort_unload
-    stays its force before the gait, and it is watched once the pre-grip has given it time to
-    press again (review finding: the reference was re-taken as 0 N, so it was never watched)."""
-    cfg = dataclasses.replace(CFG, gait_abort_unload=0.5)
-    s, plan, unstable = _gaiting_with(cfg, np.array([4.0, 3.0, 2.0]))
-    lifted = np.array([4.0, 0.0, 2.0])
-    s = step(s, cfg, 0.45, **_inputs(stability=unstable, plan=plan, tip_force=lifted))
-    switch = np.r_[s.request_id, 2, TIPS.reshape(3, 3)[2] + [0, -0.02, 0], 0.01, 2.0, 100]
-    s = step(s, cfg, 0.46, **_inputs(stability=unstable, tip_force=lifted, plan=switch))
-    assert _phase(s) == "gait" and s.gait_plan[0] == 2 and s.log[-1][3] == "switch finger 1 -> 2"
-    np.testing.assert_allclose(s.gait_force0, [4.0, 3.0, 2.0])
-    s = step(s, cfg, 0.46 + cfg.gait_pregrip / 2, **_inputs(stability=unstable, plan=switch, tip_force=lifted))
-    assert _phase(s) == "gait"  # the index is still getting back onto the object
-    s = step(s, cfg, 0.47 + cfg.gait_pregrip, **_inputs(stability=unstable, plan=switch,
-                                                        tip_force=np.array([4.0, 1.0, 0.0])))
-    assert _phase(s) == "hold" and s.log[-1][3] == "aborted: a holding fingertip unloads"  # index 1 N < 0.5 x 3 N
-
-
 def test_a_plan_asked_for_during_a_gait_never_starts_the_next_one():
     """With a short gait_refractory, a plan answering a request made during the previous gait
     is stale once that gait has ended: a new request is made instead (review finding)."""
@@ -471,11 +394,13 @@ def test_a_gait_cancelled_by_a_dropout_still_counts_for_the_refractory_time():
 def test_k0_above_the_bound_is_refused_when_force_adaptation_runs():
     from drake_grasp.errors import InvalidInputError
 
+    bound = ImpedanceParams(max_stiffness=600.0)
     with pytest.raises(InvalidInputError, match="exceeds max_stiffness"):
-        SupervisorConfig(stiffness=(900.0, 150.0, 150.0), max_stiffness=600.0).validate()
-    SupervisorConfig(stiffness=(900.0, 150.0, 150.0), max_stiffness=600.0, adaptation="none").validate()
-    with pytest.raises(InvalidInputError, match="gait_abort_unload"):
-        SupervisorConfig(gait_abort_unload=1.5).validate()
+        ControllerConfig(supervisor=SupervisorConfig(stiffness=[900.0, 150.0, 150.0]), impedance=bound).validate()
+    with pytest.raises(InvalidInputError, match="exceeds max_stiffness"):
+        Supervisor(SupervisorConfig(stiffness=[900.0, 150.0, 150.0]), impedance=bound)
+    ControllerConfig(supervisor=SupervisorConfig(stiffness=[900.0, 150.0, 150.0], adaptation="none"),
+                     impedance=bound).validate()
 
 
 def test_a_proactive_gait_starts_early_runs_to_its_end_and_is_the_only_one():
@@ -500,7 +425,7 @@ def test_a_proactive_gait_starts_early_runs_to_its_end_and_is_the_only_one():
     assert _phase(s) == "hold" and s.log[-1][3] == "reached" and s.proactive == 2
     # later gaiting decisions adapt the force (gait_reactive=False): no request, no gait
     beyond = np.array([-80.0, 9.0, 1, GAIT])
-    firm = np.r_[cfg.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
+    firm = np.r_[IMP.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
     k0 = s.stiffness.copy()
     for k in range(300):
         t += 0.01
@@ -630,33 +555,6 @@ def test_a_lifted_gait_follows_the_path_and_ends_where_the_tip_touches_past_the_
             dataclasses.replace(CFG, **bad).validate()
 
 
-def test_with_a_place_radius_a_touch_far_from_p_hat_does_not_end_the_gait():
-    """gait_place_radius: the first touch past the peak ends the gait only within the radius of p-hat
-    (the tips touched 9-21 mm short of it, docs/adaptation.md "Session 12"); further out the gait goes on."""
-    cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6, gait_place_radius=0.006)
-    s, plan = _gaiting(cfg)  # index toward p-hat 2 cm along y
-    engage = 0.41 + cfg.gait_pregrip
-    unstable = np.array([-80.0, 9.0, 1, GAIT])
-    lifted = np.r_[1.0, 0.0, 1.0]
-    s = step(s, cfg, engage + 0.2, **_inputs(stability=unstable, plan=plan, tip_force=lifted))  # it let go
-    p = TIPS.reshape(3, 3).copy()
-    far = p.copy()
-    far[1] = plan[2:5] + [0.0, -0.01, 0.0]  # touching 10 mm short of p-hat, past the peak
-    s = step(s, cfg, engage + 0.4, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
-                                             fingertips=far.ravel()))
-    assert _phase(s) == "gait" and s.gait[0] == 1
-    near = p.copy()
-    near[1] = plan[2:5] + [0.0, -0.005, 0.0]  # 5 mm short: placed
-    s = step(s, cfg, engage + 0.45, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3),
-                                              fingertips=near.ravel()))
-    assert _phase(s) == "hold" and s.log[-1][3] == "placed"
-    for bad in (0.0, -0.001, np.nan):
-        with pytest.raises(InvalidInputError, match="gait_place_radius"):
-            dataclasses.replace(cfg, gait_place_radius=bad).validate()
-    with pytest.raises(InvalidInputError, match="lifted gait"):  # without the lift nothing is ever "placed"
-        dataclasses.replace(CFG, gait_place_radius=0.006).validate()
-
-
 def test_a_lifted_gait_whose_tip_never_lets_go_is_not_placed():
     cfg = dataclasses.replace(CFG, gait_lift=0.008, gait_transit=0.6)
     s, plan = _gaiting(cfg)
@@ -666,8 +564,6 @@ def test_a_lifted_gait_whose_tip_never_lets_go_is_not_placed():
         s = step(s, cfg, t, **_inputs(stability=unstable, plan=plan, tip_force=np.ones(3)))
         assert _phase(s) == "gait"
     np.testing.assert_allclose(s.gait[1:], plan[2:5])  # the path is over: the spring pulls at p-hat
-    with pytest.raises(InvalidInputError, match="exclude each other"):
-        dataclasses.replace(cfg, gait_touch_depth=0.002).validate()
 
 
 def test_a_redirected_lifted_gait_starts_a_new_path_from_its_anchor():

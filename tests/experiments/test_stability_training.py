@@ -218,16 +218,15 @@ def test_train_stability_refuses_bad_history_or_include(argv, message, tmp_path,
 
 
 def test_design_4_keeps_the_controller_its_cache_was_made_with():
-    from drake_grasp.adaptation.supervisor import SupervisorConfig
     from drake_grasp.experiments.training_data import design4_controller
 
     p = episode_parameters(13, 5, design=4)
-    impedance, settings = design4_controller(p)
+    controller = design4_controller(p)
+    impedance, cfg = controller.impedance, controller.supervisor.validate()
     # the weight experiment's controller as the design-4 cache was made (before the last-resort rule, the pinch and
     # the proactive lifted gait with its stiff spring): a later experiment change must not leak in
     assert impedance.gait_pinch is False and impedance.gait_gain == 2000.0
     assert impedance.max_stiffness == p["max_stiffness"]
-    cfg = SupervisorConfig(**settings)
     assert (cfg.gait_last_resort, cfg.gait_friction, cfg.gait_proactive, cfg.gait_reactive, cfg.gait_lift) == (
         float("inf"), 0.5, float("inf"), True, 0.0)
     assert (cfg.stiffness_rate, cfg.escalate_after) == (p["stiffness_rate"], p["escalate_after"])

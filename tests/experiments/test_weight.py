@@ -5,10 +5,20 @@ import json
 import numpy as np
 import pytest
 
-from drake_grasp.experiments.weight import (MAX_STIFFNESS, WEIGHT_SUPERVISOR, WeightRun, gait_summary,
-                                                summarise, weight_controller)
-from drake_grasp.adaptation.supervisor import SupervisorConfig
+import dataclasses
+
+from drake_grasp.adaptation.controller_config import ControllerConfig
+from drake_grasp.adaptation.gait_search_config import GaitSearchConfig
+from drake_grasp.experiments.weight import WEIGHT_CONTROLLER, WeightRun, gait_summary, summarise, weight_controller
 from drake_grasp.errors import InvalidInputError
+
+
+def _with(supervisor=None, gait_search=None, **impedance):
+    """The weight experiment's controller with some fields replaced."""
+    c = weight_controller()
+    return ControllerConfig(impedance=dataclasses.replace(c.impedance, **impedance),
+                            supervisor=dataclasses.replace(c.supervisor, **(supervisor or {})),
+                            gait_search=dataclasses.replace(c.gait_search, **(gait_search or {})))
 
 
 def _run(obj="jug", condition="gait", seed=0, held=0.5, **kw):
@@ -56,35 +66,40 @@ def test_the_settings_fingerprint_names_the_controller_the_protocol_and_the_mode
     model = StabilityModel.load(None)
     base = settings_fingerprint(model)
     assert len(base) == 12 and base == settings_fingerprint(StabilityModel.load(None))  # deterministic
-    assert settings_fingerprint(model, supervisor={"gait_friction": 0.5}) != base  # a controller setting
+    assert settings_fingerprint(model, controller=_with(supervisor={"gait_friction": 0.5})) != base  # a controller
+    assert settings_fingerprint(model, controller=_with(max_stiffness=800.0)) != base  # its bound
     assert settings_fingerprint(model, rate=0.05) != base  # the protocol
-    assert settings_fingerprint(model, gait_search={}) == base  # nothing on top of the experiment's options
-    assert settings_fingerprint(model, gait_search={"min_margin": 0.02}) != base  # the planner's options
+    assert settings_fingerprint(model, controller=_with()) == base  # nothing on top of the experiment's options
+    assert settings_fingerprint(model, controller=_with(gait_search={"min_margin": 0.02})) != base  # the planner's
     # the experiment relocates only the middle; the same fingertips however they are written
-    assert settings_fingerprint(model, gait_search={"fingers": [2]}) == base
-    assert settings_fingerprint(model, gait_search={"fingers": {2}}) == base
-    assert settings_fingerprint(model, gait_search={"fingers": [1, 2]}) != base
+    assert settings_fingerprint(model, controller=_with(gait_search={"fingers": [2]})) == base
+    assert settings_fingerprint(model, controller=_with(gait_search={"fingers": {2}})) == base
+    assert settings_fingerprint(model, controller=_with(gait_search={"fingers": [1, 2]})) != base
     with pytest.raises(InvalidInputError, match="fingers"):
-        settings_fingerprint(model, gait_search={"fingers": [0]})
+        settings_fingerprint(model, controller=_with(gait_search={"fingers": [0]}))
     other = StabilityModel.load(None)
     other.threshold += 1.0
     assert settings_fingerprint(other) != base  # the model
     assert WeightRun(**{k: v for k, v in _run().to_json().items() if k != "settings"}).settings == ""  # old lines
 
 
-def test_one_controller_for_every_condition():
-    from drake_grasp.experiments.weight import WEIGHT_GAIT_GAIN, WEIGHT_GAIT_PINCH
-
-    impedance, settings = weight_controller()
-    assert impedance.max_stiffness == MAX_STIFFNESS and settings["max_stiffness"] == MAX_STIFFNESS
-    assert impedance.gait_gain == WEIGHT_GAIT_GAIN and impedance.gait_pinch == WEIGHT_GAIT_PINCH
-    cfg = SupervisorConfig(**settings).validate()
-    for name, value in WEIGHT_SUPERVISOR.items():
-        assert getattr(cfg, name) == value
-    # overrides win, the rest stays
-    _, s = weight_controller(800.0, {"escalate": False})
-    assert s["max_stiffness"] == 800.0 and s["escalate"] is False and s["stiffness_rate"] == WEIGHT_SUPERVISOR[
-        "stiffness_rate"]
+def test_the_weight_experiments_controller_is_its_yaml_file(tmp_path):
+    c = weight_controller()
+    assert WEIGHT_CONTROLLER.name == "weight.yaml" and c == weight_controller(WEIGHT_CONTROLLER)
+    assert (c.impedance.max_stiffness, c.impedance.gait_gain, c.impedance.gait_pinch) == (1000.0, 20000.0, True)
+    assert (c.supervisor.stiffness_rate, c.supervisor.escalate_after, c.supervisor.gait_friction) == (3000.0, 0.05, 0.35)
+    assert (c.supervisor.gait_proactive, c.supervisor.gait_reactive, c.supervisor.gait_lift) == (0.3, False, 0.008)
+    assert (c.gait_search.objective, c.gait_search.capacity_below, c.gait_search.fingers) == ("capacity", 1.2, (2,))
+    assert c.supervisor.close_start == 1.0  # fields left out keep the package defaults
+    # the fields a file may not have: unknown keys and values out of range name the field
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("supervisor: {stiffness_rte: 3000.0}\n")
+    with pytest.raises(InvalidInputError, match="stiffness_rte"):
+        weight_controller(bad)
+    bad.write_text("gait_search: {capacity_below: -1.0}\n")
+    with pytest.raises(InvalidInputError, match="capacity_below"):
+        weight_controller(bad)
+    assert GaitSearchConfig().validate().fingers == (1, 2)
 
 
 def test_report_checks_the_targets_on_the_runs():
@@ -120,32 +135,25 @@ def test_the_paired_difference_is_the_per_seed_mean_over_objects_with_a_t_interv
     assert paired_difference(runs[:6])["n"] == 1 and np.isnan(paired_difference(runs[:6])["low"])
 
 
-def test_an_episode_refuses_a_supervisor_bound_the_controller_does_not_apply():
-    """The controller clips K at its own bound: a supervisor told another bound would record
-    a K that never acted (review finding). Refused before any station is built."""
+def test_an_episode_refuses_a_k0_above_the_controllers_bound_before_building_a_station():
     from drake_grasp.experiments.episode import run_episode
-    from drake_grasp.adaptation.impedance import ImpedanceParams
-    from drake_grasp.errors import InvalidInputError
     from drake_grasp.station import Scenario
 
-    with pytest.raises(InvalidInputError, match="differs from the impedance controller"):
-        run_episode(Scenario(), duration=1.0, adaptation="force", supervisor={"max_stiffness": 1000.0})
-    with pytest.raises(InvalidInputError, match="differs from the impedance controller"):
-        run_episode(Scenario(), duration=1.0, adaptation="gait", impedance=ImpedanceParams(max_stiffness=1000.0))
+    with pytest.raises(InvalidInputError, match="exceeds max_stiffness"):
+        run_episode(Scenario(), duration=1.0, adaptation="force", stiffness=[900.0, 150.0, 150.0])
 
 
 def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, monkeypatch):
     import drake_grasp.experiments.weight as ex
     from drake_grasp.adaptation.stability_model import StabilityModel
-    from drake_grasp.errors import InvalidInputError
 
     model = StabilityModel.load(None)
     calls = []
 
-    def fake(name, condition, seed, *, model, gait_search=None, record=None, **kw):  # a row with its fingerprint
-        calls.append(gait_search)
+    def fake(name, condition, seed, *, model, controller=None, record=None, **kw):  # a row with its fingerprint
+        calls.append(controller)
         return _run(obj=name, condition=condition, seed=seed,
-                    settings=ex.settings_fingerprint(model, gait_search=gait_search, **kw))
+                    settings=ex.settings_fingerprint(model, controller=controller, **kw))
     monkeypatch.setattr(ex, "weight_run", fake)
 
     def run(**kw):
@@ -154,19 +162,15 @@ def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, mo
                                  progress=False, **kw)
         return len(calls)
     assert run() == 1 and run() == 0
-    assert run(gait_search={"min_margin": 0.02}) == 1  # other options: made again, not the old row reused
-    assert run(gait_search={"min_margin": 0.02}) == 0
-    with pytest.raises(InvalidInputError, match="unknown gait planner option"):
-        run(gait_search={"min_margn": 0.01})
-    assert calls == []
+    assert run(controller=_with(gait_search={"min_margin": 0.02})) == 1  # other options: made again
+    assert run(controller=_with(gait_search={"min_margin": 0.02})) == 0
+    assert run(controller=_with(supervisor={"gait_lift": 0.0})) == 1  # another gaiting rule: made again
 
 
-def test_without_planner_options_the_fingerprint_of_earlier_rows_is_kept(monkeypatch):
+def test_without_planner_options_the_fingerprint_names_no_planner():
     import drake_grasp.experiments.weight as ex
-    from drake_grasp.adaptation.stability_model import StabilityModel
 
-    model = StabilityModel.load(None)
-    with_options = ex.settings_fingerprint(model)
-    monkeypatch.setattr(ex, "WEIGHT_GAIT_SEARCH", {})
-    bare = ex.settings_fingerprint(model)
-    assert bare != with_options and ex.settings_fingerprint(model, gait_search={}) == bare
+    assert "gait_search" in ex.controller_settings(weight_controller())
+    bare = _with(gait_search=dataclasses.asdict(GaitSearchConfig()))
+    assert "gait_search" not in ex.controller_settings(bare)  # as rows made before the planner had options
+    assert ex.controller_settings(bare)["supervisor"]["max_stiffness"] == 1000.0

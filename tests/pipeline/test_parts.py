@@ -214,6 +214,23 @@ def test_pipeline_scenario_yaml_is_checked(tmp_path):
         load_pipeline_scenario(path)
 
 
+def test_the_pipeline_scenario_carries_the_controller_config(tmp_path):
+    path = tmp_path / "controller.yaml"
+    path.write_text("adaptation: force\ncontroller: {impedance: {max_stiffness: 800.0}, "
+                    "supervisor: {stiffness_rate: 1200.0}, gait_search: {fingers: [2]}}\n")
+    sc = load_pipeline_scenario(path)
+    assert sc.controller.impedance.max_stiffness == 800.0 and sc.controller.gait_search.fingers == (2,)
+    cfg = sc.supervisor_config()  # the scenario's condition and close time win
+    assert (cfg.adaptation, cfg.close_duration, cfg.stiffness_rate) == ("force", sc.timing.close, 1200.0)
+    assert PipelineScenario().controller.impedance.max_stiffness == 600.0  # the package's defaults
+    path.write_text("controller: {supervisor: {stifness_rate: 1.0}}\n")
+    with pytest.raises(InvalidInputError, match="stifness_rate"):
+        load_pipeline_scenario(path)
+    path.write_text("controller: {impedance: {max_stiffness: 100.0}}\n")  # below K0 = 240 N/m
+    with pytest.raises(InvalidInputError, match="controller: supervisor stiffness .* exceeds max_stiffness"):
+        load_pipeline_scenario(path)
+
+
 def test_run_pipeline_refuses_a_bad_record_period():
     from drake_grasp.pipeline import run_pipeline
 
