@@ -46,7 +46,7 @@ def plot_palm(samples: dict, profile, t0: float, direction, path: Path, title: s
 
 def markdown_tables(summary: dict) -> str:
     """Fig. 20 (max acceleration, paper criterion and drops alone, tracking) and Fig. 21
-    (gaiting statistics) of :func:`~drake_grasp.experiments.shake.summarise` as Markdown."""
+    (gaiting statistics) of :func:`~drake_grasp.experiments.shake_report.summarise` as Markdown."""
     def f(v, fmt):
         return "–" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, fmt)
 
@@ -73,7 +73,8 @@ def markdown_tables(summary: dict) -> str:
 def main(argv=None) -> int:
     from drake_grasp.experiments.plots import plot_time_series, score_label
     from drake_grasp.experiments.weight import seeded_scenario
-    from drake_grasp.experiments.shake import AXES, ShakeProfile, ShakeRun, plot_max_accelerations, shake_run, summarise
+    from drake_grasp.experiments.shake import AXES, ShakeProfile, ShakeRun, shake_run
+    from drake_grasp.experiments.shake_report import plot_max_accelerations, summarise
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
     from drake_grasp.station import make_station

@@ -96,8 +96,8 @@ def run(args) -> int:
 
 
 def _run_shake(args) -> int:
-    from drake_grasp.experiments.shake import ShakeProfile, check_runs, plot_max_accelerations, run_shake_experiment
-    from drake_grasp.experiments.shake import summarise
+    from drake_grasp.experiments.shake import ShakeProfile, run_shake_experiment
+    from drake_grasp.experiments.shake_report import check_runs, plot_max_accelerations, summarise
     from drake_grasp.adaptation.stability_model import StabilityModel
 
     if args.seeds < 1:
