@@ -178,6 +178,70 @@ def iiwa_sdf() -> str:
     return _wrap("iiwa14", "".join(body))
 
 
+def _finger_sdf(f, black, white, skin) -> str:
+    """One finger's four links, their revolute joints and its ``<finger>_tip`` frame."""
+    out = []
+    parent = "hand_root"
+    for k in range(4):
+        j = f.first_joint + k
+        link = f"link_{j}"
+        if k == 0:
+            pose = (*f.base_xyz, *f.base_rpy)
+        else:
+            pose = (*f.offsets[k - 1], 0, 0, 0)
+        seg = np.asarray(f.offsets[k], float)
+        length = float(np.linalg.norm(seg))
+        if f.name == "thumb" and k == 0:
+            # The thumb's first link is a bracket from joint 12 to joint 13.
+            bsize = THUMB_BRACKET
+            bpose = (*(seg / 2), 0, 0, 0)
+        else:
+            bsize = (*SEGMENT_SECTION, length)
+            bpose = (0, 0, length / 2, 0, 0, 0)
+        m = f.masses[k]
+        bi = _box_inertia(m, bsize)
+        com = bpose[:3]
+        colour = white if k == 3 else black
+        extra = ""
+        if k == 3:
+            tip = (*f.offsets[3], 0, 0, 0)
+            extra = _visual(f"{f.name}_tip_visual", tip, _sphere(TIP_RADIUS), skin) + _collision(
+                f"{f.name}_tip_collision", tip, _sphere(TIP_RADIUS)
+            )
+        out.append(
+            f'    <link name="{link}">\n'
+            f'      <pose relative_to="{parent}">{_v(pose)}</pose>\n'
+            + _inertial(m, com, *bi)
+            + _visual(f"{link}_visual", bpose, _box(bsize), colour)
+            + _collision(f"{link}_collision", bpose, _box(bsize))
+            + extra
+            + "    </link>\n"
+        )
+        lo, hi = f.limits[k]
+        out.append(
+            f"""    <joint name="joint_{j}" type="revolute">
+      <parent>{parent}</parent>
+      <child>{link}</child>
+      <pose relative_to="{link}">0 0 0 0 0 0</pose>
+      <axis>
+        <xyz>{_v(f.axes[k])}</xyz>
+        <limit>
+          <lower>{_f(lo)}</lower><upper>{_f(hi)}</upper>
+          <effort>{_f(HAND_EFFORT)}</effort><velocity>{_f(HAND_VELOCITY)}</velocity>
+        </limit>
+        <dynamics><damping>{_f(HAND_DAMPING)}</damping></dynamics>
+      </axis>
+    </joint>
+"""
+        )
+        parent = link
+    out.append(
+        f'    <frame name="{f.name}_tip" attached_to="link_{f.first_joint + 3}">\n'
+        f"      <pose>{_v(f.offsets[3])} 0 0 0</pose>\n    </frame>\n"
+    )
+    return "".join(out)
+
+
 def allegro_sdf() -> str:
     """The text of ``allegro_right/allegro_right.sdf``."""
     body = []
@@ -208,64 +272,7 @@ def allegro_sdf() -> str:
         "      <parent>allegro_mount</parent><child>hand_root</child>\n    </joint>\n"
     )
     for f in FINGERS:
-        parent = "hand_root"
-        for k in range(4):
-            j = f.first_joint + k
-            link = f"link_{j}"
-            if k == 0:
-                pose = (*f.base_xyz, *f.base_rpy)
-            else:
-                pose = (*f.offsets[k - 1], 0, 0, 0)
-            seg = np.asarray(f.offsets[k], float)
-            length = float(np.linalg.norm(seg))
-            if f.name == "thumb" and k == 0:
-                # The thumb's first link is a bracket from joint 12 to joint 13.
-                bsize = THUMB_BRACKET
-                bpose = (*(seg / 2), 0, 0, 0)
-            else:
-                bsize = (*SEGMENT_SECTION, length)
-                bpose = (0, 0, length / 2, 0, 0, 0)
-            m = f.masses[k]
-            bi = _box_inertia(m, bsize)
-            com = bpose[:3]
-            colour = white if k == 3 else black
-            extra = ""
-            if k == 3:
-                tip = (*f.offsets[3], 0, 0, 0)
-                extra = _visual(f"{f.name}_tip_visual", tip, _sphere(TIP_RADIUS), skin) + _collision(
-                    f"{f.name}_tip_collision", tip, _sphere(TIP_RADIUS)
-                )
-            body.append(
-                f'    <link name="{link}">\n'
-                f'      <pose relative_to="{parent}">{_v(pose)}</pose>\n'
-                + _inertial(m, com, *bi)
-                + _visual(f"{link}_visual", bpose, _box(bsize), colour)
-                + _collision(f"{link}_collision", bpose, _box(bsize))
-                + extra
-                + "    </link>\n"
-            )
-            lo, hi = f.limits[k]
-            body.append(
-                f"""    <joint name="joint_{j}" type="revolute">
-      <parent>{parent}</parent>
-      <child>{link}</child>
-      <pose relative_to="{link}">0 0 0 0 0 0</pose>
-      <axis>
-        <xyz>{_v(f.axes[k])}</xyz>
-        <limit>
-          <lower>{_f(lo)}</lower><upper>{_f(hi)}</upper>
-          <effort>{_f(HAND_EFFORT)}</effort><velocity>{_f(HAND_VELOCITY)}</velocity>
-        </limit>
-        <dynamics><damping>{_f(HAND_DAMPING)}</damping></dynamics>
-      </axis>
-    </joint>
-"""
-            )
-            parent = link
-        body.append(
-            f'    <frame name="{f.name}_tip" attached_to="link_{f.first_joint + 3}">\n'
-            f"      <pose>{_v(f.offsets[3])} 0 0 0</pose>\n    </frame>\n"
-        )
+        body.append(_finger_sdf(f, black, white, skin))
     body.append(
         """    <!-- The thumb's base bracket sits inside the palm box by design (as on the real
          hand); the palm, mount and the thumb's first two links never collide. -->
