@@ -1,60 +1,33 @@
 """Simulated fingertip tactile arrays: 19 electrodes per fingertip, BioTac-like.
 
 The paper's grasp state carries S ∈ R^57: three SynTouch BioTac sensors (thumb, index,
-middle) with 19 impedance electrodes each (HFTS §IV). Here each electrode reads a share
-of the contact force acting on its fingertip sphere: point-contact forces through a
-kernel, or, in hydroelastic scenarios, the pressure field over the electrode's area.
+middle) with 19 electrodes each (HFTS §IV). Here each electrode reads a share (N) of the
+contact force on its fingertip sphere.
 
-**Electrode layout** (:func:`electrode_directions`), in the distal link frame L (the
-sphere centre is the ``<finger>_tip`` frame; +z of L runs along the finger, +x is the
-pad: the direction the tip centre moves when the distal joint flexes). The pad axis
-``a = (cos 30°, 0, sin 30°)`` is the pad tilted 30° toward the tip, where precision
-contacts land. Electrodes are unit directions on the sphere:
+**Layout** (:func:`electrode_directions`), unit directions in the distal link frame L
+(sphere centre at ``<finger>_tip``; +z along the finger, +x the pad) about the pad axis
+``a = (cos 30°, 0, sin 30°)``: 1 at ``a``, 6 on a ring at 25° (azimuths 0°, 60°, ...),
+12 on a ring at 55° (azimuths 15°, 45°, ...): the pad hemisphere's central 70° cap.
 
-* 1 at ``a`` (polar angle 0),
-* 6 on a ring at polar angle 25° about ``a`` (azimuths 0°, 60°, ...),
-* 12 on a ring at polar angle 55° (azimuths 15°, 45°, ...),
-
-so the array covers the pad hemisphere's central 70° cap, as the BioTac's electrodes
-cover its pad.
-
-**Kernel** (:func:`electrode_readings`). A contact with normal force f_n (N, pressing
-into the fingertip) and tangential force f_t at sphere direction c (unit, from the
-centre to the contact point) is spread over the electrodes with a von Mises–Fisher
-kernel on the angle between c_eff and each electrode direction e_k,
+**Kernel** (:func:`electrode_readings`). A contact with normal force f_n (N) and
+tangential force f_t at sphere direction c is spread by a von Mises–Fisher kernel,
 
     w_k = exp(κ (e_k · c_eff - 1)),    s_k = f_n w_k / Σ_j w_j,
 
-so the 19 readings of one contact sum to its normal force. Shear moves the pressure
-centroid (as a BioTac's electrode impedances shift under shear): c_eff is c tilted
-along f_t by ``shear_gain · |f_t| / f_n`` rad (at most 45°). Defaults κ = 12 (readings
-fall to 1/e at 24° from the contact) and ``shear_gain`` = 0.5 (a gain of 2 gave a worse
-stability model: held-out AUC 0.6 instead of 0.75–0.8 on 70–140 training grasps).
-Readings are in N.
+so one contact's readings sum to f_n; shear moves the pressure centroid: c_eff is c
+tilted along f_t by ``shear_gain · |f_t| / f_n`` rad (at most 45°). Defaults κ = 12
+(1/e at 24°) and ``shear_gain`` = 0.5.
 
-**Hydroelastic pressure** (:func:`pressure_readings`). When the plant uses hydroelastic
-contact (the scenario's ``plant.contact_model: hydroelastic``; ``source="auto"``, the
-default, picks it from the plant, point contact otherwise), the readings integrate the
-contact surface's pressure field over each electrode's area instead: electrode k's
-area is its Voronoi cell on the fingertip sphere (the directions from the sphere
-centre nearer to e_k than to any other electrode; the outer ring's cells reach round
-to the back of the sphere), and
+**Hydroelastic pressure** (:func:`pressure_readings`; ``source="auto"`` picks it when the
+plant uses hydroelastic contact). Electrode k integrates the pressure over its Voronoi
+cell on the sphere, s_k = ∫_{cell k} p dA ≈ Σ_j p_j A_j (N), the samples j being the
+triangles each contact-surface face is cut into about its centroid (the field is linear
+on a face, so the sum over all cells is the exact pressure integral). No shear tilt;
+point pairs Drake still reports are added through the kernel.
 
-    s_k = ∫_{cell k} p dA ≈ Σ_{samples j in cell k}  p_j · A_j   (N),
-
-the samples j being the triangles that each face of Drake's contact surface is cut into
-about its centroid, with their area A_j, their mean pressure p_j, and their centroid
-deciding the cell. The field is linear on a face, so the sum over all cells is the exact
-pressure integral; the cut makes the cell assignment finer than the surface's faces
-(~2 mm on a 12 mm fingertip). So, as with the kernel, one fingertip's readings sum to its
-pressure integral (≈ the normal force when the contact is quasi-static). The pressure
-field carries no shear, so this source has no shear tilt. Point pairs that Drake still reports (its fallback for
-geometries without hydroelastic properties) are added through the kernel.
-
-**Faults** (seeded): additive Gaussian noise (N), a constant bias per electrode (N),
-and dropout (each electrode independently reads NaN with probability ``dropout``,
-like a lost sample). :class:`TactileSensor` replaces non-finite readings with 0 (a
-safe value: no force) and reports which fingertips are valid.
+**Faults** (seeded): Gaussian noise (N), a constant bias per electrode (N), and dropout
+(an electrode reads NaN with probability ``dropout``). :class:`TactileSensor` replaces
+non-finite readings with 0 and reports which fingertips are valid.
 """
 
 from __future__ import annotations

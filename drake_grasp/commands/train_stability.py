@@ -68,7 +68,7 @@ def add_arguments(p) -> None:
                    help=f"what the PCA reduces: the raw readings or 12 per-fingertip moments (default {DEFAULT_TACTILE})")
     p.add_argument("--history", default=DEFAULT_HISTORY,
                    help="history features, kind:lag_s separated by commas (kinds absdL, ndL, dL of the rest "
-                        "lengths, dT of the tactile centroid features; see stability.parse_history); candidate sets separated by ';' are chosen "
+                        "lengths, dT of the tactile centroid features; see stability_features.parse_history); candidate sets separated by ';' are chosen "
                         "by cross-validation like --components; 'none' for none "
                         f"(default {DEFAULT_HISTORY!r})")
     p.add_argument("--include", type=Path, action="append", default=[],
@@ -93,12 +93,10 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print only the JSON line")
 
 
-def run(args) -> int:
+def _checked(args) -> tuple[list[int], list[int], float | None, list[str]]:
+    """(Θ sizes, Θ_u sizes, false-alarm rate or None for Youden's J, history specs) from the
+    arguments; InvalidInputError (exit 2) for anything out of range or unreadable."""
     from drake_grasp.adaptation.stability_features import parse_history
-    from drake_grasp.adaptation.stability_model import StabilityModel
-    from drake_grasp.experiments.stability_training import train_selected
-    from drake_grasp.experiments.stability_validation import cross_validate, score_on
-    from drake_grasp.experiments.training_data import DESIGN, collect, labelled_samples
 
     for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
         if getattr(args, name) < 1:
@@ -111,7 +109,6 @@ def run(args) -> int:
     unstable = _int_list(args.unstable_components, "--unstable-components", 0)
     if not 0.0 <= args.false_alarm < 1.0:
         raise InvalidInputError(f"--false-alarm must be in [0, 1), got {args.false_alarm}")
-    false_alarm = args.false_alarm or None
     histories = ["" if h.strip().lower() in ("", "none") else h.strip() for h in str(args.history).split(";")]
     for h in histories:
         parse_history(h)  # bad input -> InvalidInputError (exit 2)
@@ -124,6 +121,16 @@ def run(args) -> int:
             raise InvalidInputError(f"--test {t}: no episodes/ folder there")
         if t.resolve() in used:
             raise InvalidInputError(f"--test {t} is also a training folder (--out or --include); a test set must be new")
+    return components, unstable, args.false_alarm or None, histories
+
+
+def run(args) -> int:
+    from drake_grasp.adaptation.stability_model import StabilityModel
+    from drake_grasp.experiments.stability_training import train_selected
+    from drake_grasp.experiments.stability_validation import cross_validate, score_on
+    from drake_grasp.experiments.training_data import DESIGN, collect, labelled_samples
+
+    components, unstable, false_alarm, histories = _checked(args)
     baseline = StabilityModel.load(args.baseline)  # None: the shipped model
     folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
                      progress=not args.no_progress, design=args.design or DESIGN)

@@ -104,15 +104,9 @@ def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTimi
         return out
 
     try:
-        sim.AdvanceTo(timing.approach)
-        out["approach_moved_m"] = round(float(np.linalg.norm(watch.com_world() - watch.com0)), 4)
-        sim.AdvanceTo(timing.grasp_total)
-        lifted = float(watch.com_world()[2] - watch.com0[2])
-        out |= {"lifted_m": round(lifted, 4), "held": bool(lifted >= 0.8 * lift_height),
-                "contacts": watch.hand_contacts()}
-        if not out["held"]:
-            return finish(f"not held after the lift: the object rose {100 * lifted:.1f} cm of "
-                          f"{100 * lift_height:.0f} cm")
+        failure = _approach_and_lift(sim, watch, timing, lift_height, out)
+        if failure is not None:
+            return finish(failure)
         if not six_direction:
             out["stable_2cm"] = out["stable_10cm"] = None  # not tested
             return finish()
@@ -121,18 +115,38 @@ def execute_grasp(scenario, grasp: GraspCandidate, *, kin, timing: ExecutionTimi
     except TaskFailedError as exc:  # the simulation diverged: a failed grasp, not a crash
         out["diverged"] = str(exc)
         watch.stop_reason = out["diverged"]
+    return finish(_test_outcome(watch, out))
+
+
+def _approach_and_lift(sim, watch: _Watch, timing: ExecutionTiming, lift_height: float, out: dict) -> str | None:
+    """Approach, close and lift; records ``approach_moved_m``, ``lifted_m``, ``held`` and
+    ``contacts`` in ``out``. Returns why the trial failed, or None if the object is held."""
+    sim.AdvanceTo(timing.approach)
+    out["approach_moved_m"] = round(float(np.linalg.norm(watch.com_world() - watch.com0)), 4)
+    sim.AdvanceTo(timing.grasp_total)
+    lifted = float(watch.com_world()[2] - watch.com0[2])
+    out |= {"lifted_m": round(lifted, 4), "held": bool(lifted >= 0.8 * lift_height),
+            "contacts": watch.hand_contacts()}
+    if not out["held"]:
+        return f"not held after the lift: the object rose {100 * lifted:.1f} cm of {100 * lift_height:.0f} cm"
+    return None
+
+
+def _test_outcome(watch: _Watch, out: dict) -> str | None:
+    """Records the six-direction test's displacements and verdicts in ``out``; returns why
+    the trial failed at 2 cm, or None."""
     worst = max(watch.per.values(), default=float("inf"))
     out |= {"displacement_m": {k: round(v, 4) for k, v in watch.per.items()},
             "max_displacement_m": round(worst, 4) if np.isfinite(worst) else None,
             "stable_2cm": bool(watch.stop_reason is None and worst < 0.02),
             "stable_10cm": bool(watch.stop_reason is None and worst < LEAVE_DISTANCE)}
     if watch.stop_reason is not None:
-        return finish(watch.stop_reason)
+        return watch.stop_reason
     if not out["stable_2cm"]:
         # Displacements count from the start of the test, so the first push past 2 cm is the cause.
         k = next(k for k, d in watch.per.items() if d >= 0.02)
-        return finish(f"moved {100 * watch.per[k]:.1f} cm under the {k} push (worst {100 * worst:.1f} cm)")
-    return finish()
+        return f"moved {100 * watch.per[k]:.1f} cm under the {k} push (worst {100 * worst:.1f} cm)"
+    return None
 
 
 LEAVE_DISTANCE = 0.10  # m: the object has left the hand (the larger reported threshold)

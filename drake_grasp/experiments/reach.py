@@ -211,10 +211,26 @@ def run_reach(
         save_diagram(rd.diagram, out / "reach_diagram.dot")
     context = rd.diagram.CreateDefaultContext()
     station.set_initial_state(context, iiwa_q=scene.iiwa_q0, hand_q=rd.hand_q)
+    simulator = Simulator(rd.diagram, context)
+    simulator.set_target_realtime_rate(0)
+    if station.visualizer is not None:
+        station.visualizer.StartRecording(False)
+    horizon = scene.duration if duration is None else float(duration)
+    path, (dp, da), wall = _advance_until_arrived(rd, simulator, context, horizon)
+    replay_path = None
+    if meshcat is not None and out is not None:
+        replay_path = str(save_replay(meshcat, station.visualizer, out / "reach.html"))
+    return _reach_result(scene, rd, context, path, (dp, da), wall, replay_path)
+
+
+def _advance_until_arrived(rd: ReachDiagram, simulator, context, horizon: float):
+    """Advances in ``PATH_PERIOD`` steps until the palm has stayed within the arrival
+    tolerances for ``ARRIVE_DWELL`` s, or to ``horizon``. Returns the palm contact-centre
+    path (n, 3) m, the final (position m, angle rad) errors and the wall time (s)."""
+    station = rd.station
     plant, pc = station.plant, station.plant_context(context)
     hand_body = plant.GetBodyByName("hand_root", station.robot.allegro)
     p_pre = rd.X_pre.multiply(rd.p_HC)
-
     path = []
 
     def errors():
@@ -224,14 +240,9 @@ def run_reach(
         da = float(X.rotation().InvertAndCompose(rd.X_pre.rotation()).ToAngleAxis().angle())
         return dp, da
 
-    simulator = Simulator(rd.diagram, context)
-    simulator.set_target_realtime_rate(0)
-    if station.visualizer is not None:
-        station.visualizer.StartRecording(False)
     wall = time.perf_counter()
     simulator.Initialize()
     errors()
-    horizon = scene.duration if duration is None else float(duration)
     inside_since = None
     t = 0.0
     while t < horizon - 1e-9:
@@ -245,16 +256,20 @@ def run_reach(
         else:
             inside_since = None
     wall = time.perf_counter() - wall
-    dp, da = errors()
-    path = np.asarray(path)
+    final = errors()
+    return np.asarray(path), final, wall
+
+
+def _reach_result(scene: ReachScene, rd: ReachDiagram, context, path: np.ndarray, final: tuple[float, float],
+                  wall: float, replay_path: str | None) -> ReachResult:
+    """The :class:`ReachResult` of a finished run from its logs and the palm path."""
+    dp, da = final
+    p_pre = rd.X_pre.multiply(rd.p_HC)
     clearance = rd.clearance_log.FindLog(context).data()
     min_clear = clearance.min(axis=1) if clearance.size else np.full(1 + len(scene.obstacles), np.inf)
     statuses = rd.status_log.FindLog(context).data()
     history = list(rd.perception.GetOutputPort("classification_history").Eval(rd.perception.GetMyContextFromRoot(context)))
     controller_state = rd.controller.state(rd.controller.GetMyContextFromRoot(context))
-    replay_path = None
-    if meshcat is not None and out is not None:
-        replay_path = str(save_replay(meshcat, station.visualizer, out / "reach.html"))
     names = [f"{i}:{o.name}" for i, o in enumerate(scene.obstacles)]
     commanded = {}
     if rd.commanded_clearance_log is not None:

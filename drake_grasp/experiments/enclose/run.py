@@ -1,5 +1,17 @@
 """One simulated enclose in the station: the momentum and impulse of the master fingertip at
-first contact (``docs/enclose.md`` §11)."""
+first contact (``docs/enclose.md`` §11). At the first step where ``contact_results`` shows
+the master's distal link (``link_3``) touching the object, :func:`run_enclose` records:
+
+* ``momentum`` = ``m_tip |v_tip|`` (kg m/s): ``v_tip`` the velocity of the index
+  fingertip-sphere centre relative to the hand at the step before, from the plant state;
+  ``m_tip`` the mass of the distal link ``link_3`` (0.0264 kg; not the finger's effective
+  mass, which depends on the configuration — the ratios between profiles do not);
+* ``impulse`` (N s): the integral of the magnitude of the net contact force between
+  ``link_3`` and the object over the first ``IMPULSE_WINDOW`` (20 ms) after the touch;
+* the master joints' tracking error (desired minus measured) up to the touch;
+* diagnostics: the first hand-object contact (time, bodies), the object's displacement
+  and the palm's drift up to the touch, the planned master path left at the touch.
+"""
 
 from __future__ import annotations
 
@@ -103,72 +115,28 @@ def run_enclose(scenario: Scenario, *, preshape: str, profile: str = "min_moment
     plant, pc = station.plant, station.plant_context(context)
     if settle:
         plant.SetPositionsAndVelocities(pc, x_settled)
-    hand = station.robot.allegro
-    H = plant.GetFrameByName("hand_root", hand)
-    tip = plant.GetFrameByName(f"{MASTER}_tip", hand)
-    distal = plant.GetBodyByName(DISTAL_LINK[MASTER], hand)
-    m_tip = float(distal.default_mass())
-    obj_index = station.object_body.index()
-    contact_port = station.diagram.GetOutputPort("contact_results")
-    st_ctx = station.diagram.GetMyContextFromRoot(context)
-    pl_ctx = planner.GetMyContextFromRoot(context)
-    sl = FINGER_SLICES[MASTER]
-
-    hand_bodies = {plant.get_body(b).index(): plant.get_body(b).name() for b in plant.GetBodyIndices(hand)}
+    m_tip = float(plant.GetBodyByName(DISTAL_LINK[MASTER], station.robot.allegro).default_mass())
     p_obj0 = plant.EvalBodyPoseInWorld(pc, station.object_body).translation().copy()
-    p_H0 = H.CalcPoseInWorld(pc).translation().copy()
-    drift = None
-    first_touch_time, first_touch_bodies, displacement, tip_at_touch = None, (), None, None
+    p_H0 = plant.GetFrameByName("hand_root", station.robot.allegro).CalcPoseInWorld(pc).translation().copy()
 
     simulator = Simulator(diagram, context)
     simulator.set_target_realtime_rate(0)
     if station.visualizer is not None:
         station.visualizer.StartRecording(False)
     simulator.Initialize()
-    status = planner.GetOutputPort("plan_status").Eval(pl_ctx)
+    status = planner.GetOutputPort("plan_status").Eval(planner.GetMyContextFromRoot(context))
     dt = scenario.plant.time_step
-    ts, speeds, forces, errs = [], [], [], []
-    t_contact = None
-    t_end = duration + 0.25
-    while context.get_time() < t_end - 1e-9:
-        simulator.AdvanceTo(context.get_time() + dt)
-        t = context.get_time()
-        f = np.zeros(3)
-        touching = set()
-        results = contact_port.Eval(st_ctx)
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            a, b = info.bodyA_index(), info.bodyB_index()
-            if {a, b} == {distal.index(), obj_index}:
-                f += info.contact_force() * (1.0 if b == distal.index() else -1.0)
-            if obj_index in (a, b) and (b if a == obj_index else a) in hand_bodies:
-                touching.add(hand_bodies[b if a == obj_index else a])
-        if touching and first_touch_time is None:
-            first_touch_time, first_touch_bodies = t, tuple(sorted(touching))
-        v = tip.CalcSpatialVelocity(pc, H, H).translational()
-        ts.append(t)
-        speeds.append(float(np.linalg.norm(v)))
-        forces.append(float(np.linalg.norm(f)))
-        if t_contact is None:
-            q_d = planner.GetOutputPort("hand_state_desired").Eval(pl_ctx)[:16][sl]
-            errs.append(q_d - plant.GetPositions(pc, hand)[sl])
-            if forces[-1] > 0:
-                t_contact = t
-                v_touch = speeds[-2] if len(speeds) > 1 else 0.0
-                displacement = float(np.linalg.norm(
-                    plant.EvalBodyPoseInWorld(pc, station.object_body).translation() - p_obj0))
-                tip_at_touch = tip.CalcPose(pc, H).translation().copy()
-                drift = float(np.linalg.norm(H.CalcPoseInWorld(pc).translation() - p_H0))
-                t_end = min(t_end, t + IMPULSE_WINDOW)
+    trace = _step_until_impulse(simulator, context, station, planner, duration, dt, p_obj0, p_H0)
     wall = time.perf_counter() - wall
-    ts, speeds, forces = np.array(ts), np.array(speeds), np.array(forces)
+    ts, speeds, forces = np.array(trace.ts), np.array(trace.speeds), np.array(trace.forces)
     if record is not None:
         record.update(t=ts, tip_speed=speeds, force=forces)
+    t_contact = trace.t_contact
     touched = t_contact is not None
     k = int(np.searchsorted(ts, t_contact)) if touched else None
-    v_touch = v_touch if touched else None
+    v_touch = trace.v_touch if touched else None
     impulse = float(np.sum(forces[k:]) * dt) if touched else None
-    errs = np.abs(np.array(errs)) if errs else np.zeros((1, 4))
+    errs = np.abs(np.array(trace.errs)) if trace.errs else np.zeros((1, 4))
     replay = None
     if meshcat is not None and replay_path is not None:
         from drake_grasp.station.replay import save_replay
@@ -177,16 +145,8 @@ def run_enclose(scenario: Scenario, *, preshape: str, profile: str = "min_moment
     plan = status.plan
     remaining = gap = planned_speed = None
     if touched and plan is not None and plan.converged:
-        master = allegro_finger(MASTER)
-        traj = plan.trajectory
-        t_rel = t_contact - status.start_time
-        tips = np.array([master.point(q[sl]) for q in traj.positions])
-        seg = np.linalg.norm(np.diff(tips, axis=0), axis=1)
-        k = int(np.clip(np.searchsorted(traj.times, t_rel), 1, len(traj.times) - 1))
-        w = (t_rel - traj.times[k - 1]) / max(traj.times[k] - traj.times[k - 1], 1e-12)
-        remaining = float((1 - min(max(w, 0.0), 1.0)) * seg[k - 1] + seg[k:].sum()) if t_rel < traj.duration else 0.0
-        planned_speed = float(seg[k - 1] / max(traj.times[k] - traj.times[k - 1], 1e-12)) if t_rel < traj.duration else 0.0
-        gap = float(np.linalg.norm(tip_at_touch - setup.contact))
+        remaining, planned_speed = _planned_path_at(plan.trajectory, t_contact - status.start_time)
+        gap = float(np.linalg.norm(trace.tip_at_touch - setup.contact))
     return EncloseTrial(
         object=station.grasp_object.name, preshape=setup.preshape, profile=profile, plan_status=status.status,
         touched=touched, t_contact=t_contact, tip_speed=v_touch,
@@ -195,6 +155,92 @@ def run_enclose(scenario: Scenario, *, preshape: str, profile: str = "min_moment
         slave_constraint_error=float(plan.constraint_error) if plan else float("nan"),
         plan_time_ms=1e3 * plan.plan_time_s if plan else float("nan"),
         plan_fingers=len(plan.fingers) if plan else 0, wall_time_s=wall, replay=replay,
-        first_touch_time=first_touch_time, first_touch_bodies=first_touch_bodies,
-        object_displacement=displacement, master_remaining_path=remaining, master_gap=gap,
-        planned_tip_speed=planned_speed, hand_drift=drift)
+        first_touch_time=trace.first_touch_time, first_touch_bodies=trace.first_touch_bodies,
+        object_displacement=trace.displacement, master_remaining_path=remaining, master_gap=gap,
+        planned_tip_speed=planned_speed, hand_drift=trace.drift)
+
+
+@dc.dataclass
+class _Trace:
+    """What :func:`_step_until_impulse` records (SI units; None where the master never touched)."""
+
+    ts: list = dc.field(default_factory=list)  # s
+    speeds: list = dc.field(default_factory=list)  # m/s, master fingertip relative to the hand
+    forces: list = dc.field(default_factory=list)  # N, |master distal link-object contact force|
+    errs: list = dc.field(default_factory=list)  # rad, master joint tracking errors up to the touch
+    t_contact: float | None = None
+    v_touch: float | None = None  # m/s, the fingertip speed the step before the touch
+    first_touch_time: float | None = None
+    first_touch_bodies: tuple = ()
+    displacement: float | None = None
+    tip_at_touch: np.ndarray | None = None
+    drift: float | None = None
+
+
+def _step_until_impulse(simulator, context, station, planner, duration: float, dt: float, p_obj0, p_H0) -> _Trace:
+    """Steps the enclose by ``dt`` until ``duration`` + 0.25 s, or ``IMPULSE_WINDOW`` after the
+    master fingertip first touches the object, recording speed, force and the touch."""
+    plant, pc = station.plant, station.plant_context(context)
+    hand = station.robot.allegro
+    H = plant.GetFrameByName("hand_root", hand)
+    tip = plant.GetFrameByName(f"{MASTER}_tip", hand)
+    distal = plant.GetBodyByName(DISTAL_LINK[MASTER], hand)
+    obj_index = station.object_body.index()
+    contact_port = station.diagram.GetOutputPort("contact_results")
+    st_ctx = station.diagram.GetMyContextFromRoot(context)
+    pl_ctx = planner.GetMyContextFromRoot(context)
+    sl = FINGER_SLICES[MASTER]
+    hand_bodies = {plant.get_body(b).index(): plant.get_body(b).name() for b in plant.GetBodyIndices(hand)}
+    tr = _Trace()
+    t_end = duration + 0.25
+    while context.get_time() < t_end - 1e-9:
+        simulator.AdvanceTo(context.get_time() + dt)
+        t = context.get_time()
+        f, touching = _master_force(contact_port.Eval(st_ctx), distal.index(), obj_index, hand_bodies)
+        if touching and tr.first_touch_time is None:
+            tr.first_touch_time, tr.first_touch_bodies = t, tuple(sorted(touching))
+        v = tip.CalcSpatialVelocity(pc, H, H).translational()
+        tr.ts.append(t)
+        tr.speeds.append(float(np.linalg.norm(v)))
+        tr.forces.append(float(np.linalg.norm(f)))
+        if tr.t_contact is None:
+            q_d = planner.GetOutputPort("hand_state_desired").Eval(pl_ctx)[:16][sl]
+            tr.errs.append(q_d - plant.GetPositions(pc, hand)[sl])
+            if tr.forces[-1] > 0:
+                tr.t_contact = t
+                tr.v_touch = tr.speeds[-2] if len(tr.speeds) > 1 else 0.0
+                tr.displacement = float(np.linalg.norm(
+                    plant.EvalBodyPoseInWorld(pc, station.object_body).translation() - p_obj0))
+                tr.tip_at_touch = tip.CalcPose(pc, H).translation().copy()
+                tr.drift = float(np.linalg.norm(H.CalcPoseInWorld(pc).translation() - p_H0))
+                t_end = min(t_end, t + IMPULSE_WINDOW)
+    return tr
+
+
+def _master_force(results, distal_index, obj_index, hand_bodies: dict) -> tuple[np.ndarray, set]:
+    """The contact force on the master's distal link from the object (3, N) and the names of
+    the hand bodies touching the object, from one step's contact results."""
+    f = np.zeros(3)
+    touching = set()
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        a, b = info.bodyA_index(), info.bodyB_index()
+        if {a, b} == {distal_index, obj_index}:
+            f += info.contact_force() * (1.0 if b == distal_index else -1.0)
+        if obj_index in (a, b) and (b if a == obj_index else a) in hand_bodies:
+            touching.add(hand_bodies[b if a == obj_index else a])
+    return f, touching
+
+
+def _planned_path_at(traj, t_rel: float) -> tuple[float, float]:
+    """(fingertip path left m, planned fingertip speed m/s) of the master's planned
+    trajectory at ``t_rel`` s after the plan started (0, 0 past its end)."""
+    master = allegro_finger(MASTER)
+    sl = FINGER_SLICES[MASTER]
+    tips = np.array([master.point(q[sl]) for q in traj.positions])
+    seg = np.linalg.norm(np.diff(tips, axis=0), axis=1)
+    k = int(np.clip(np.searchsorted(traj.times, t_rel), 1, len(traj.times) - 1))
+    w = (t_rel - traj.times[k - 1]) / max(traj.times[k] - traj.times[k - 1], 1e-12)
+    remaining = float((1 - min(max(w, 0.0), 1.0)) * seg[k - 1] + seg[k:].sum()) if t_rel < traj.duration else 0.0
+    planned_speed = float(seg[k - 1] / max(traj.times[k] - traj.times[k - 1], 1e-12)) if t_rel < traj.duration else 0.0
+    return remaining, planned_speed

@@ -1,5 +1,22 @@
 """The enclose setup: arm configuration, hand start and master contact for a preshape
-(``docs/enclose.md`` §11)."""
+(``docs/enclose.md`` §11), all in the hand frame H and in the *settled* station
+(:func:`~drake_grasp.experiments.enclose.geometry.settled_state`):
+
+* **the master (index) contact**: first the fingertip-sphere centre touching the object's
+  surface at the angle ``phi`` about the object's axis (in H's x-z plane) whose contact
+  configuration leaves the master's other links clearest of the object; then
+  :func:`~drake_grasp.experiments.enclose.aim.aim_at_surface` moves it to ``SQUEEZE`` past
+  the first point at which the planned path's master geometry meets the object (Drake
+  signed distance), so the touch comes at the end of the path;
+* **the master start**: the contact configuration opened toward the open hand until the
+  fingertip is ``approach`` from its contact;
+* **each slave's start**, from the coupling backwards: the slave's own target stops a
+  standoff outside the object (middle, ring: the same ``phi``; thumb: round the object
+  from ``phi + pi``) when the master arrives, ``x_i0 = x_if - P_i (p_d(q_mf) - p_d(q_m0))``;
+  fingers that take no part are moved clear of the object;
+* accepted only if nothing but the master comes near the object along the planned path,
+  every geometry starts clear of it and no two fingers collide.
+"""
 
 from __future__ import annotations
 
@@ -186,6 +203,39 @@ def _starts(kind, master, q_mc, p_s, n_s, phi, pts, normals, axis_xz, approach, 
     angle: one candidate per usable slave target (the thumb tries angles round the object).
     With ``min_cos``, a master path that arrives farther from the surface normal than that
     (:func:`arrival_cosine`) is refused before any slave is placed."""
+    q_mc, q_m0, contact = _squeezed_master(master, q_mc, p_s, n_s, approach, distance)
+    hand_q0 = OPEN_HAND.copy()
+    hand_q0[FINGER_SLICES[MASTER]] = q_m0
+    hand_q0 = _clear_idle_fingers(kind, hand_q0, distance)
+    if hand_q0 is None:
+        raise PlanningError("no configuration of the idle fingers clears the object")
+    # the master's knot path does not depend on the slaves' starts: plan it once
+    trial = plan_enclose(kind, hand_q0, contact, profile="linear", samples=2)
+    if not trial.grasp.master.converged:
+        raise PlanningError(f"master plan {trial.grasp.master.status.value}: {trial.grasp.master.message}")
+    q_mf = trial.grasp.knots[0][-1]
+    if min_cos is not None:
+        cos = arrival_cosine(master, trial.grasp.knots[0], contact, n_s)
+        if cos < min_cos:
+            raise PlanningError(f"the master arrives {np.degrees(np.arccos(np.clip(cos, -1, 1))):.0f} deg "
+                                f"from the surface normal (at most {np.degrees(np.arccos(min_cos)):.0f})")
+    ps = make_preshape(kind, hand_q0)
+    options = []
+    for name, c in zip(SLAVES[kind], ps.couplings):
+        shift = c.P @ (master.point(q_mf, c.driver) - master.point(q_m0, c.driver))
+        found = _slave_starts(kind, name, c, shift, master, q_mc, contact, phi, pts, normals, axis_xz, hand_q0,
+                              distance, trial.grasp.knots[0])
+        options.append((name, found))
+    for combo in itertools.product(*[found for _, found in options]):
+        q = hand_q0.copy()
+        for (name, _), q_s in zip(options, combo):
+            q[FINGER_SLICES[name]] = q_s
+        yield q, contact
+
+
+def _squeezed_master(master, q_mc, p_s, n_s, approach, distance):
+    """(q at the squeezed contact, q at the start ``approach`` from it, the squeezed contact
+    point) of the master for the surface sample ``p_s`` with normal ``n_s``."""
     # the samples are a mesh's; move the tip along the normal until the simulated
     # geometry says it touches, then push it SQUEEZE in
     touch = p_s + TIP_RADIUS * n_s
@@ -205,65 +255,47 @@ def _starts(kind, master, q_mc, p_s, n_s, phi, pts, normals, axis_xz, approach, 
         s = 0.5 * (lo_s + hi_s)
         d = np.linalg.norm(master.point(q_mc + s * (q_open - q_mc)) - contact)
         lo_s, hi_s = (s, hi_s) if d < approach else (lo_s, s)
-    q_m0 = q_mc + hi_s * (q_open - q_mc)
-    hand_q0 = OPEN_HAND.copy()
-    hand_q0[FINGER_SLICES[MASTER]] = q_m0
-    hand_q0 = _clear_idle_fingers(kind, hand_q0, distance)
-    if hand_q0 is None:
-        raise PlanningError("no configuration of the idle fingers clears the object")
-    # the master's knot path does not depend on the slaves' starts: plan it once
-    trial = plan_enclose(kind, hand_q0, contact, profile="linear", samples=2)
-    if not trial.grasp.master.converged:
-        raise PlanningError(f"master plan {trial.grasp.master.status.value}: {trial.grasp.master.message}")
-    q_mf = trial.grasp.knots[0][-1]
-    if min_cos is not None:
-        cos = arrival_cosine(master, trial.grasp.knots[0], contact, n_s)
-        if cos < min_cos:
-            raise PlanningError(f"the master arrives {np.degrees(np.arccos(np.clip(cos, -1, 1))):.0f} deg "
-                                f"from the surface normal (at most {np.degrees(np.arccos(min_cos)):.0f})")
-    ps = make_preshape(kind, hand_q0)
-    options = []
-    for name, c in zip(SLAVES[kind], ps.couplings):
-        f = allegro_finger(name)
-        shift = c.P @ (master.point(q_mf, c.driver) - master.point(q_m0, c.driver))
-        seeds = None
-        if name == "thumb":  # the opposite side first, then further round the object
-            q_seed = np.array([1.2, 0.5, 0.8, 0.8])
-            ys = float(contact[1]) + np.array([0.0, -0.01, 0.01])
-            if kind == "pinch":  # the pinch's thumb moves as far as the index: more IK branches
-                seeds = [q_seed, np.array([1.396, 0.3, 0.3, 0.3]), np.array([1.0, 0.8, 0.5, 0.5])]
-            angles = phi + np.pi + np.radians([0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90])
-        else:
-            q_seed = q_mc
-            ys = [float(f.point(q_seed)[1])]
-            angles = [phi]
-        found, err = [], np.inf
-        # a slave may stop short (a larger standoff): its path moves out along the normal
-        for standoff, y, a in itertools.product(SLAVE_STANDOFFS, ys, angles):
-            sp = surface_point(pts, normals, axis_xz, a, y)
-            if sp is None:
-                continue
-            x_f = sp[0] + (TIP_RADIUS + standoff) * sp[1]
-            for seed in seeds or [q_seed]:
-                q_f, err_f = solve_ik(f, seed, x_f, tol=1e-9, max_iter=60)
-                q_0, err = solve_ik(f, q_f, x_f - shift, tol=1e-9, max_iter=100)
-                if err_f < 1e-3 and err < 1e-3:  # a start a hair off only moves the slave's contact
-                    if seeds and not _follows(f, q_0, c, master, trial.grasp.knots[0]):
-                        continue
-                    q = hand_q0.copy()
-                    q[FINGER_SLICES[name]] = q_0
-                    near = distance.distances(q, START_CLEARANCE)
-                    if not any(n.startswith(f"{name}_tip") or n in _finger_geometries(name) for n in near):
-                        found.append(q_0)
-                        break
-            if len(found) >= 4:
-                break
-        if not found:
-            raise PlanningError(f"the {name} cannot reach a coupled start clear of the object "
-                                f"(last miss {1e3 * err:.1f} mm)")
-        options.append((name, found))
-    for combo in itertools.product(*[found for _, found in options]):
-        q = hand_q0.copy()
-        for (name, _), q_s in zip(options, combo):
-            q[FINGER_SLICES[name]] = q_s
-        yield q, contact
+    return q_mc, q_mc + hi_s * (q_open - q_mc), contact
+
+
+def _slave_starts(kind, name, c, shift, master, q_mc, contact, phi, pts, normals, axis_xz, hand_q0, distance,
+                  master_knots) -> list:
+    """Up to 4 start configurations of the slave ``name`` (coupling ``c``, shifted by
+    ``shift`` over the master's path) clear of the object; PlanningError if there is none."""
+    f = allegro_finger(name)
+    seeds = None
+    if name == "thumb":  # the opposite side first, then further round the object
+        q_seed = np.array([1.2, 0.5, 0.8, 0.8])
+        ys = float(contact[1]) + np.array([0.0, -0.01, 0.01])
+        if kind == "pinch":  # the pinch's thumb moves as far as the index: more IK branches
+            seeds = [q_seed, np.array([1.396, 0.3, 0.3, 0.3]), np.array([1.0, 0.8, 0.5, 0.5])]
+        angles = phi + np.pi + np.radians([0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90])
+    else:
+        q_seed = q_mc
+        ys = [float(f.point(q_seed)[1])]
+        angles = [phi]
+    found, err = [], np.inf
+    # a slave may stop short (a larger standoff): its path moves out along the normal
+    for standoff, y, a in itertools.product(SLAVE_STANDOFFS, ys, angles):
+        sp = surface_point(pts, normals, axis_xz, a, y)
+        if sp is None:
+            continue
+        x_f = sp[0] + (TIP_RADIUS + standoff) * sp[1]
+        for seed in seeds or [q_seed]:
+            q_f, err_f = solve_ik(f, seed, x_f, tol=1e-9, max_iter=60)
+            q_0, err = solve_ik(f, q_f, x_f - shift, tol=1e-9, max_iter=100)
+            if err_f < 1e-3 and err < 1e-3:  # a start a hair off only moves the slave's contact
+                if seeds and not _follows(f, q_0, c, master, master_knots):
+                    continue
+                q = hand_q0.copy()
+                q[FINGER_SLICES[name]] = q_0
+                near = distance.distances(q, START_CLEARANCE)
+                if not any(n.startswith(f"{name}_tip") or n in _finger_geometries(name) for n in near):
+                    found.append(q_0)
+                    break
+        if len(found) >= 4:
+            break
+    if not found:
+        raise PlanningError(f"the {name} cannot reach a coupled start clear of the object "
+                            f"(last miss {1e3 * err:.1f} mm)")
+    return found
