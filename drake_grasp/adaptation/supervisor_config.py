@@ -30,8 +30,8 @@ class SupervisorConfig:
     """Constants (SI). Stiffness in N/m; times in s; forces in N; lengths in m.
 
     ``adaptation`` is the experiment condition: ``none`` (never leaves ``hold``), ``force``
-    (a gaiting decision adapts the force instead), ``gait`` (both). ``gait_last_resort``,
-    ``gait_proactive`` (inf: off) and ``gait_lift`` (0: off) select the gaiting rules of
+    (a gaiting decision adapts the force instead), ``gait`` (both). ``gait_proactive``
+    (inf: off) and ``gait_lift`` (0: off) select the gaiting rules of
     :mod:`~drake_grasp.adaptation.gait_phase`.
     """
 
@@ -61,7 +61,6 @@ class SupervisorConfig:
     escalate: bool = True
     escalate_after: float = 0.3  # s unstable at K ≈ E[K | L, S] before K climbs on
     gait_isotropic: bool = True  # while a fingertip gaits, K = max(K) on every axis (restored after the gait)
-    gait_last_resort: float = float("inf")  # s; finite: a gait starts only after this long in "adapt"
     gait_proactive: float = float("inf")  # s after monitor_start; finite: one proactive gait
     gait_proactive_window: float = 0.7  # s during which the proactive gait may start
     gait_reactive: bool = True  # False: the estimator's gaiting decisions adapt the force (only the proactive gait)
@@ -89,8 +88,6 @@ class SupervisorConfig:
                                     f"> 0 s, got {self.gait_proactive}, {self.gait_proactive_window}")
         if not isinstance(self.gait_reactive, (bool, np.bool_)):
             raise InvalidInputError(f"supervisor gait_reactive must be True or False, got {self.gait_reactive!r}")
-        if not (self.gait_last_resort > 0):  # inf (off) is valid
-            raise InvalidInputError(f"supervisor gait_last_resort must be > 0 (s; inf: off), got {self.gait_last_resort}")
         if not (np.isfinite(self.gait_lift) and self.gait_lift >= 0) or not (
                 np.isfinite(self.gait_transit) and self.gait_transit > 0):
             raise InvalidInputError(f"supervisor gait_lift must be >= 0 m (0: off) and gait_transit > 0 s, got "

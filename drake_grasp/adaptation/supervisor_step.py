@@ -23,8 +23,7 @@ tactile normal force is about K × squeeze depth), so when the estimator still r
 unstable grasp ``escalate_after`` s after K has reached E[K | L, S], K keeps rising in
 proportion, the largest component at ``stiffness_rate``, up to the bound.
 
-``gait_last_resort`` (finite): a gait starts only after that long in ``adapt`` with force
-adaptation exhausted; until then gaiting decisions adapt the force. Decisions count only from ``monitor_start`` (absolute time) and ``monitor_delay`` s after
+Decisions count only from ``monitor_start`` (absolute time) and ``monitor_delay`` s after
 entering ``hold``. Every switch is appended to the log as (t, from, to, reason).
 """
 
@@ -192,7 +191,6 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
         if proactive_window(s, cfg, impedance, t, plan=plan, tips=tips, stability=stability, estimate=estimate,
                             rest_length=rest_length, tip_force=tip_force):
             return s
-    decision = _last_resort(s, cfg, impedance, t, decision)
     if decision == STABLE:
         s.stable_since = min(s.stable_since, t)
         s.at_goal_since = np.inf
@@ -211,17 +209,6 @@ def step(s: SupervisorState, cfg: SupervisorConfig, t: float, *, hand_q, tip_for
 
 def _force_exhausted(s: SupervisorState, cfg: SupervisorConfig, imp: ImpedanceParams) -> bool:
     return bool(np.max(s.stiffness) >= cfg.gait_when_stiffness * imp.max_stiffness - 1e-9)
-
-
-def _last_resort(s: SupervisorState, cfg: SupervisorConfig, imp: ImpedanceParams, t: float, decision: int) -> int:
-    """``gait_last_resort``: "unstable without a break" in the adapt phase (which a "stable"
-    shorter than ``stable_time`` does not end) with force exhausted makes every unstable
-    decision a gaiting one, and before that an adapting one."""
-    if np.isfinite(cfg.gait_last_resort) and cfg.adaptation == "gait" and cfg.gait_reactive:
-        ready = _force_exhausted(s, cfg, imp) and s.phase == ADAPTING and t - s.phase_start >= cfg.gait_last_resort
-        if decision != STABLE:
-            return GAIT if ready else ADAPT
-    return decision
 
 
 def _adapt_force(s: SupervisorState, cfg: SupervisorConfig, imp: ImpedanceParams, t: float, dt: float,

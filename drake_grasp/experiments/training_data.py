@@ -146,8 +146,7 @@ def _design4_parameters(rng) -> dict:
 
 # Design 4's gaiting rule and gait spring, fixed as they were when the design-4 cache was
 # made, so that it stays reproducible whatever the weight experiment's own rule becomes.
-DESIGN4_GAIT_RULE = {"gait_last_resort": float("inf"), "gait_friction": 0.5, "gait_proactive": float("inf"),
-                     "gait_reactive": True, "gait_lift": 0.0}
+DESIGN4_GAIT_RULE = {"gait_friction": 0.5, "gait_proactive": float("inf"), "gait_reactive": True, "gait_lift": 0.0}
 DESIGN4_GAIT_GAIN = 2000.0
 
 

@@ -12,8 +12,6 @@ supervisor:
   # Force adaptation reacts fast: K reaches the bound within 0.3 s of the first unstable sample.
   stiffness_rate: 3000.0
   escalate_after: 0.05
-  # Inert while gait_reactive is false (it gates reactive gaits only).
-  gait_last_resort: 1.5
   # mu assumed when checking that the two holding fingertips can carry the load.
   gait_friction: 0.35
   # One proactive gait 0.3 s into the hold, on a lifted path (8 mm), and no reactive gaits.

@@ -256,48 +256,26 @@ def test_escalation_keeps_the_shape_of_k_at_the_bound():
     np.testing.assert_allclose(s.stiffness, K0 * IMP.max_stiffness / K0[0])
 
 
-def test_a_last_resort_gait_waits_for_a_long_unstable_spell_with_force_exhausted():
-    # gait_last_resort: a gaiting decision (beyond 2σ) only adapts the force until the
-    # supervisor has been in "adapt" this long with K at the bound; flickers of "stable"
-    # shorter than stable_time do not restart the count; then any unstable decision asks.
+def test_a_gaiting_decision_with_force_exhausted_asks_for_a_gait_at_once():
+    # Beyond 2 sigma with K at the bound, the first gaiting decision asks for a plan; brief
+    # flickers of "stable" shorter than stable_time do not leave "adapt".
     beyond = np.array([-50.0, 5.0, 0, GAIT])
     within = np.array([-50.0, 1.0, 0, ADAPT])
     firm = np.r_[IMP.max_stiffness, 150.0, 150.0, 0.05, 0.05, 0.05]
-    for wait in (np.inf, 1.0):
-        cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_last_resort=wait)
-        s = _in_hold(cfg)
-        t, requested, entered = 0.4, None, None
-        for k in range(250):
-            stab = beyond if k % 2 else within
-            if 60 <= k < 65:  # 0.05 s of "stable": not a break (stable_time 0.2 s)
-                stab = np.array([5.0, 1.0, 0, STABLE])
-            s = step(s, cfg, t, **_inputs(stability=stab, estimate=firm))
-            entered = s.phase_start if entered is None and _phase(s) == "adapt" else entered
-            if requested is None and s.request_id > 0:
-                requested = t
-            t += 0.01
-        assert _phase(s) == "adapt" and s.stiffness[0] == pytest.approx(IMP.max_stiffness)
-        if np.isinf(wait):  # the shipped rule: the first gaiting decision with force exhausted asks
-            assert requested is not None and requested - entered < 0.5
-        else:
-            assert requested is not None and 1.0 - 0.015 <= requested - entered <= 1.0 + 0.025
-    cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9, gait_last_resort=1.0)
+    cfg = dataclasses.replace(CFG, gait_when_stiffness=0.9)
     s = _in_hold(cfg)
-    t = 0.4
-    for k in range(250):  # "adapt" decisions only (within 2σ): the last resort still asks, after 1 s
-        s = step(s, cfg, t, **_inputs(stability=within, estimate=firm))
-        requested = t if s.request_id > 0 and requested is None else requested
-        t += 0.01
-    assert s.request_id > 0
-    s = _in_hold(cfg)
-    t = 0.4
-    for k in range(250):  # a real break (0.3 s stable) restarts the count: never 1 s in "adapt"
-        stab = np.array([5.0, 1.0, 0, STABLE]) if k % 80 >= 50 else beyond
+    t, requested, entered = 0.4, None, None
+    for k in range(250):
+        stab = beyond if k % 2 else within
+        if 60 <= k < 65:  # 0.05 s of "stable": not a break (stable_time 0.2 s)
+            stab = np.array([5.0, 1.0, 0, STABLE])
         s = step(s, cfg, t, **_inputs(stability=stab, estimate=firm))
+        entered = s.phase_start if entered is None and _phase(s) == "adapt" else entered
+        if requested is None and s.request_id > 0:
+            requested = t
         t += 0.01
-    assert s.request_id == 0
-    with pytest.raises(Exception, match="gait_last_resort"):
-        SupervisorConfig(gait_last_resort=0.0).validate()
+    assert _phase(s) == "adapt" and s.stiffness[0] == pytest.approx(IMP.max_stiffness)
+    assert requested is not None and requested - entered < 0.5
 
 
 def test_a_plan_for_the_other_fingertip_switches_the_gait():

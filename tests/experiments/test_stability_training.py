@@ -223,12 +223,10 @@ def test_design_4_keeps_the_controller_its_cache_was_made_with():
     p = episode_parameters(13, 5, design=4)
     controller = design4_controller(p)
     impedance, cfg = controller.impedance, controller.supervisor.validate()
-    # the weight experiment's controller as the design-4 cache was made (before the last-resort rule, the pinch and
-    # the proactive lifted gait with its stiff spring): a later experiment change must not leak in
+    # the weight experiment's controller as the design-4 cache was made (before the pinch and the proactive lifted gait with its stiff spring): a later experiment change must not leak in
     assert impedance.gait_pinch is False and impedance.gait_gain == 2000.0
     assert impedance.max_stiffness == p["max_stiffness"]
-    assert (cfg.gait_last_resort, cfg.gait_friction, cfg.gait_proactive, cfg.gait_reactive, cfg.gait_lift) == (
-        float("inf"), 0.5, float("inf"), True, 0.0)
+    assert (cfg.gait_friction, cfg.gait_proactive, cfg.gait_reactive, cfg.gait_lift) == (0.5, float("inf"), True, 0.0)
     assert (cfg.stiffness_rate, cfg.escalate_after) == (p["stiffness_rate"], p["escalate_after"])
 
 
