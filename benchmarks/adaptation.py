@@ -6,11 +6,11 @@ closed-loop adaptation run.
 The gait queries follow the paper's Fig. 17 protocol: from a fingertip grasp like the
 simulated one, desired rest lengths L* are drawn uniformly in a 20 mm ball around the
 current L. Target: median plan time <= 5 ms (the paper: 19–39 ms in C++). Side by side, the
-load-aware planner of session 10 (``objective="capacity"``, ``min_margin`` 10 mm,
-``max_move`` 30 mm: an LP per candidate) on the same grasps, the object upright. The weight
-experiment uses it since session 11 with ``capacity_below`` 1.2, which skips the LPs for grasps
-already above 1.2 N/N (jug, milk, most rivella grasps); timed here without it, so every plan
-searches.
+load-aware planner (``objective="capacity"``, ``min_margin`` 10 mm, ``max_move`` 30 mm: an LP
+per candidate) on the same grasps, the object upright. The weight experiment
+(``drake_grasp/experiments/weight.yaml``) adds ``capacity_below`` 1.2, which skips the LPs for
+grasps already above 1.2 N/N (jug, milk, most rivella grasps); timed here without it, so every
+plan searches.
 
     python benchmarks/adaptation.py --out out/bench/adaptation.json
 """
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     results = {"gait": {}}
-    session10 = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03}  # docs/adaptation.md, "Session 10"
+    capacity_options = {"objective": "capacity", "min_margin": 0.01, "max_move": 0.03}  # weight.yaml, ungated
 
     print(f"{'object':>8} {'units':>6} {'build s':>8} {'median ms':>10} {'p90 ms':>7} {'nodes':>6} "
           f"{'|L-L*| before':>14} {'after':>7} {'improved':>9} {'capacity ms':>12} {'gain N/N':>9}")
@@ -88,7 +88,7 @@ def main(argv=None) -> int:
             after.append(np.linalg.norm(rest_lengths(moved) - L_star) if plan.improves else before[-1])
             improved += plan.improves
         all_times += times
-        cap_search = gait_search_for(obj, **session10)
+        cap_search = gait_search_for(obj, **capacity_options)
         ctimes, gains = [], []
         for _ in range(max(3, args.queries // 10)):  # the LP plans take ~100x longer: fewer queries
             plan = cap_search.plan(tips, X_HO, L, np.array([0.0, 0.0, 1.0]))

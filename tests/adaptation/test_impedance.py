@@ -145,7 +145,7 @@ def test_applied_stiffness_is_the_command_clipped_by_the_bound(controller):
 
 def test_the_gait_pinch_balances_the_squeeze_between_the_two_holding_fingertips():
     # Without it the lifted tip's squeeze command stays in the mean, so the two holding
-    # tips push the object with -F_index (session 9); with it they pinch (F_a + F_b = 0).
+    # tips push the object with -F_index; with it they pinch (F_a + F_b = 0).
     p = np.array([[0.10, 0.03, 0.06], [0.10, 0.05, 0.15], [0.10, 0.00, 0.15]])
     L = rest_lengths(p) - 0.01
     K = np.full(3, 1000.0)

@@ -163,7 +163,7 @@ def test_shake_command_one_run(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1], parse_constant=_not_json)  # standard JSON
     cell = out["summary"]["horizontal"]["rivella"]["none"]
     assert cell["gait_duration_ms"] is None  # no gait in the run: null, not NaN
-    assert cell["n"] == 1 and cell["max_acc_mean"] == 8.0  # rivella survives every level (docs/adaptation_shake.md)
+    assert cell["n"] == 1 and cell["max_acc_mean"] == 8.0  # rivella survives every level (docs/experiments.md)
     assert cell["achieved_over_commanded"] == pytest.approx(1.0, abs=0.05)
     assert (tmp_path / "shake.png").is_file()
     assert len((tmp_path / "shake_runs.jsonl").read_text().splitlines()) == 1

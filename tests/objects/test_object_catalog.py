@@ -11,6 +11,7 @@ import pytest
 import trimesh
 
 from drake_grasp.errors import InvalidInputError, UnknownNameError
+from drake_grasp.models.allegro import TIP_RADIUS as FINGERTIP_RADIUS
 from drake_grasp.objects import (
     JUG_HANDLE_HOLE_CENTRE,
     PAPER_OBJECTS,
@@ -23,7 +24,6 @@ from drake_grasp.objects import (
 )
 
 ALL = ["bottle1", "bottle2", "box", "cylinder", "jug", "milk", "rivella", "sphere", "spray"]
-FINGERTIP_RADIUS = 0.012  # m, Allegro fingertip sphere
 
 
 def test_names_are_sorted_and_complete():
