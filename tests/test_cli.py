@@ -59,13 +59,9 @@ def test_demo_dropped_object_exits_1(capsys, tmp_path):
     ],
 )
 def test_bad_input_exits_2(argv, message, capsys):
-    with pytest.raises(SystemExit) if argv == ["nope"] or "nan" in argv else _nullcontext():
-        code, _, err = run(argv, capsys)
-        assert code == 2
-        assert message in err
-    if argv == ["nope"] or "nan" in argv:
-        err = capsys.readouterr().err
-        assert message in err
+    code, _, err = run(argv, capsys)  # argparse's errors too: main returns their code
+    assert code == 2
+    assert message in err
 
 
 def test_bad_mesh_file_exits_2(tmp_path, capsys):
@@ -96,11 +92,3 @@ def test_offline_drake_models_exit_2(tmp_path, capsys):
     path.write_text("models: drake\n")
     code, _, err = run(["demo", "--scenario", str(path), "--no-replay"], capsys)
     assert code == 2 and "models: local" in err
-
-
-class _nullcontext:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False

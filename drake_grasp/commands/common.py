@@ -19,12 +19,42 @@ def finite_float(text: str) -> float:
     return value
 
 
+def seed(text: str) -> int:
+    """argparse type: a random seed, an integer >= 0 (numpy's generators refuse negative ones)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def add_seed_arg(p: argparse.ArgumentParser, help: str) -> None:
+    """--seed N (default 0)."""
+    p.add_argument("--seed", type=seed, default=0, help=help)
+
+
+def output_folder(path: Path, option: str) -> Path:
+    """Creates ``path`` (an output folder named by ``option``) now, so that a folder that cannot
+    be created fails before any simulation runs; returns it."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError(f"{option} {path}: cannot create the folder ({exc.strerror or exc})") from None
+    if not path.is_dir():
+        raise InvalidInputError(f"{option} {path}: not a folder")
+    return path
+
+
 def add_object_args(p: argparse.ArgumentParser) -> None:
-    """--object NAME | --mesh FILE --mass KG, and --scenario FILE."""
+    """--object NAME | --mesh FILE --mass KG [--scale S], and --scenario FILE."""
     g = p.add_mutually_exclusive_group()
     g.add_argument("--object", help="a built-in object (see `drake-grasp objects`)")
     g.add_argument("--mesh", type=Path, help="a user mesh (.obj, .stl or .ply, metres); needs --mass")
     p.add_argument("--mass", type=finite_float, help="object mass in kg (required with --mesh)")
+    p.add_argument("--scale", type=finite_float,
+                   help="factor from the mesh file's units to metres (0.001 for a file in mm; default 1)")
     p.add_argument("--scenario", type=Path, help="a scenario YAML file (default: the built-in default)")
 
 
@@ -49,11 +79,15 @@ def scenario_from(args):
         if not args.mass > 0:
             raise InvalidInputError(f"--mass must be > 0 kg, got {args.mass}")
         overrides["object.mass"] = args.mass
+    if getattr(args, "scale", None) is not None:
+        if not args.scale > 0:
+            raise InvalidInputError(f"--scale must be > 0 (file units to m), got {args.scale}")
+        overrides["object.scale"] = args.scale
     scenario = load_scenario(args.scenario, overrides=overrides)
     if scenario.object.mesh:
         from drake_grasp.objects import load_mesh_object
 
-        load_mesh_object(scenario.object.mesh, scenario.object.mass)
+        load_mesh_object(scenario.object.mesh, scenario.object.mass, scale=scenario.object.scale)
     return scenario
 
 

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from drake_grasp.commands.common import add_object_args, finite_float, scenario_from
+from drake_grasp.commands.common import add_object_args, add_seed_arg, finite_float, output_folder, scenario_from
 from drake_grasp.errors import InvalidInputError
 
 NAME = "demo"
@@ -16,16 +16,19 @@ HELP = "scripted preshape, close, lift by 10 cm, hold for 2 s"
 def add_arguments(p) -> None:
     add_object_args(p)
     p.add_argument("--duration", type=finite_float, help="hold time after the lift (s, default 2)")
-    p.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
+    p.add_argument("--out", type=Path, default=Path("out/demo"),
+                   help="output folder of demo.html, the replay (default out/demo/; `make demo` writes the "
+                        "pipeline's replay to out/demo.html)")
     p.add_argument("--no-replay", action="store_true", help="do not record the Meshcat replay")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
-    p.add_argument("--seed", type=int, default=0, help="random seed (the scripted demo draws none today)")
+    add_seed_arg(p, "random seed (the scripted demo draws none today)")
 
 
 def run(args) -> int:
     from drake_grasp.experiments.station_check import DemoTiming, run_demo
 
     scenario = scenario_from(args)
+    output_folder(args.out, "--out")
     timing = DemoTiming()
     if args.duration is not None:
         if not 0 < args.duration <= 600:

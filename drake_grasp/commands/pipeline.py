@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from drake_grasp.commands.common import finite_float
+from drake_grasp.commands.common import add_seed_arg, finite_float, output_folder
 
 NAME = "pipeline"
 HELP = "reach among obstacles, enclose, grip with impedance control, lift and hold: one diagram, one simulation"
@@ -17,7 +17,7 @@ def add_arguments(p) -> None:
     p.add_argument("--object", help="the target object (default: the scene's target; see `drake-grasp objects`)")
     p.add_argument("--scene", type=Path, help="a reach scene YAML file (target, 2-4 obstacles; default: built-in)")
     p.add_argument("--scenario", type=Path, help="a pipeline scenario YAML file (scene, timing, adaptation)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated views and IK restarts (default 0)")
+    add_seed_arg(p, "seed of the simulated views and IK restarts (default 0)")
     p.add_argument("--grasp", choices=("fingertip", "hfts"),
                    help="the scripted fingertip grasp (default) or an HFTS grasp synthesised for the object")
     p.add_argument("--adaptation", choices=("none", "force", "gait"), help="supervisor mode (default gait)")
@@ -50,7 +50,12 @@ def run(args) -> int:
     dot = args.dot
     if dot is None and args.replay is not None:
         dot = args.replay.with_name(args.replay.stem + "_diagram.dot")
-    result = run_pipeline(scenario.validate(), seed=args.seed, replay=args.replay, dot=dot)
+    for option, path in (("--replay", args.replay), ("--dot", dot)):
+        if path is not None:
+            output_folder(path.parent, option)
+    scenario = scenario.validate()
+    _notes(scenario)
+    result = run_pipeline(scenario, seed=args.seed, replay=args.replay, dot=dot)
     print(json.dumps(result.to_json()))
     if not args.json:
         steps = " -> ".join([result.phase_log[0][1]] + [e[2] for e in result.phase_log]) if result.phase_log else ""
@@ -60,3 +65,16 @@ def run(args) -> int:
               f"({result.realtime_factor:.2f}x real time)" + (f"; replay: {result.replay}" if result.replay else ""),
               file=sys.stderr)
     return 0 if result.success else 1
+
+
+def _notes(scenario) -> None:
+    """One stderr line each for what a user may not expect: an obstacle that is the same kind
+    of object as the target, and the silent setup of an HFTS grasp."""
+    target = scenario.scene.target
+    for i, o in enumerate(scenario.scene.obstacles):
+        if o.name == target.name:
+            print(f"drake-grasp pipeline: note: obstacles[{i}] is also a {o.name}, at {o.position[:2]}; the target "
+                  f"is the one at {target.position[:2]} (pass --scene for another layout)", file=sys.stderr)
+    if scenario.grasp == "hfts":
+        print(f"drake-grasp pipeline: building the HFTS grasp data for {target.name} (fingertip space, hierarchy, "
+              "arm reach map; about 30 s) ...", file=sys.stderr)

@@ -6,13 +6,15 @@ import json
 import sys
 from pathlib import Path
 
+from drake_grasp.commands.common import add_seed_arg, output_folder
+
 NAME = "reach"
 HELP = "reach the pre-grasp pose of a target among 2-4 obstacles through the Newton field"
 
 
 def add_arguments(p) -> None:
     p.add_argument("--scene", type=Path, help="a reach scene YAML file (default: the built-in default scene)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulated views (default 0)")
+    add_seed_arg(p, "seed of the simulated views (default 0)")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     p.add_argument("--replay", action="store_true", help="record a Meshcat replay to OUT/reach.html")
     p.add_argument("--out", type=Path, default=Path("out"), help="output folder (default out/)")
@@ -23,6 +25,7 @@ def run(args) -> int:
     from drake_grasp.experiments.reach import run_reach
 
     scene = load_scene(args.scene)
+    output_folder(args.out, "--out")
     result = run_reach(scene, seed=args.seed, out_dir=args.out, replay=args.replay)
     print(json.dumps(result.to_json()))
     if not args.json:

@@ -120,8 +120,8 @@ class PipelineScenario:
             raise InvalidInputError(f"lift_height must be 0.02-0.3 m, got {self.lift_height}")
         if not (math.isfinite(self.drop_height) and 0 < self.drop_height < 1):
             raise InvalidInputError(f"drop_height must be a fraction in (0, 1), got {self.drop_height}")
-        if self.stability_model_path and not Path(self.stability_model_path).is_file():
-            raise InvalidInputError(f"stability model {self.stability_model_path} does not exist")
+        if self.stability_model_path:
+            _check_model_file(Path(self.stability_model_path))
         if not (math.isfinite(self.turn_threshold_deg) and 0 <= self.turn_threshold_deg <= 180):
             raise InvalidInputError(f"turn_threshold_deg must be 0-180 deg, got {self.turn_threshold_deg}")
         if not (math.isfinite(self.tactile_noise) and 0 <= self.tactile_noise <= 1):
@@ -132,6 +132,26 @@ class PipelineScenario:
         except InvalidInputError as exc:
             raise InvalidInputError(f"controller: {exc}") from exc
         return self
+
+
+_MODEL_ARRAYS = ("weights", "means", "covariances", "feature_mean", "feature_scale", "threshold")
+
+
+def _check_model_file(path: Path) -> None:
+    """A stability model file is an .npz (a zip of .npy arrays) holding the model's arrays."""
+    import zipfile
+
+    if not path.is_file():
+        raise InvalidInputError(f"stability model {path} does not exist")
+    if path.suffix.lower() != ".npz" or not zipfile.is_zipfile(path):
+        raise InvalidInputError(f"stability model {path} is not an .npz file; pass one written by "
+                                "`drake-grasp train-stability`")
+    with zipfile.ZipFile(path) as z:
+        names = {n.removesuffix(".npy") for n in z.namelist()}
+    missing = [k for k in _MODEL_ARRAYS if k not in names]
+    if missing:
+        raise InvalidInputError(f"stability model {path} lacks the arrays {', '.join(missing)}: not a file "
+                                "written by `drake-grasp train-stability`")
 
 
 def load_pipeline_scenario(path=None, *, scene=None, object_name: str | None = None) -> PipelineScenario:

@@ -22,6 +22,11 @@ from drake_grasp.errors import InvalidInputError, UnknownNameError
 CONTACT_MODELS = ("point", "hydroelastic")
 MODEL_SETS = ("local", "drake")
 APPROXIMATIONS = ("sap", "lagged", "similar", "tamsi")
+#: Horizontal distance from the arm base (m) within which the arm reaches an object on the
+#: table (the reach scenes and the pipeline use the same bounds).
+REACH_RADIUS = (0.35, 0.85)
+#: How far (m) an object's bottom may be from the table top (z = 0) and still stand on it.
+ON_TABLE_TOLERANCE = 1e-3
 
 
 @dc.dataclass
@@ -50,14 +55,17 @@ class ObjectSettings:
     """The free object on the table.
 
     ``name`` picks a built-in object; ``mesh`` (a path to OBJ/STL/PLY) overrides it
-    and then needs ``mass``. ``mass`` = 0 keeps the built-in object's mass.
-    ``position`` is where the object's bottom-face centre stands, in the world frame
-    (the table top is z = 0); ``yaw`` turns it about the vertical (rad).
+    and then needs ``mass``; ``scale`` converts the mesh file's units to m (0.001 for a
+    file in mm). ``mass`` = 0 keeps the built-in object's mass.
+    ``position`` is where the object's bottom-face centre stands, in the world frame:
+    on the table (z = 0), 0.35-0.85 m from the arm base (:data:`REACH_RADIUS`);
+    ``yaw`` turns it about the vertical (rad).
     """
 
     name: str = "bottle1"
     mesh: str = ""
     mass: float = 0.0
+    scale: float = 1.0
     position: list[float] = dc.field(default_factory=lambda: [0.62, 0.0, 0.0])
     yaw: float = 0.0
 
@@ -100,8 +108,12 @@ class Scenario:
         if self.models not in MODEL_SETS:
             raise UnknownNameError("model set", self.models, MODEL_SETS)
         o = self.object
-        if len(o.position) != 3 or not all(math.isfinite(x) for x in o.position):
-            raise InvalidInputError(f"object.position must be 3 finite numbers (m), got {o.position}")
+        _check_position(o.position)
+        if not math.isfinite(o.scale) or o.scale <= 0:
+            raise InvalidInputError(f"object.scale must be > 0 (mesh file units to m), got {o.scale}")
+        if o.scale != 1.0 and not o.mesh:
+            raise InvalidInputError("object.scale applies to a user mesh (object.mesh, --mesh); the built-in "
+                                    "objects have their own size")
         if not math.isfinite(o.yaw):
             raise InvalidInputError(f"object.yaw must be finite, got {o.yaw}")
         if not math.isfinite(o.mass) or o.mass < 0:
@@ -117,6 +129,23 @@ class Scenario:
         if len(self.iiwa_q0) != 7 or not np.all(np.isfinite(self.iiwa_q0)):
             raise InvalidInputError(f"iiwa_q0 must be 7 finite joint angles (rad), got {self.iiwa_q0}")
         return self
+
+
+def _check_position(position) -> None:
+    """On the table and within the arm's reach: the rule of the reach scenes (``reach/scene.py``)."""
+    if len(position) != 3 or not all(math.isfinite(x) for x in position):
+        raise InvalidInputError(f"object.position must be 3 finite numbers (m), got {position}")
+    if abs(position[2]) > ON_TABLE_TOLERANCE:
+        raise InvalidInputError(
+            f"object.position z = {position[2]} m: the object must stand on the table (z = 0, the bottom-face "
+            "centre on the table top)"
+        )
+    r = math.hypot(position[0], position[1])
+    if not REACH_RADIUS[0] <= r <= REACH_RADIUS[1]:
+        raise InvalidInputError(
+            f"object.position {list(position)} is {r:.2f} m from the arm base; place it "
+            f"{REACH_RADIUS[0]}-{REACH_RADIUS[1]} m away (horizontally)"
+        )
 
 
 def _positive(name: str, value: float, upper=None) -> None:

@@ -94,7 +94,7 @@ def object_for(scenario: Scenario):
 
     o = scenario.object
     if o.mesh:
-        return load_mesh_object(o.mesh, o.mass)
+        return load_mesh_object(o.mesh, o.mass, scale=o.scale)
     obj = get_object(o.name)
     return obj.with_mass(o.mass) if o.mass > 0 else obj
 
