@@ -29,7 +29,7 @@ def main(argv=None) -> int:
 
     from drake_grasp.station import load_scenario, make_station
     from drake_grasp.station.kinematics import RobotKinematics
-    from drake_grasp.station.replay import start_meshcat
+    from drake_grasp.station.replay import frame_hand, start_meshcat
     from drake_grasp.experiments.enclose import enclose_setup, run_enclose
 
     scenario = load_scenario(args.scenario, overrides={"object.name": args.object})
@@ -40,6 +40,8 @@ def main(argv=None) -> int:
     for profile in PROFILES:
         rec = {}
         meshcat = start_meshcat() if profile == "min_momentum" else None
+        if meshcat is not None:
+            frame_hand(meshcat, scenario.object.position)
         trial = run_enclose(scenario, preshape=args.preshape, profile=profile, duration=args.duration, kin=kin,
                             setup=setup, record=rec, meshcat=meshcat,
                             replay_path=args.out / "enclose.html" if meshcat else None)

@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     from pydrake.geometry import Rgba, Sphere
     from pydrake.math import RigidTransform
 
-    from drake_grasp.station.replay import start_meshcat
+    from drake_grasp.station.replay import aim_camera, start_meshcat
 
     meshcat = start_meshcat()
     meshcat.SetObject("fingertip_space/units", _cloud(space.points, cmap((space.penalty - 0.5) / 0.5)[:, :3]), 0.003)
@@ -94,6 +94,10 @@ def main(argv=None) -> int:
             path = f"grasp/{name}"
             meshcat.SetObject(path, Sphere(TIP_RADIUS), Rgba(*(np.eye(3)[k]), 0.6))
             meshcat.SetTransform(path, RigidTransform(g.R_OH @ c_H + g.p_OH + off2))
+    # the clouds stand side by side along y: look at the middle one from far enough to see all
+    centre = space.points.mean(axis=0) + (offset if result.success else 0.5 * offset)
+    span = float(np.ptp(space.cloud_points[:, 2])) + (2 if result.success else 1) * float(offset[1])
+    aim_camera(meshcat, centre, np.array([1.1, 0.0, 0.45]) * span)
     (args.out / "synthesis_views.html").write_text(meshcat.StaticHtml())
     print(json.dumps({"object": obj.name, "runs": runs, "time_s": round(elapsed, 3), **result.to_json()}))
     return 0 if result.success else 1

@@ -12,11 +12,18 @@ numbers say how far apart they are:
 
 For user meshes, :func:`convex_decomposition` uses CoACD (Wei et al., SIGGRAPH 2022, the
 ``coacd`` package) when it is installed, and otherwise a simple greedy plane bisection.
+CoACD runs in a child process that is stopped after :data:`DECOMPOSITION_TIME_LIMIT`, with a
+progress line on stderr while it runs.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import tempfile
+import time
 import warnings
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -34,6 +41,11 @@ CONVEX_VOLUME_TOLERANCE = 1e-3
 
 MAX_COLLISION_ERROR = 2e-3
 """Target bound (m) on the collision-geometry error of every object."""
+
+DECOMPOSITION_TIME_LIMIT = 60.0
+"""Wall time (s) CoACD may take on one mesh, all its attempts together. Measured: ~0.5 s
+for an L-shaped union of two boxes, a few seconds for scans of household objects; a
+self-intersecting mesh can run for more than 500 s, and is refused (MeshError) instead."""
 
 _ON_PLANE = 1e-6  # m; within this of a face plane (and inside the others) counts as on the surface
 
@@ -149,14 +161,59 @@ def is_convex_solid(mesh: trimesh.Trimesh) -> bool:
     return bool(mesh.volume >= (1.0 - CONVEX_VOLUME_TOLERANCE) * mesh.convex_hull.volume)
 
 
-def _coacd_parts(mesh: trimesh.Trimesh, threshold: float, seed: int) -> list[trimesh.Trimesh]:
-    import coacd
+class DecompositionTimeout(MeshError):
+    """CoACD did not finish within its time limit (the mesh is refused)."""
 
-    coacd.set_log_level("error")
-    raw = coacd.run_coacd(
-        coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), threshold=threshold, seed=seed
-    )
-    return [trimesh.convex.convex_hull(np.asarray(v)) for v, _ in raw]
+
+def coacd_parts(
+    mesh: trimesh.Trimesh, threshold: float, seed: int, *, time_limit: float = DECOMPOSITION_TIME_LIMIT,
+    desc: str = "convex decomposition",
+) -> list[trimesh.Trimesh]:
+    """CoACD's convex parts of ``mesh`` (m), computed in a child process (``coacd_worker.py``).
+
+    Shows the elapsed time on stderr (tqdm) while it runs; the child is killed when
+    ``time_limit`` (s) passes, on Ctrl-C, or on any error here.
+
+    Raises:
+        DecompositionTimeout: no result within ``time_limit``.
+        MeshError: the child failed (its last stderr line is in the message).
+    """
+    from tqdm import tqdm
+
+    with tempfile.TemporaryDirectory(prefix="drake_grasp_coacd_") as tmp:
+        src, dst, log = Path(tmp) / "in.npz", Path(tmp) / "out.npz", Path(tmp) / "stderr.txt"
+        np.savez(src, vertices=np.asarray(mesh.vertices, float), faces=np.asarray(mesh.faces, np.int64),
+                 threshold=threshold, seed=seed)
+        worker = Path(__file__).with_name("coacd_worker.py")
+        with open(log, "wb") as err:
+            child = subprocess.Popen([sys.executable, str(worker), str(src), str(dst)],
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err)
+        start = time.monotonic()
+        bar = tqdm(desc=desc, total=round(time_limit), unit="s", file=sys.stderr, leave=False,
+                   bar_format="{desc}: {n:.0f} s (limit {total} s)")
+        try:
+            while True:
+                try:
+                    code = child.wait(timeout=0.5)
+                    break
+                except subprocess.TimeoutExpired:
+                    bar.update(min(time.monotonic() - start, time_limit) - bar.n)
+                if time.monotonic() - start > time_limit:
+                    raise DecompositionTimeout(
+                        f"convex decomposition (CoACD) did not finish within {time_limit:g} s; the mesh is "
+                        "probably self-intersecting (e.g. overlapping closed parts): export it as one solid "
+                        "(a boolean union) and try again"
+                    )
+        finally:
+            bar.close()
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        if code != 0 or not dst.is_file():
+            lines = log.read_text(errors="replace").strip().splitlines() or ["no message"]
+            raise MeshError(f"convex decomposition (CoACD) failed (exit code {code}): {lines[-1]}")
+        with np.load(dst) as f:
+            return [trimesh.convex.convex_hull(f[k]) for k in sorted(f.files)]
 
 
 def _to_manifold(mesh: trimesh.Trimesh):
@@ -222,15 +279,21 @@ def bisection_parts(
 
 
 def convex_decomposition(
-    mesh: trimesh.Trimesh, *, max_error: float = MAX_COLLISION_ERROR, seed: int = 0
+    mesh: trimesh.Trimesh, *, max_error: float = MAX_COLLISION_ERROR, seed: int = 0,
+    time_limit: float = DECOMPOSITION_TIME_LIMIT, name: str = "mesh",
 ) -> list[trimesh.Trimesh]:
     """Convex collision parts for a watertight mesh (m).
 
     One part (the hull) if the mesh is convex to within 0.1 % of volume. Otherwise CoACD
-    with a concavity threshold of ``max_error`` relative to the mesh's size (clipped to
-    [0.01, 0.05]), tightened once if the measured error (surface error or protrusion,
-    whichever is larger) exceeds ``max_error``; without ``coacd``, :func:`bisection_parts`.
-    A warning reports a result that still misses ``max_error``.
+    (:func:`coacd_parts`) with a concavity threshold of ``max_error`` relative to the mesh's
+    size (clipped to [0.01, 0.05]), tightened once if the measured error (surface error or
+    protrusion, whichever is larger) exceeds ``max_error`` and time is left; without
+    ``coacd``, :func:`bisection_parts`. A warning reports a result that still misses
+    ``max_error``.
+
+    Raises:
+        DecompositionTimeout: CoACD's first attempt took longer than ``time_limit`` (s)
+            (a second attempt that runs out of time keeps the first's parts).
     """
     if is_convex_solid(mesh):
         return [mesh.convex_hull]
@@ -242,12 +305,22 @@ def convex_decomposition(
         have_coacd = False
     if have_coacd:
         threshold = float(np.clip(max_error / max(mesh.extents), 0.01, 0.05))
-        for _ in range(2):
-            parts = _coacd_parts(mesh, threshold, seed)
+        deadline = time.monotonic() + time_limit
+        parts = []
+        for attempt in range(2):
+            try:
+                parts = coacd_parts(mesh, threshold, seed, time_limit=deadline - time.monotonic(),
+                                    desc=f"{name}: convex decomposition" + (" (finer)" if attempt else ""))
+            except DecompositionTimeout:
+                if not parts:
+                    raise
+                break
             error = max(surface_error(mesh, parts, n=5000, seed=seed).max, protrusion(mesh, parts, seed=seed))
-            if error <= max_error:
-                return parts
+            if error <= max_error or deadline - time.monotonic() < 1.0:
+                break
             threshold *= 0.5
+        if error <= max_error:
+            return parts
     else:
         parts = bisection_parts(mesh)
         error = max(surface_error(mesh, parts, n=5000, seed=seed).max, protrusion(mesh, parts, seed=seed))

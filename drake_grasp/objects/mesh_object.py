@@ -14,14 +14,16 @@ matter quantitatively can be given another mass with :meth:`GraspObject.with_mas
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from drake_grasp.errors import InvalidInputError, MeshError
-from drake_grasp.objects.decompose import convex_decomposition
+from drake_grasp.objects.decompose import DECOMPOSITION_TIME_LIMIT, convex_decomposition
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl")
 MIN_EXTENT = 0.005
@@ -30,6 +32,9 @@ MAX_EXTENT = 1.0
 """Largest accepted largest extent of a user mesh (m): above this the Allegro hand cannot span it."""
 MIN_VOLUME = 1e-9
 """Volumes below 1 mm^3 count as zero (m^3)."""
+MAX_CAPPED_FRACTION = 0.3
+"""Largest share of the surface that capping holes may add: above it the mesh is an open
+surface (a sheet, a bowl of a scan), not a solid with holes, and it is refused."""
 
 
 def _check_mass(mass: object) -> float:
@@ -176,6 +181,96 @@ def _read(path: Path) -> trimesh.Trimesh:
     return loaded
 
 
+def _boundary_loops(mesh: trimesh.Trimesh) -> list[list[int]] | None:
+    """The mesh's holes as closed loops of vertex indices, each in the direction of the faces
+    beside it; None if the boundary is not a set of simple loops (a non-manifold boundary)."""
+    edges = mesh.edges[trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)]
+    following: dict[int, int] = {}
+    for a, b in edges:
+        if int(a) in following:
+            return None
+        following[int(a)] = int(b)
+    loops = []
+    while following:
+        start, loop = next(iter(following)), []
+        v = start
+        while True:
+            loop.append(v)
+            v = following.pop(v, None)
+            if v is None:
+                return None
+            if v == start:
+                break
+        loops.append(loop)
+    return loops
+
+
+def _cap_holes(mesh: trimesh.Trimesh, where: str) -> trimesh.Trimesh:
+    """Closes each hole with a fan of triangles around its centroid (a scan's missing bottom,
+    a patch the scanner did not see), with a warning saying how much surface was added.
+
+    Raises:
+        MeshError: the boundary is not a set of simple loops, the capped mesh is still not
+            watertight, or the caps would add more than :data:`MAX_CAPPED_FRACTION` of the
+            surface (an open surface, not a solid with holes).
+    """
+    loops = _boundary_loops(mesh)
+    n_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
+    if not loops:
+        raise MeshError(
+            f"{where}: mesh is not watertight after repair ({n_edges} boundary edges remain, not in simple "
+            "loops); close the holes in a mesh editor"
+        )
+    vertices, faces = [np.asarray(mesh.vertices)], [np.asarray(mesh.faces)]
+    n = len(mesh.vertices)
+    for loop in loops:
+        centre = np.asarray(mesh.vertices)[loop].mean(axis=0)
+        ring = np.asarray(loop)
+        # the faces beside the hole run a -> b along it, so a cap face runs b -> a
+        faces.append(np.column_stack([np.roll(ring, -1), ring, np.full(len(ring), n)]))
+        vertices.append(centre[None, :])
+        n += 1
+    capped = trimesh.Trimesh(np.vstack(vertices), np.vstack(faces), process=False)
+    added = capped.area - mesh.area
+    share = added / capped.area
+    if not capped.is_watertight or share > MAX_CAPPED_FRACTION:
+        why = (f"the caps would be {100 * share:.0f} % of the surface (an open surface, not a solid)"
+               if capped.is_watertight else "capping them does not close the surface")
+        raise MeshError(
+            f"{where}: mesh is not watertight ({len(loops)} holes, {n_edges} boundary edges) and {why}; "
+            "close the holes in a mesh editor"
+        )
+    warnings.warn(
+        f"{where}: capped {len(loops)} holes ({n_edges} boundary edges) with flat fans, adding "
+        f"{1e4 * added:.1f} cm^2 ({100 * share:.1f} % of the surface); check the shape if the holes were large",
+        stacklevel=4,
+    )
+    return capped
+
+
+def _merge_bodies(mesh: trimesh.Trimesh, where: str) -> trimesh.Trimesh:
+    """One solid from a mesh of several closed bodies: their boolean union (manifold3d).
+
+    Overlapping closed parts (two boxes concatenated into one file) count their shared
+    volume twice and stall the convex decomposition; their union is the solid they mean.
+    """
+    bodies = mesh.split(only_watertight=False)
+    if len(bodies) < 2 or not all(b.is_watertight for b in bodies):
+        return mesh
+    for b in bodies:
+        trimesh.repair.fix_inversion(b)
+    union = trimesh.boolean.union(list(bodies), engine="manifold")
+    total = sum(float(b.volume) for b in bodies)
+    if not union.is_watertight or union.volume > total * (1 - 1e-6):
+        return mesh  # disjoint bodies (or a union that failed): keep them as they are
+    warnings.warn(
+        f"{where}: {len(bodies)} closed parts overlap ({1e6 * (total - union.volume):.1f} ml shared); "
+        "using their union",
+        stacklevel=4,
+    )
+    return union
+
+
 def _repair(mesh: trimesh.Trimesh, where: str) -> trimesh.Trimesh:
     mesh = mesh.copy()
     mesh.merge_vertices()
@@ -189,11 +284,9 @@ def _repair(mesh: trimesh.Trimesh, where: str) -> trimesh.Trimesh:
         trimesh.repair.fill_holes(mesh)
         trimesh.repair.fix_winding(mesh)
     if not mesh.is_watertight:
-        open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
-        raise MeshError(
-            f"{where}: mesh is not watertight after repair ({open_edges} boundary edges remain); "
-            "close the holes in a mesh editor"
-        )
+        mesh = _cap_holes(mesh, where)
+        trimesh.repair.fix_winding(mesh)
+    mesh = _merge_bodies(mesh, where)
     trimesh.repair.fix_inversion(mesh)
     trimesh.repair.fix_normals(mesh)
     if not mesh.volume > MIN_VOLUME:
@@ -205,25 +298,32 @@ def _repair(mesh: trimesh.Trimesh, where: str) -> trimesh.Trimesh:
 
 
 def load_mesh_object(
-    path: str | Path, mass: float, *, name: str | None = None, scale: float = 1.0
+    path: str | Path, mass: float, *, name: str | None = None, scale: float = 1.0,
+    time_limit: float = DECOMPOSITION_TIME_LIMIT,
 ) -> GraspObject:
     """Load a user mesh (.obj, .stl, .ply) as a :class:`GraspObject`.
 
-    The mesh is scaled by ``scale`` (file units to m), repaired (merged vertices, duplicate
-    and degenerate faces removed, winding and normals fixed, holes filled), validated and
-    re-centred so that the origin is at (volume centroid x, centroid y, lowest z). Its
-    collision parts are its convex hull if it is convex to 0.1 % of volume, else an
-    approximate convex decomposition (:func:`~drake_grasp.objects.decompose.convex_decomposition`).
+    The mesh is scaled by ``scale`` (file units to m), repaired and validated, and
+    re-centred so that the origin is at (volume centroid x, centroid y, lowest z). Repair:
+    merged vertices, duplicate and degenerate faces removed, winding and normals fixed,
+    small holes filled; larger holes (a scan's missing bottom) capped with flat fans, and
+    closed parts that overlap replaced by their union, each with a warning. Its collision
+    parts are its convex hull if it is convex to 0.1 % of volume, else an approximate convex
+    decomposition (:func:`~drake_grasp.objects.decompose.convex_decomposition`, at most
+    ``time_limit`` s). The geometry of a file is computed once per process (cached on its
+    path, modification time, size, ``scale`` and ``time_limit``).
 
     Args:
         path: mesh file.
         mass: total mass (kg), positive and finite.
         name: object name; default the file stem.
         scale: factor from file units to metres (0.001 for a file in mm).
+        time_limit: wall time (s) the convex decomposition may take.
 
     Raises:
         MeshError: unreadable, empty, non-finite, not watertight after repair, zero volume,
-            or a largest extent outside [5 mm, 1 m].
+            a largest extent outside [5 mm, 1 m], or a decomposition that does not finish
+            within ``time_limit``.
         InvalidInputError: bad ``mass`` or ``scale``.
     """
     mass = _check_mass(mass)
@@ -234,20 +334,34 @@ def load_mesh_object(
     if not math.isfinite(scale) or scale <= 0.0:
         raise InvalidInputError(f"scale must be a positive finite number; got {scale!r}")
     path = Path(path)
-    mesh = _read(path)
-    where = str(path)
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise MeshError(f"{path}: unsupported mesh format {path.suffix!r}; valid: {', '.join(MESH_SUFFIXES)}")
+    if not path.is_file():
+        raise MeshError(f"{path}: no such mesh file")
+    stat = path.stat()
+    mesh, parts = _geometry(str(path), str(path.resolve()), stat.st_mtime_ns, stat.st_size, scale, float(time_limit))
+    return GraspObject(name=name if name is not None else path.stem, mass=mass, mesh=mesh, parts=parts)
+
+
+@functools.lru_cache(maxsize=8)
+def _geometry(where: str, _resolved: str, _mtime_ns: int, _size: int, scale: float, time_limit: float):
+    """The repaired, re-centred planner mesh and its convex parts (the cache key names the file's
+    version; ``where`` is the path as the user gave it, for messages)."""
+    mesh = _read(Path(where))
     vertices = np.asarray(mesh.vertices, dtype=float)
     if not np.all(np.isfinite(vertices)):
         raise MeshError(f"{where}: mesh has NaN or infinite vertex coordinates")
     mesh.apply_scale(scale)
     extent = float(np.max(mesh.extents))
     if not MIN_EXTENT <= extent <= MAX_EXTENT:
+        hint = _suggested_scale(extent / scale)
         raise MeshError(
             f"{where}: largest extent {extent:.3g} m (after scale={scale:g}) is outside the valid range "
-            f"[{MIN_EXTENT:g}, {MAX_EXTENT:g}] m; wrong units? try scale={_suggested_scale(extent / scale):g}"
+            f"[{MIN_EXTENT:g}, {MAX_EXTENT:g}] m; wrong units? try scale={hint:g} "
+            f"(--scale {hint:g}, or object.scale in a scenario file)"
         )
     mesh = _repair(mesh, where)
     centroid = mesh.center_mass
     mesh.apply_translation([-centroid[0], -centroid[1], -mesh.bounds[0, 2]])
-    parts = convex_decomposition(mesh)
-    return GraspObject(name=name if name is not None else path.stem, mass=mass, mesh=mesh, parts=parts)
+    parts = tuple(convex_decomposition(mesh, time_limit=time_limit, name=Path(where).name))
+    return mesh, parts

@@ -120,7 +120,7 @@ def test_garbage_files_are_rejected(tmp_path):
     (tmp_path / "garbage.obj").write_text("hello world\nthis is no mesh 1 2 3\nf 1 2 3\n")
     _expect_mesh_error(tmp_path / "garbage.obj", "garbage.obj")
     (tmp_path / "garbage.stl").write_bytes(b"\x00\xff" * 100)
-    _expect_mesh_error(tmp_path / "garbage.stl", "cannot read mesh")
+    _expect_mesh_error(tmp_path / "garbage.stl", "garbage.stl")  # "cannot read" or "holds no triangles"
     (tmp_path / "empty.ply").write_bytes(b"")
     _expect_mesh_error(tmp_path / "empty.ply", "empty.ply")
 
