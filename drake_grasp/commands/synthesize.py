@@ -1,4 +1,6 @@
-"""``drake-grasp synthesize``: HFTS grasp synthesis (Alg. 1) for an object on the table."""
+"""``drake-grasp synthesize``: HFTS (Alg. 1) or criteria-based grasp synthesis for an object on the table.
+
+The record keys and the exit code are defined in :mod:`drake_grasp.experiments.synthesize`."""
 
 from __future__ import annotations
 
@@ -10,13 +12,23 @@ from drake_grasp.commands.common import add_object_args, finite_float, scenario_
 from drake_grasp.errors import InvalidInputError
 
 NAME = "synthesize"
-HELP = "synthesise fingertip grasps with HFTS (Alg. 1); optionally execute them in simulation"
+HELP = "synthesise fingertip grasps (HFTS, criteria-based or random); optionally execute them in simulation"
 
 
 def add_arguments(p) -> None:
     add_object_args(p)
-    p.add_argument("--planner", choices=("hfts", "random"), default="hfts",
-                   help="hfts: Alg. 1; random: uniform random contact triples, same quality and checks")
+    p.add_argument("--planner", choices=("hfts", "criteria", "random"), default="hfts",
+                   help="hfts: Alg. 1; criteria: Hester et al.'s preliminary grasp and direct search "
+                        "(docs/criteria.md); random: uniform random contact triples, HFTS's quality and checks")
+    p.add_argument("--gamma", type=finite_float, default=0.5,
+                   help="criteria planner: task selection gamma in [0, 1] (< 0.5 motion tasks, > 0.5 force tasks)")
+    p.add_argument("--task-wrenches", type=Path, metavar="FILE",
+                   help="criteria planner: task wrenches (JSON list or CSV, six numbers each: N, N·m, object frame); "
+                        "default unit forces along the object axes")
+    p.add_argument("--best", action="store_true",
+                   help="print only the single best grasp (criteria: from the deterministic preliminary grasp at "
+                        "every palm pose; hfts/random: the best theta of --trials runs); default: --trials distinct "
+                        "grasps (every contact within 1 cm counts as the same grasp)")
     p.add_argument("--trials", type=int, default=5, help="grasps to synthesise (default 5)")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same grasps)")
     p.add_argument("--max-runs", type=int, default=20, help="runs of Alg. 1 per trial before giving up")
@@ -39,14 +51,75 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print only the JSON records")
 
 
+def _planner(args, scenario, grasp_object, kin):
+    """(planner, arm_check) for ``--planner`` and ``--arm-ik``."""
+    from drake_grasp.synthesis.planning import arm_checker, attach_arm_map, finger_clearance, make_planner, object_pose
+
+    if args.planner != "criteria":
+        planner = make_planner(grasp_object, scenario=scenario, progress=not args.json)
+        arm_check = (attach_arm_map(planner, scenario, kin, seed=args.seed) if args.arm_ik == "map"
+                     else arm_checker(scenario, kin))
+        if args.planner == "random":
+            from drake_grasp.synthesis.random_planner import RandomContactPlanner
+
+            planner = RandomContactPlanner.like(planner)
+        return planner, arm_check
+    import numpy as np
+
+    from drake_grasp.synthesis.arm_reach import ArmReach
+    from drake_grasp.synthesis.criteria_palm import arm_palm_poses
+    from drake_grasp.synthesis.criteria_planner import CriteriaPlanner, CriteriaSettings
+    from drake_grasp.synthesis.criteria_quality import load_task_wrenches
+    from drake_grasp.synthesis.reachability import load_or_build_table
+
+    wrenches = load_task_wrenches(args.task_wrenches) if args.task_wrenches is not None else None
+    settings = CriteriaSettings(gamma=args.gamma, task_wrenches=wrenches, best=args.best)
+    table = load_or_build_table(progress=not args.json)
+    planner = CriteriaPlanner(grasp_object, table, settings=settings, seed=args.seed)
+    planner.set_finger_check(finger_clearance(scenario.models).overlap)
+    if args.arm_ik == "drake" or planner.failure is not None:
+        return planner, arm_checker(scenario, kin)
+    offset = np.median(table.centres.mean(axis=1), axis=0)
+    reach = ArmReach.for_scenario(scenario, kin, planner.center, offset, seed=args.seed)
+    R_WO, p_WO = object_pose(scenario)
+    toward = np.array([p_WO[0], p_WO[1], 0.0])
+    approach = R_WO.T @ (toward / np.linalg.norm(toward)) if np.linalg.norm(toward) > 1e-6 else None
+    planner.use_palm_poses(arm_palm_poses(grasp_object, table, planner.checker, reach, approach_direction=approach))
+    return planner, reach.check
+
+
+def _plan_trial(planner, rng, arm_check, args, earlier):
+    """One trial: (result, runs, seconds). HFTS/random re-run (within --max-runs) while the grasp repeats
+    an earlier trial's; the criteria planner excludes earlier grasps itself."""
+    import time
+
+    from drake_grasp.experiments.synthesize import same_grasp
+    from drake_grasp.synthesis.planning import synthesize
+
+    if args.planner == "criteria":
+        start, result, runs = time.perf_counter(), None, 0
+        while runs < args.max_runs:
+            runs += 1
+            result = planner.plan(rng, arm_check=arm_check)
+            if result.success or planner.failure is not None:
+                break
+        return result, runs, time.perf_counter() - start
+    total_runs, total_time = 0, 0.0
+    while True:
+        result, runs, elapsed = synthesize(planner, rng, arm_check=arm_check, max_runs=args.max_runs - total_runs)
+        total_runs, total_time = total_runs + runs, total_time + elapsed
+        repeat = result.success and any(same_grasp(result.grasp.contacts, c) for c in earlier)
+        if args.best or not repeat or total_runs >= args.max_runs or planner.failure is not None:
+            return result, total_runs, total_time
+
+
 def run(args) -> int:
     import numpy as np
 
+    from drake_grasp.experiments.synthesize import distinct_share, result_record
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
     from drake_grasp.station.station import object_for
-    from drake_grasp.synthesis.planning import arm_checker, attach_arm_map, make_planner, synthesize
-    from drake_grasp.experiments.synthesize import result_record
 
     if args.trials < 1 or args.max_runs < 1:
         raise InvalidInputError(f"--trials and --max-runs must be >= 1; got {args.trials}, {args.max_runs}")
@@ -54,26 +127,31 @@ def run(args) -> int:
         raise InvalidInputError(f"--mu must be >= 0; got {args.mu}")
     if not args.squeeze > 0:
         raise InvalidInputError(f"--squeeze must be > 0; got {args.squeeze}")
+    if not 0.0 <= args.gamma <= 1.0:
+        raise InvalidInputError(f"--gamma must be in [0, 1] (< 0.5 motion tasks, > 0.5 force tasks); got {args.gamma}")
+    if args.planner != "criteria" and (args.task_wrenches is not None or args.gamma != 0.5):
+        raise InvalidInputError("--gamma and --task-wrenches apply to --planner criteria only")
     simulate = args.simulate or args.replay
     scenario = scenario_from(args)
     mus = list(args.mu) if args.mu else [scenario.plant.friction]
     grasp_object = object_for(scenario)
-    planner = make_planner(grasp_object, scenario=scenario, progress=not args.json)
     kin = RobotKinematics(scenario.models)
-    if args.arm_ik == "map":
-        arm_check = attach_arm_map(planner, scenario, kin, seed=args.seed)
-    else:
-        arm_check = arm_checker(scenario, kin)
-    if args.planner == "random":
-        from drake_grasp.synthesis.random_planner import RandomContactPlanner
-
-        planner = RandomContactPlanner.like(planner)
+    planner, arm_check = _planner(args, scenario, grasp_object, kin)
     rng = np.random.default_rng(args.seed)
-    succeeded = 0
-    times = []
-    sim_counts = {mu: [0, 0, 0] for mu in mus}  # simulated, stable at 2 cm, at 10 cm
-    for trial in range(args.trials):
-        result, runs, elapsed = synthesize(planner, rng, arm_check=arm_check, max_runs=args.max_runs)
+    trials = 1 if args.best and args.planner == "criteria" else args.trials
+    results, contacts = [], []
+    for trial in range(trials):
+        result, runs, elapsed = _plan_trial(planner, rng, arm_check, args, contacts)
+        results.append((trial, result, runs, elapsed))
+        if result.success:
+            contacts.append(result.grasp.contacts)
+        if planner.failure is not None:
+            break
+    if args.best and args.planner != "criteria":
+        done = [r for r in results if r[1].success]
+        results = [max(done, key=lambda r: r[1].grasp.theta)] if done else results[-1:]
+    passed, times, sim_counts = 0, [], {mu: [0, 0, 0] for mu in mus}  # simulated, held, stable at 2 cm
+    for trial, result, runs, elapsed in results:
         sims = None
         if simulate and result.success:
             sims = []
@@ -84,24 +162,25 @@ def run(args) -> int:
                 sims.append({"mu": mu} | sim)
                 counts = sim_counts[mu]
                 counts[0] += 1
-                counts[1] += sim["stable_2cm"]
-                counts[2] += sim["stable_10cm"]
+                counts[1] += bool(sim["held"])
+                counts[2] += bool(sim["stable_2cm"])
         record = {"trial": trial, "object": grasp_object.name, "planner": args.planner}
         record |= result_record(result, runs, elapsed, sims)
         print(json.dumps(record))
-        succeeded += bool(record["stable"] and record["collision_free"])
+        passed += record["passed"]
         times.append(elapsed)
-        if planner.failure is not None:
-            break
-    summary = (f"{grasp_object.name}: {succeeded}/{args.trials} trials gave a stable, collision-free grasp "
-               f"({args.planner}); median {1000 * float(np.median(times)):.0f} ms per trial")
+    planned = sum(r[1].success for r in results)
+    share = distinct_share([r[1].grasp.contacts for r in results if r[1].success])
+    summary = (f"{grasp_object.name} ({args.planner}): {planned}/{len(results)} trials planned a grasp"
+               + (f", {100 * share:.0f} % distinct" if share is not None and len(results) > 1 else "")
+               + f"; {passed}/{len(results)} passed; median {1000 * float(np.median(times)):.0f} ms per trial")
     if simulate:
-        summary += "; simulated six-direction success (2 cm / 10 cm): " + ", ".join(
+        summary += "; simulated (held / six-direction stable at 2 cm): " + ", ".join(
             f"mu {mu:g} {c[1]}/{c[0]} / {c[2]}/{c[0]}" for mu, c in sim_counts.items())
     if planner.failure is not None:
         summary += f"; {planner.failure}"
-    print(summary, file=sys.stderr if args.json else sys.stdout)
-    return 0 if succeeded else 1
+    print(summary, file=sys.stderr)
+    return 0 if passed else 1
 
 
 def simulate_trial(scenario, grasp, kin, *, replay=None, squeeze: float = 2.0) -> dict:

@@ -11,7 +11,7 @@ pairwise finger compatibility and each point's grid neighbours.
   ``start_top`` best instead, so trials explore different local maxima.
 * **Direct search** (steepest ascent on the grid): the neighbourhood of a grasp is every grasp that
   moves one finger to an accessible grid point within ``neighbour_factor`` grid spacings of its
-  current point (the 8-neighbourhood of a square grid at 1.5) and stays pair-compatible. All
+  current point (the greedy grid leaves 1–2 spacings between points; 2.5 reaches the ring around it) and stays pair-compatible. All
   neighbours are evaluated in one batch and the best taken if it improves the score; the search
   stops at a local maximum (no neighbour improves) or after ``max_iterations``. The score is η_g
   (Eq. 21) for force-closure grasps; a grasp without force closure ranks below every force-closure
@@ -60,7 +60,7 @@ class CriteriaSettings:
     num_edges: int = 4  # the paper's linearised pyramid
     length_scale: float = 0.1  # m, L of the unitless criteria (about an Allegro finger's length)
     grid_spacing: float = 0.006  # m, the grid (half the 12 mm tip radius: a contact patch)
-    neighbour_factor: float = 1.5  # neighbourhood radius in grid spacings
+    neighbour_factor: float = 2.5  # neighbourhood radius in grid spacings (greedy thinning leaves 1–2 spacings between points)
     max_iterations: int = 100
     start_top: int = 4  # repeated trials: each finger starts at one of its start_top best points
     best: bool = False  # True: the deterministic preliminary grasp, the best palm pose
@@ -153,6 +153,13 @@ class CriteriaPlanner:
         self.evaluations = 0
         self.finger_check = None
         self.setup_seconds = time.perf_counter() - start
+
+    def use_palm_poses(self, palm_poses) -> None:
+        """Plan at these palm poses from now on (e.g. :func:`~drake_grasp.synthesis.criteria_palm.arm_palm_poses`)."""
+        self.palm_poses = list(palm_poses)
+        self._setups.clear()
+        if not self.palm_poses and self.failure is None:
+            self.failure = "no palm pose is both reachable by the arm and clear of the object and the table"
 
     def set_finger_check(self, overlap) -> None:
         """``overlap(hand_q) -> (depth m, label)``: crossed fingers are rejected (as HFTS's)."""

@@ -108,10 +108,43 @@ def test_cli_synthesize_prints_records():
     assert done.returncode == 0, done.stderr
     record = json.loads(done.stdout.strip().splitlines()[0])
     for key in ("contacts", "normals", "joint_angles", "palm_pose", "Q", "R", "theta", "adaptability", "time_s",
-                "stable", "collision_free"):
+                "success", "held", "stable", "passed", "collision_free"):
         assert key in record
-    assert record["stable"] and record["collision_free"]
-    assert "trials gave a stable" in done.stderr
+    # not simulated: planning decides; held/stable say nothing was tested
+    assert record["success"] and record["passed"] and record["collision_free"]
+    assert record["held"] is None and record["stable"] is None
+    assert "1/1 passed" in done.stderr
+
+
+def test_record_keys_follow_the_simulation():
+    """A planned grasp that is held but fails the six-direction test: success, not stable, not passed."""
+    from types import SimpleNamespace
+
+    from drake_grasp.experiments.synthesize import distinct_share, result_record
+
+    grasp = SimpleNamespace(quality=0.1)
+    result = SimpleNamespace(success=True, grasp=grasp, to_json=lambda: {"success": True, "reason": "ok"})
+    held_not_stable = [{"mu": 0.6, "held": True, "stable_2cm": False}, {"mu": 1.0, "held": True, "stable_2cm": True}]
+    rec = result_record(result, 1, 0.1, held_not_stable)
+    assert rec["success"] and rec["held"] and rec["stable"] is False and rec["passed"] is False
+    rec = result_record(result, 1, 0.1, [{"mu": 1.0, "held": True, "stable_2cm": True}])
+    assert rec["passed"] and rec["stable"]
+    a = np.zeros((3, 3))
+    assert distinct_share([a, a + 0.005, a + [0.02, 0, 0]]) == pytest.approx(2 / 3)
+
+
+def test_cli_criteria_planner_records_its_criteria():
+    done = subprocess.run([sys.executable, "-m", "drake_grasp", "synthesize", "--object", "cylinder", "--planner",
+                           "criteria", "--trials", "1", "--arm-ik", "drake", "--json"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode in (0, 1), done.stderr
+    record = json.loads(done.stdout.strip().splitlines()[0])
+    for key in ("eta_ftr", "eta_vtr", "GQ", "JTR", "vtr_Gh", "contacts", "passed"):
+        assert key in record
+    assert "Traceback" not in done.stderr
+    bad = subprocess.run([sys.executable, "-m", "drake_grasp", "synthesize", "--object", "cylinder", "--planner",
+                          "criteria", "--gamma", "1.5"], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "gamma" in bad.stderr
 
 
 def test_cli_unknown_object_exits_2():
@@ -131,7 +164,7 @@ def test_cli_mesh_without_flat_region_exits_1(tmp_path):
     done = subprocess.run([sys.executable, "-m", "drake_grasp", "synthesize", "--mesh", str(path), "--mass", "0.01",
                            "--trials", "1"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 1, done.stderr
-    assert "no fingertip-sized flat region" in done.stdout
+    assert "no fingertip-sized flat region" in done.stdout + done.stderr
     assert "Traceback" not in done.stderr
 
 
