@@ -84,7 +84,8 @@ def private_imports(package: Path = PACKAGE) -> list[str]:
     for path in sorted(package.rglob("*.py")):
         module = _module_name(path, package)
         for target, name in _imports(path, package):
-            if name is not None and name.startswith("_") and target != module:
+            dunder = name is not None and name.startswith("__") and name.endswith("__")
+            if name is not None and name.startswith("_") and not dunder and target != module:
                 bad.append(f"{module} imports {target}.{name}")
     return bad
 
