@@ -92,3 +92,64 @@ def test_offline_drake_models_exit_2(tmp_path, capsys):
     path.write_text("models: drake\n")
     code, _, err = run(["demo", "--scenario", str(path), "--no-replay"], capsys)
     assert code == 2 and "models: local" in err
+
+
+def test_version(capsys):
+    from drake_grasp import __version__
+
+    code, out, _ = run(["--version"], capsys)
+    assert code == 0 and out.strip() == f"drake-grasp {__version__}"
+
+
+def test_objects_json_is_rounded_to_the_stored_precision(capsys):
+    code, out, _ = run(["objects", "--json"], capsys)
+    rows = {r["name"]: r for r in map(json.loads, out.splitlines())}
+    assert code == 0
+    assert rows["bottle1"]["size_m"][:2] == [0.066, 0.066]  # not 0.06599999964237213
+    assert all(len(repr(v)) <= 12 for r in rows.values() for v in r["size_m"])
+
+
+def test_demo_replay_does_not_overwrite_the_pipeline_demo():
+    """`make demo` writes the pipeline's replay to out/demo.html; `drake-grasp demo` writes to out/demo/."""
+    from drake_grasp.cli import build_parser
+
+    parser, _ = build_parser()
+    assert str(parser.parse_args(["demo"]).out) == "out/demo"
+
+
+def test_pipeline_says_when_the_target_is_also_an_obstacle(capsys):
+    from drake_grasp.commands.pipeline import _notes
+    from drake_grasp.pipeline import load_pipeline_scenario
+
+    _notes(load_pipeline_scenario(object_name="milk"))
+    err = capsys.readouterr().err
+    assert "obstacles[0] is also a milk, at [0.72, 0.22]; the target is the one at [0.62, 0.0]" in err
+    _notes(load_pipeline_scenario(object_name="bottle1"))
+    assert capsys.readouterr().err == ""
+
+
+def test_pipeline_announces_the_hfts_setup(capsys):
+    from drake_grasp.commands.pipeline import _notes
+    from drake_grasp.pipeline import load_pipeline_scenario
+
+    scenario = load_pipeline_scenario(object_name="jug")
+    scenario.grasp = "hfts"
+    _notes(scenario)
+    assert "building the HFTS grasp data for jug" in capsys.readouterr().err
+
+
+def test_warnings_are_one_line(tmp_path, capsys):
+    """A repaired mesh's warning: one `drake-grasp demo: warning:` line, no source line."""
+    import trimesh
+
+    a = trimesh.creation.box([0.06, 0.06, 0.15])
+    a.apply_translation([0, 0, 0.075])
+    b = trimesh.creation.box([0.1, 0.06, 0.04])
+    b.apply_translation([0.03, 0, 0.02])
+    trimesh.util.concatenate([a, b]).export(tmp_path / "l.obj")
+    code, _, err = run(["demo", "--mesh", str(tmp_path / "l.obj"), "--mass", "0.15", "--duration", "0.1",
+                        "--no-replay", "--json", "--out", str(tmp_path)], capsys)
+    lines = [line for line in err.splitlines() if "warning" in line]
+    assert lines == [f"drake-grasp demo: warning: {tmp_path / 'l.obj'}: 2 closed parts overlap (120.0 ml shared); "
+                     "using their union"]
+    assert code in (0, 1)  # the run ends; whether the scripted grasp holds an L is not the point

@@ -1,10 +1,12 @@
-# Cluttered reach scene: a milk carton stands between the palm's start and the jug's
+# Cluttered reach scene: a box (6 x 6 x 12 cm) stands between the palm's start and the jug's
 # pre-grasp point, so the straight line from start to pre-grasp runs through it (the
 # robot would penetrate it by up to 4.6 cm along that line) and the field must bend the
 # palm's path over it. A bottle stands where the wrist (iiwa links 5-6) comes down at
 # the end, 3 cm from it at the pre-grasp pose: the diff IK's collision dampers keep the
 # arm off it.
 # Positions: bottom-face centres on the table (m, world frame, arm base at the origin).
+# The reach's labels (BOX, CYL, HNDL, ...) are what its classifier recognises in simulated
+# views, so they can differ from the object's own class (`drake-grasp reach --json`).
 target: {name: jug, position: [0.78, 0.0, 0.0]}
 obstacles:
   - {name: box, position: [0.47, 0.0, 0.0]}

@@ -1,4 +1,6 @@
 # Default reach scene: a jug among a milk carton, a trigger sprayer and a small box.
+# `drake-grasp pipeline --object milk` grasps a second carton at the target's place (the
+# command says so on stderr).
 # Positions: bottom-face centres on the table (m, world frame, arm base at the origin).
 # The hand comes in from the robot's side, wrist to the left (+y) of the jug, fingers to
 # the right: the free space for the arm is x < 0.55 m, 0 < y < 0.3 m near the table.
