@@ -20,8 +20,11 @@ from drake_grasp.cli import main
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    """The input files of the table, by name."""
-    d = tmp_path_factory.mktemp("bad_inputs")
+    return make_files(tmp_path_factory.mktemp("bad_inputs"))
+
+
+def make_files(d):
+    """Writes the input files of the table into the folder ``d``; returns it."""
     box = trimesh.creation.box([60.0, 60.0, 120.0])  # millimetres
     box.apply_translation([0, 0, 60.0])
     box.export(d / "mm_box.obj")
@@ -68,14 +71,15 @@ TABLE = [
     (["demo", "--scenario", "{d}/raised.yaml"], 2, "object.position z = 0.5 m: the object must stand on the table"),
     (["demo", "--scenario", "{d}/scaled_builtin.yaml"], 2, "object.scale applies to a user mesh"),
     (["demo", "--scenario", "{d}/unknown_key.yaml"], 2, "colour"),
-    (["demo", "--out", "{d}/a_file/sub"], 2, "--out {d}/a_file/sub: cannot create the folder"),
+    (["demo", "--out", "{d}/a_file/sub"], 2, "--out {d}/a_file/sub: {d}/a_file is a file, not a folder"),
     # objects
     (["objects", "--bogus"], 2, "unrecognized arguments: --bogus"),
     # reach
     (["reach", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
     (["reach", "--scene", "missing.yaml"], 2, "does not exist"),
     (["reach", "--scene", "{d}/far_scene.yaml"], 2, "place it 0.35-0.85 m away"),
-    (["reach", "--out", "{d}/a_file/sub"], 2, "cannot create the folder"),
+    (["reach", "--out", "{d}/a_file/sub"], 2, "is a file, not a folder"),
+    (["reach", "--out", "/proc/no/such/folder"], 2, "--out /proc/no/such/folder: cannot create the folder"),
     # enclose
     (["enclose", "--duration", "0"], 2, "--duration must be in (0, 10] s"),
     (["enclose", "--duration", "inf"], 2, "must be finite"),
@@ -98,7 +102,7 @@ TABLE = [
     (["pipeline", "--model", "missing.npz"], 2, "stability model missing.npz does not exist"),
     (["pipeline", "--hold", "0"], 2, "--hold must be in (0, 600] s"),
     (["pipeline", "--replay", "out/x.txt"], 2, "--replay must name an .html file"),
-    (["pipeline", "--replay", "{d}/a_file/x.html"], 2, "--replay {d}/a_file: cannot create the folder"),
+    (["pipeline", "--replay", "{d}/a_file/x.html"], 2, "--replay {d}/a_file: {d}/a_file is a file, not a folder"),
     (["pipeline", "--scene", "{d}/far_scene.yaml"], 2, "place it 0.35-0.85 m away"),
     (["pipeline", "--grasp", "magic"], 2, "invalid choice: 'magic'"),
 ]
@@ -154,3 +158,12 @@ def test_ctrl_c_prints_one_line_and_exits_130(argv, tmp_path):
     assert child.returncode == 130
     assert err.strip().splitlines()[-1] == f"drake-grasp {argv[0]}: interrupted"
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
+
+
+def test_docs_cli_lists_every_row():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    for argv, code, _ in TABLE:
+        shown = " ".join(["drake-grasp", *argv]).replace("{d}", "DIR")
+        assert f"| `{shown}` | {code} |" in doc, shown

@@ -38,12 +38,13 @@ def add_seed_arg(p: argparse.ArgumentParser, help: str) -> None:
 def output_folder(path: Path, option: str) -> Path:
     """Creates ``path`` (an output folder named by ``option``) now, so that a folder that cannot
     be created fails before any simulation runs; returns it."""
+    existing = next((p for p in (path, *path.parents) if p.exists()), None)
+    if existing is not None and not existing.is_dir():
+        raise InvalidInputError(f"{option} {path}: {existing} is a file, not a folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InvalidInputError(f"{option} {path}: cannot create the folder ({exc.strerror or exc})") from None
-    if not path.is_dir():
-        raise InvalidInputError(f"{option} {path}: not a folder")
     return path
 
 
@@ -107,3 +108,18 @@ def strict_json(value) -> str:
         return v
 
     return json.dumps(clean(value), allow_nan=False)
+
+
+def add_batch_arguments(p: argparse.ArgumentParser, results_default: str = "the output folder") -> None:
+    """--backend, --workers, --address, --results: where a batch job's items run and are kept
+    (:class:`drake_grasp.batch.BatchOptions`; docs/batch.md)."""
+    g = p.add_argument_group("batch (docs/batch.md)")
+    g.add_argument("--backend", choices=["serial", "process", "ray"],
+                   help="where the items run: this process, a pool of processes, or Ray (default serial; "
+                        "process when --workers > 1)")
+    g.add_argument("--workers", type=int, default=1, help="parallel workers: processes or Ray tasks (default 1)")
+    g.add_argument("--address", help="ray: an existing cluster's address (e.g. 10.0.0.5:6379; default a local "
+                                     "one on 127.0.0.1)")
+    g.add_argument("--results", type=Path, help=f"results folder: one record per item, reused by a rerun "
+                                                f"(default {results_default})")
+    g.add_argument("--retry-failed", action="store_true", help="run again the items recorded as failed")
