@@ -73,15 +73,9 @@ def _one_line_warnings(command: str) -> None:
 
 def _run(argv) -> int:
     parser, modules = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help, --version, a usage error: argparse has printed it
-        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    args = parser.parse_args(argv)  # --help, --version and usage errors exit here (SystemExit 0 or 2)
     module, sub = modules[args.command]
-    try:
-        _check_seed(args, sub)
-    except SystemExit as exc:
-        return exc.code
+    _check_seed(args, sub)
     if not args.verbose:
         _quiet_logs()
     _one_line_warnings(args.command)
@@ -105,7 +99,8 @@ def _run(argv) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs one command; returns its exit code (Ctrl-C: one line on stderr and 130)."""
+    """Runs one command; returns its exit code (Ctrl-C: one line on stderr and 130). A usage
+    error, ``--help`` and ``--version`` raise argparse's SystemExit (2, 0, 0)."""
     try:
         return _run(argv)
     except KeyboardInterrupt:

@@ -89,6 +89,9 @@ TABLE = [
     (["synthesize", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
     (["synthesize", "--object", "teapot"], 2, "unknown object 'teapot'"),
     (["synthesize", "--scenario", "{d}/far.yaml"], 2, "place it 0.35-0.85 m away"),
+    # criteria-study
+    (["criteria-study", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
+    (["criteria-study", "--object", "teapot"], 2, "unknown object 'teapot'"),
     # train-stability
     (["train-stability", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
     (["train-stability", "--grasps", "0", "--out", "{d}/ts"], 2, "--grasps must be >= 1"),
@@ -108,9 +111,17 @@ TABLE = [
 ]
 
 
+def _main(argv) -> int:
+    """The exit code of ``main(argv)``: its return value, or argparse's SystemExit code."""
+    try:
+        return main(argv)
+    except SystemExit as exc:
+        return exc.code
+
+
 @pytest.mark.parametrize("argv, code, message", TABLE, ids=[" ".join(r[0]) or "(none)" for r in TABLE])
 def test_bad_input_gets_its_exit_code_and_one_message(argv, code, message, files, capsys):
-    got = main(_fill(argv, files))  # an exception escaping main fails the test
+    got = _main(_fill(argv, files))  # any other exception escaping main fails the test
     out = capsys.readouterr()
     text = out.err + out.out
     assert got == code, text

@@ -10,7 +10,10 @@ from drake_grasp.cli import main
 
 
 def run(argv, capsys):
-    code = main(argv)
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's usage errors, --help, --version
+        code = exc.code
     out = capsys.readouterr()
     return code, out.out, out.err
 
@@ -59,7 +62,7 @@ def test_demo_dropped_object_exits_1(capsys, tmp_path):
     ],
 )
 def test_bad_input_exits_2(argv, message, capsys):
-    code, _, err = run(argv, capsys)  # argparse's errors too: main returns their code
+    code, _, err = run(argv, capsys)
     assert code == 2
     assert message in err
 

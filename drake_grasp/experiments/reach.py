@@ -205,7 +205,7 @@ def run_reach(
     if meshcat is not None:
         p = np.asarray(scene.target.position, float)
         meshcat.SetCameraPose(p + [0.35, -1.0, 0.65], p + [-0.15, 0, 0.1])
-    rd = build_reach_diagram(scene, seed=seed, meshcat=meshcat, asset_dir=(out / "assets") if out else None)
+    rd = build_reach_diagram(scene, seed=seed, meshcat=meshcat)
     station = rd.station
     if out and dot:
         save_diagram(rd.diagram, out / "reach_diagram.dot")

@@ -183,7 +183,7 @@ def run_demo(
     timing = timing or DemoTiming()
     out = Path(out_dir) if out_dir else None
     meshcat = start_meshcat() if replay else None
-    station = make_station(scenario=scenario, meshcat=meshcat, asset_dir=(out / "assets") if out else None)
+    station = make_station(scenario=scenario, meshcat=meshcat)
     kin = RobotKinematics(scenario.models)
     if meshcat is not None:
         p_obj = np.asarray(scenario.object.position, float)

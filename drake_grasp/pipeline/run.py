@@ -114,8 +114,7 @@ def run_pipeline(scenario: PipelineScenario, *, seed: int = 0, replay: str | Pat
         meshcat = start_meshcat()
         p = np.asarray(scenario.scene.target.position, float)
         meshcat.SetCameraPose(p + [0.35, -1.0, 0.65], p + [-0.15, 0, 0.1])
-    asset_dir = Path(replay).parent / "assets" if replay is not None else None
-    pd = build_pipeline_diagram(scenario=scenario, seed=seed, meshcat=meshcat, asset_dir=asset_dir)
+    pd = build_pipeline_diagram(scenario=scenario, seed=seed, meshcat=meshcat)
     dot_path = None
     if dot is not None:
         dot_path = save_diagram(pd.diagram, dot).get("dot")

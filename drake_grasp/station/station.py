@@ -115,7 +115,8 @@ def make_station(
     Args:
         scenario: the configuration; see :class:`~drake_grasp.station.scenario.Scenario`.
         meshcat: a ``pydrake.geometry.Meshcat`` to draw into, or None.
-        asset_dir: where the object's SDF and meshes are written (default: a temp dir).
+        asset_dir: where the object's SDF and meshes are written (default: a temporary
+            folder, removed with the station; a replay embeds the meshes it draws).
         extra_objects: ``(GraspObject, X_WO)`` pairs: further objects *welded* to the
             world at ``X_WO`` (object frame: bottom-face centre), e.g. the obstacles of a
             reach scene. Same contact properties as the free object; model instances are
@@ -125,6 +126,7 @@ def make_station(
 
     scenario.validate()
     grasp_object = object_for(scenario)
+    temporary = not asset_dir
     asset_dir = Path(asset_dir) if asset_dir else Path(tempfile.mkdtemp(prefix="drake_grasp_"))
 
     builder = DiagramBuilder()
@@ -145,7 +147,7 @@ def make_station(
         )
     diagram = builder.Build()
     diagram.set_name("drake_grasp_station")
-    return Station(
+    station = Station(
         diagram=diagram,
         plant=plant,
         scene_graph=scene_graph,
@@ -159,6 +161,12 @@ def make_station(
         extra_instances=tuple(extra_instances),
         extra_bodies=tuple(extra_bodies),
     )
+    if temporary:
+        import shutil
+        import weakref
+
+        weakref.finalize(station, shutil.rmtree, str(asset_dir), True)
+    return station
 
 
 def _add_gravity_compensation(builder, plant, robot):

@@ -59,3 +59,29 @@ def test_meshcat_listening_line_is_not_logged(caplog):
         start_meshcat()
     assert not [r for r in caplog.records if "listening" in r.getMessage()]
     assert logging.getLogger("drake").level == logging.INFO  # restored
+
+
+def test_a_station_removes_its_temporary_asset_folder():
+    """No assets/ folder beside a replay: the object files live in a temporary folder while the
+    station exists (the replay embeds the meshes it draws)."""
+    import gc
+
+    from drake_grasp.station import Scenario, make_station
+
+    station = make_station(scenario=Scenario())
+    folder = station.asset_dir
+    assert (folder / "bottle1.sdf").is_file()
+    del station
+    gc.collect()
+    assert not folder.exists()
+
+
+def test_given_asset_folder_is_kept(tmp_path):
+    import gc
+
+    from drake_grasp.station import Scenario, make_station
+
+    station = make_station(scenario=Scenario(), asset_dir=tmp_path / "a")
+    del station
+    gc.collect()
+    assert (tmp_path / "a" / "bottle1.sdf").is_file()
