@@ -6,9 +6,10 @@ each finger's accessible grid points (:mod:`~drake_grasp.synthesis.criteria_grid
 finger criteria η_ftr,i, η_vtr,i (:mod:`~drake_grasp.synthesis.criteria_transmission`), the
 pairwise finger compatibility and each point's grid neighbours.
 
-* **Preliminary grasp**: per finger the accessible point of largest η_f,i = γ η_ftr,i + (1 − γ) η_vtr,i.
-  For repeated trials (``best=False``) each finger's start is drawn (seeded) among its
-  ``start_top`` best instead, so trials explore different local maxima.
+* **Preliminary grasp**: per finger the accessible point of largest η_f,i = γ η_ftr,i + (1 − γ) η_vtr,i;
+  where those fingers collide, the compatible triple of largest Σ_i w_i η_f,i.
+  For repeated trials (``best=False``) the start is drawn (seeded) among the compatible triples of
+  each finger's ``start_top`` best (more if none is compatible), so trials explore different local maxima.
 * **Direct search** (steepest ascent on the grid): the neighbourhood of a grasp is every grasp that
   moves one finger to an accessible grid point within ``neighbour_factor`` grid spacings of its
   current point (the greedy grid leaves 1–2 spacings between points; 2.5 reaches the ring around it) and stays pair-compatible. All
@@ -241,23 +242,39 @@ class CriteriaPlanner:
     # ------------------------------------------------------------------- search
 
     def preliminary(self, setup: PalmSetup, rng: np.random.Generator | None = None) -> np.ndarray | None:
-        """The preliminary grasp (3,) of §3.4 (the best η_f,i per finger; ``rng``: among the top few)."""
+        """The preliminary grasp (3,) of §3.4, always pairwise compatible; None if no triple is.
+
+        Each finger's best η_f,i; where those fingers are incompatible, the compatible triple of
+        largest Σ_i w_i η_f,i. With ``rng``: a compatible triple drawn uniformly among those whose
+        fingers are each among their k best, k the smallest of ``start_top``, 2 ``start_top``, 4
+        ``start_top``, … that holds one."""
         if min(setup.sizes) == 0:
             return None
         s = self.settings
-        rank = [np.argsort(-selection_criterion(setup.eta_ftr[i], setup.eta_vtr[i], s.gamma), kind="stable")
-                for i in range(3)]
-        if rng is None:
-            choices = [r[:1] for r in rank]
-        else:
-            choices = [rng.permutation(r[:s.start_top]) for r in rank]
-        for t in choices[0]:
-            for i in choices[1]:
-                for m in choices[2]:
-                    triple = np.array([[t, i, m]])
-                    if self.feasible(setup, triple)[0]:
-                        return triple[0]
-        return np.array([choices[0][0], choices[1][0], choices[2][0]])
+        eta = [selection_criterion(setup.eta_ftr[i], setup.eta_vtr[i], s.gamma) for i in range(3)]
+        if rng is not None:
+            rank = [np.argsort(-e, kind="stable") for e in eta]
+            k = s.start_top
+            while True:
+                grids = np.meshgrid(*[r[:k] for r in rank], indexing="ij")
+                triples = np.stack([g.ravel() for g in grids], axis=1)
+                triples = triples[self.feasible(setup, triples)]
+                if len(triples):
+                    return triples[rng.integers(len(triples))]
+                if k >= max(setup.sizes):
+                    return None
+                k *= 2
+        triples = self._all_triples(setup)
+        if not len(triples):
+            return None
+        total = hand_criterion(np.stack([eta[i][triples[:, i]] for i in range(3)], axis=1), s.weights)
+        return triples[int(np.argmax(total))]
+
+    def _all_triples(self, setup: PalmSetup) -> np.ndarray:
+        """(B, 3) every pairwise-compatible triple of the palm pose."""
+        grids = np.meshgrid(*[np.arange(k) for k in setup.sizes], indexing="ij")
+        triples = np.stack([g.ravel() for g in grids], axis=1)
+        return triples[self.feasible(setup, triples)]
 
     def neighbourhood(self, setup: PalmSetup, triple: np.ndarray, excluded=()) -> np.ndarray:
         """(B, 3) the feasible single-finger moves of ``triple`` (module doc)."""
@@ -295,9 +312,7 @@ class CriteriaPlanner:
 
     def exhaustive(self, setup: PalmSetup, chunk: int = 4096) -> tuple[np.ndarray, dict]:
         """Every feasible triple of the palm pose and its values (the cylinder study's reference)."""
-        grids = np.meshgrid(*[np.arange(k) for k in setup.sizes], indexing="ij")
-        triples = np.stack([g.ravel() for g in grids], axis=1)
-        triples = triples[self.feasible(setup, triples)]
+        triples = self._all_triples(setup)
         parts = [self.evaluate(setup, triples[s:s + chunk]) for s in range(0, len(triples), chunk)]
         values = {k: np.concatenate([p[k] for p in parts]) if parts else np.zeros(0) for k in
                   ("eta_ftr", "eta_vtr", "GQ", "signed_eps", "eta_g", "force_closure")}
@@ -336,7 +351,8 @@ class CriteriaPlanner:
             for attempt in range(s.restarts + 1):
                 start = self.preliminary(setup, None if (s.best and attempt == 0) else rng)
                 if start is None:
-                    reason = "a finger reaches no grid point at the palm pose"
+                    reason = ("a finger reaches no grid point at the palm pose" if min(setup.sizes) == 0
+                              else "no pairwise-compatible triple of accessible points at the palm pose")
                     break
                 triple, values, its = self.direct_search(setup, start, excluded)
                 iterations, descents = iterations + its, descents + 1
