@@ -75,7 +75,10 @@ def _run(argv) -> int:
     parser, modules = build_parser()
     args = parser.parse_args(argv)  # --help, --version and usage errors exit here (SystemExit 0 or 2)
     module, sub = modules[args.command]
-    _check_seed(args, sub)
+    try:
+        _check_seed(args, sub)
+    except SystemExit as exc:  # after parsing: the code is returned, as for every later check
+        return exc.code
     if not args.verbose:
         _quiet_logs()
     _one_line_warnings(args.command)
