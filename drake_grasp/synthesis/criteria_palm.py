@@ -3,7 +3,8 @@
 * :func:`default_palm_poses`: the palm facing the object's vertical axis from ``azimuths``
   directions (palm normal x_H horizontal), rolled about x_H by ``rolls``; each placed as the HFTS
   arm map places its orientations (:class:`~drake_grasp.synthesis.arm_reach.ArmReach`): the
-  reachability table's median fingertip centroid (in H) on the object's centre of mass, then
+  reachability table's median fingertip centroid (in H) on the object's centre of mass, moved
+  towards the palm for an object longer along the approach than wide (:func:`grasp_centre`), then
   backed off along -x_H in ``backoff`` steps until the palm, mount, wrist and the straight ring
   finger are clear of the object and the table.
 * :func:`arm_palm_poses`: the same placement for orientations of an arm map that the iiwa reaches
@@ -20,7 +21,7 @@ import numpy as np
 
 from drake_grasp.synthesis.hand_collision import hand_boxes
 
-__all__ = ["PalmPose", "arm_palm_poses", "default_palm_poses", "place_palm"]
+__all__ = ["PalmPose", "arm_palm_poses", "default_palm_poses", "grasp_centre", "place_palm"]
 
 _OPEN = np.zeros(16)  # straight fingers: the palm test only uses palm, mount, wrist and ring boxes
 
@@ -58,6 +59,24 @@ def place_palm(R_OH, centre, palm_offset_H, checker, *, backoff: float = 0.005, 
     return None
 
 
+def grasp_centre(grasp_object, R_OH) -> np.ndarray:
+    """Where the fingertips' median centroid goes for palm orientation R_OH (O frame, m).
+
+    The centre of mass, moved towards the palm by max(0, h − w): h the object's extent from the
+    centre of mass towards the palm (along −x_H), w its smaller half-width across the palm (y_H,
+    z_H). The centroid is then the centre of a ball as wide as the object touching its near face,
+    so an object long along the approach (a cylinder from above) is grasped near its end rather
+    than around its middle, where the fingers would have to pass through the near face; an object
+    no longer than wide keeps the centre of mass.
+    """
+    R_OH = np.asarray(R_OH, float)
+    c = np.asarray(grasp_object.com, float)
+    d = np.asarray(grasp_object.mesh.vertices, float) - c
+    near = float((d @ -R_OH[:, 0]).max())
+    width = 0.5 * min(float(np.ptp(d @ R_OH[:, 1])), float(np.ptp(d @ R_OH[:, 2])))
+    return c - max(0.0, near - width) * R_OH[:, 0]
+
+
 def _palm_offset(table) -> np.ndarray:
     return np.median(table.centres.mean(axis=1), axis=0)
 
@@ -65,7 +84,6 @@ def _palm_offset(table) -> np.ndarray:
 def default_palm_poses(grasp_object, table, checker, *, azimuths: int = 8, rolls=(-90.0, 0.0, 90.0)) -> list:
     """Palm poses around the object (module doc), ordered by roll then azimuth."""
     out = []
-    centre = np.asarray(grasp_object.com, float)
     offset = _palm_offset(table)
     for roll in np.radians(rolls):
         for phi in 2 * np.pi * np.arange(azimuths) / azimuths:
@@ -73,7 +91,7 @@ def default_palm_poses(grasp_object, table, checker, *, azimuths: int = 8, rolls
             up = np.array([0.0, 0.0, 1.0])
             z = np.cos(roll) * up + np.sin(roll) * np.cross(x, up)
             R = np.stack([x, np.cross(z, x), z], axis=1)
-            pose = place_palm(R, centre, offset, checker)
+            pose = place_palm(R, grasp_centre(grasp_object, R), offset, checker)
             if pose is not None:
                 out.append(pose)
     return out
@@ -95,10 +113,10 @@ def arm_palm_poses(grasp_object, table, checker, reach, *, approach_direction=No
         return []
     first = 0 if approach_direction is None else int(np.argmax(R[:, :, 0] @ np.asarray(approach_direction, float)))
     chosen, dist = [first], np.linalg.norm((R - R[first]).reshape(len(R), -1), axis=1)
-    centre, offset = np.asarray(grasp_object.com, float), _palm_offset(table)
+    offset = _palm_offset(table)
     out = []
     while len(out) < count and len(chosen) <= len(R):
-        pose = place_palm(R[chosen[-1]], centre, offset, checker)
+        pose = place_palm(R[chosen[-1]], grasp_centre(grasp_object, R[chosen[-1]]), offset, checker)
         if pose is not None:
             out.append(pose)
         if len(chosen) == len(R):
