@@ -24,11 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from drake_grasp.errors import InvalidInputError
-from drake_grasp.station.scenario import Gains, PlantSettings
+from drake_grasp.station.scenario import REACH_RADIUS, Gains, PlantSettings
 
 SCENE_DIR = Path(__file__).resolve().parent / "scenes"
-#: Horizontal distance from the arm base (m) within which a target can be reached.
-REACH_RADIUS = (0.35, 0.85)
 
 
 @dc.dataclass
