@@ -6,7 +6,9 @@ direction) and 8 cm higher, turned by up to 15°; it reaches the grasp pose with
 minimum-jerk profile while preshaping, stays still while the fingers close, lifts and carries
 the object (minimum-jerk, 10–15 cm arc, 10–20 cm across), stays still while the fingers open,
 and retreats. Durations, placement, yaw, hand length (0.175–0.205 m) and the distractor object
-are drawn from the seed. Keypoints get white Gaussian noise (``noise`` m per coordinate) and
+are drawn from the seed; a hand length whose grasp misses the recipe's contact set (a segment
+meant to touch is more than 1 mm off, one meant not to is within 8 mm, a fingertip grasp's
+proximal segments within 5 mm) is drawn again. Keypoints get white Gaussian noise (``noise`` m per coordinate) and
 dropouts (2–3 gaps of 2–5 frames with every keypoint NaN, and 0.3 % single keypoints NaN).
 The labels are the grasp class of the recipe and the three breakpoints: end of the reach
 (pre-grasp → grasp), end of the closing (grasp → manipulation), end of the carry
@@ -25,9 +27,11 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from drake_grasp.errors import PlanningError
 from drake_grasp.mapping.demo_io import save_demo
 from drake_grasp.mapping.grasp_recipes import RECIPES, preshape
-from drake_grasp.mapping.hand_model import forward_keypoints
+from drake_grasp.mapping.hand_model import FINGER_NAMES, forward_keypoints
+from drake_grasp.mapping.human_grasps import contact_distances
 from drake_grasp.mapping.surface import ObjectSurface
 
 __all__ = ["make_demo", "make_demos"]
@@ -99,13 +103,51 @@ def _corrupt(kp, noise, rng):
     return kp
 
 
-def make_demo(recipe, seed: int, *, noise: float = 0.005, hand_length: float | None = None) -> dict:
-    """The raw fields of one demonstration (``drake_grasp.mapping.demo_io`` format) of ``recipe``."""
+TIPS_ONLY = ("pinch", "tripod", "disc", "prismatic")
+CLEAR = 0.008  # m: a segment meant not to touch is at least this far from the surface
+TOUCH = 0.001  # m
+
+
+def contact_set_error(recipe, sd: np.ndarray, touching: set) -> str:
+    """Why the capsule distances ``sd`` (contact spans, capsule_names order) do not realise the
+    recipe's contact set, or "" when they do."""
+    volar = "palm" in touching
+    palm = min(sd[15:].min(), sd[0])  # the palm spheres and the thumb metacarpal (thenar)
+    if (palm < TOUCH) != volar or (not volar and palm < CLEAR):
+        return f"palm at {1000 * palm:.1f} mm"
+    for f, name in enumerate(FINGER_NAMES):
+        seg = sd[3 * f + (1 if f == 0 else 0):3 * f + 3]
+        if (name in touching) != (seg.min() < TOUCH) or (name not in touching and seg.min() < CLEAR):
+            return f"{name} at {1000 * seg.min():.1f} mm"
+        if recipe.grasp_class in TIPS_ONLY and name in touching and seg[:-1].min() < 0.005:
+            return f"{name}'s proximal segments at {1000 * seg[:-1].min():.1f} mm in a fingertip grasp"
+    return ""
+
+
+def _grasp(recipe, rng, hand_length, attempts: int = 8):
+    """(hand length, glove, X_OH, touching) of the recipe, redrawing the hand length until the
+    built grasp has the recipe's contact set."""
     from drake_grasp.objects import get_object
 
+    surface = ObjectSurface(get_object(recipe.object))
+    why = ""
+    for _ in range(attempts):
+        L = float(hand_length if hand_length is not None else rng.uniform(0.175, 0.205))
+        try:
+            g, X_OH, touching = recipe.build(surface, L)
+        except PlanningError as e:
+            why = str(e)
+            continue
+        why = contact_set_error(recipe, contact_distances(surface, g, X_OH, length=L), touching)
+        if not why:
+            return L, g, X_OH, touching
+    raise PlanningError(f"recipe {recipe.name}: no hand length gave its contact set ({why})")
+
+
+def make_demo(recipe, seed: int, *, noise: float = 0.005, hand_length: float | None = None) -> dict:
+    """The raw fields of one demonstration (``drake_grasp.mapping.demo_io`` format) of ``recipe``."""
     rng = np.random.default_rng([seed, RECIPES.index(recipe)])
-    L = float(hand_length if hand_length is not None else rng.uniform(0.175, 0.205))
-    g_grasp, X_OH, touching = recipe.build(ObjectSurface(get_object(recipe.object)), L)
+    L, g_grasp, X_OH, touching = _grasp(recipe, rng, hand_length)
     yaw = rng.uniform(-np.pi, np.pi)
     X_WO = _pose(Rotation.from_euler("z", yaw).as_matrix(), [rng.uniform(0.5, 0.65), rng.uniform(-0.1, 0.1), 0.0])
     edges = _timeline(rng)

@@ -69,7 +69,8 @@ def _cylindrical(surface, L):
 def _cylindrical_adducted(surface, L):
     g = preshape((5.0, 0.0, 10.0, 10.0), **{f: (0.0, 0.0, 0.0, 0.0) for f in FINGER_NAMES[1:]})
     X = pose_from_axes((1, 0, 0), (0, -1, 0), (0.0, 0.01, 0.30 * L), (-0.045, 0.0, 0.10))
-    return wrap_fingers(surface, g, X, FINGER_NAMES[1:], length=L), X, set(FINGER_NAMES[1:]) | {"palm"}
+    g = wrap_fingers(surface, g, X, FINGER_NAMES[1:] + ("thumb",), length=L, thumb_abduction=False)
+    return g, X, set(FINGER_NAMES) | {"palm"}
 
 
 def _spherical(surface, L):
@@ -138,11 +139,13 @@ def _lateral(surface, L):
 
 
 def _hook(surface, L):
-    hooked = (0.0, 0.0, 90.0, 40.0)
-    g = preshape((0.0, 0.0, 0.0, 0.0), **{f: hooked for f in FINGER_NAMES[1:4]}, little=CURLED)
-    X = pose_from_axes((0, -1, 0), (-1, 0, 0), (0.0, 0.0, 0.43 * L), (0.112, 0.025, 0.10))
+    """A hooked hand pulled onto the jug handle, then its fingers wrapped onto the bar."""
+    hooked = (0.0, 0.0, 80.0, 30.0)
     fingers = ("index", "middle", "ring")
-    return g, pull_until_contact(surface, g, X, (1, 0, 0), fingers, length=L), set(fingers)
+    g = preshape((0.0, 0.0, 0.0, 0.0), **{f: hooked for f in fingers}, little=CURLED)
+    X = pose_from_axes((0, -1, 0), (-1, 0, 0), (0.0, 0.0, 0.43 * L), (0.112, 0.025, 0.10))
+    X = pull_until_contact(surface, g, X, (1, 0, 0), fingers, length=L)
+    return wrap_fingers(surface, g, X, fingers, length=L), X, set(fingers)
 
 
 def _composite(surface, L):

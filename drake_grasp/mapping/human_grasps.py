@@ -50,21 +50,23 @@ def contact_distances(surface, glove, X_OH, *, length: float, hand: str = "right
     return surface.capsule_distance(*pad_capsules(a, b), r)[0]
 
 
-def wrap_fingers(surface, glove, X_OH, fingers, *, length: float, hand: str = "right") -> np.ndarray:
+def wrap_fingers(surface, glove, X_OH, fingers, *, length: float, hand: str = "right",
+                 thumb_abduction: bool = True) -> np.ndarray:
     """Glove angles after flexing each of ``fingers`` (names) joint by joint until contact.
 
     Joints 1–3 of each finger (MCP, PIP, DIP flexion) are flexed in 1° steps, proximal first;
     joint k stops when a segment it moves touches (signed distance ≤ 0), and the contact is
     refined by bisection. The thumb starts with its palmar abduction (joint 0), then CMC
     flexion, MCP and IP; its metacarpal lies in the thenar eminence, which conforms to the
-    object (it counts as palm), so only its two phalanges stop it. The finger abductions keep
-    their preshape values.
+    object (it counts as palm), so only its two phalanges stop it; with ``thumb_abduction``
+    False the thumb keeps its preshape abduction. The finger abductions keep their preshape
+    values.
     """
     g = np.array(glove, float)
     lo, hi = glove_limits(length)
     for name in fingers:
         f = FINGER_NAMES.index(name)
-        for k in ((0, 1, 2, 3) if f == 0 else (1, 2, 3)):
+        for k in ((0, 1, 2, 3) if f == 0 and thumb_abduction else (1, 2, 3)):
             j = 4 * f + k
             moved = slice(3 * f + max(k - 1, 0 if f else 1), 3 * f + 3)  # the segments joint k moves
 

@@ -72,7 +72,8 @@ def polygon_area(points: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(p, q).sum(axis=-2), axis=-1)
 
 
-def _window(t: np.ndarray) -> int:
+def smoothing_window(t: np.ndarray) -> int:
+    """The Savitzky–Golay window (odd frame count) of ``SMOOTH_S`` at the frame rate of t."""
     dt = float(np.median(np.diff(t)))
     w = max(5, int(round(SMOOTH_S / dt)) | 1)
     return min(w, (len(t) - 1) | 1 if len(t) % 2 == 0 else len(t))
@@ -80,7 +81,7 @@ def _window(t: np.ndarray) -> int:
 
 def motion_profiles(t, keypoints, *, hand: str = "right") -> Profiles:
     """The §VI.B profiles of keypoints (T, 21, 3) m at times t (T,) s (finite, uniform or not)."""
-    w = _window(t)
+    w = smoothing_window(t)
     kp = savgol_filter(keypoints, w, 2, axis=0)
     tips = kp[:, TIP_KEYPOINTS]
     centre = np.asarray(keypoints)[:, HAND_POINTS].mean(axis=1)
