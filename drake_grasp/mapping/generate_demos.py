@@ -124,7 +124,7 @@ def contact_set_error(recipe, sd: np.ndarray, touching: set) -> str:
     return ""
 
 
-def _grasp(recipe, rng, hand_length, attempts: int = 8):
+def _grasp(recipe, rng, hand_length, attempts: int = 20):
     """(hand length, glove, X_OH, touching) of the recipe, redrawing the hand length until the
     built grasp has the recipe's contact set."""
     from drake_grasp.objects import get_object

@@ -25,6 +25,7 @@ import dataclasses
 import numpy as np
 
 from drake_grasp.mapping.capsules import CAPSULE_FINGER, CAPSULE_SEGMENT, capsule_names, hand_capsules, pad_capsules
+from drake_grasp.mapping.functional import allegro_assignment
 from drake_grasp.mapping.hand_ik import glove_from_keypoints
 from drake_grasp.mapping.hand_model import FINGER_NAMES, estimate_hand_length
 from drake_grasp.mapping.taxonomy import taxonomy_path
@@ -77,6 +78,7 @@ class GraspDescription:
         return {"grasp_class": self.grasp_class, "taxonomy": list(self.taxonomy),
                 "virtual_fingers": [v.to_json() for v in self.virtual_fingers],
                 "cohesive_index": round(self.grasp_cohesive_index, 4),
+                "allegro_mapping": allegro_assignment(self.virtual_fingers),
                 "thumb_abduction_deg": round(self.thumb_abduction_deg, 1),
                 "contacts": [c.to_json() for c in self.contacts]}
 
