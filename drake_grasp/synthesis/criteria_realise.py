@@ -8,14 +8,21 @@ opened (fingertips ``open_distance`` back along n) and closing (``squeeze_distan
 contact) configurations by :func:`~drake_grasp.synthesis.grasp_pose.refine_fingers`, crossed
 fingers at contact and opened (the planner's finger check), the open-hand approach along the
 palm normal, and the caller's arm check. Distances are HFTS's :class:`PlannerSettings` defaults.
+
+:func:`grasp_properties`: JTR (§4) and vtr(G_h) (Eq. 20) of any realised three-finger grasp (an
+HFTS or random planner's too), from its contacts, normals, hand configuration and palm pose.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drake_grasp.models.allegro import GRASP_FINGERS
+from drake_grasp.models.allegro import GRASP_FINGERS, JOINT_SLICES
 from drake_grasp.models.allegro_fk import fingers_state, hand_q_from_fingers
+from drake_grasp.synthesis.criteria_grid import contact_jacobians
+from drake_grasp.synthesis.criteria_quality import (grasp_matrix, joint_torque_ratio, unit_force_wrenches,
+                                                    vtr_grasp_matrix)
+from drake_grasp.synthesis.criteria_transmission import twist_ellipsoid
 from drake_grasp.synthesis.grasp_pose import contact_targets, refine_fingers
 from drake_grasp.synthesis.hand_collision import hand_boxes
 from drake_grasp.synthesis.planner_settings import PlannerSettings
@@ -23,7 +30,7 @@ from drake_grasp.synthesis.quality import epsilon
 from drake_grasp.synthesis.realise import ARM_REASON, GraspCandidate
 from drake_grasp.synthesis.reachability import tangent_adaptability
 
-__all__ = ["realise_fixed_palm"]
+__all__ = ["grasp_properties", "realise_fixed_palm"]
 
 _HFTS = PlannerSettings()
 
@@ -72,3 +79,18 @@ def realise_fixed_palm(planner, setup, triple, values, arm_check=None):
             return None, f"{ARM_REASON} (iiwa IK failed)"
         cand.arm_q = np.asarray(arm_q, float)
     return cand, "ok"
+
+
+def grasp_properties(points, normals, hand_q, R_OH, *, center, settings) -> dict:
+    """{"JTR", "vtr_Gh"} of a grasp: contacts and outward normals (3, 3) in O (m, finger order
+    thumb, index, middle), the 16 hand joint angles at contact (rad), the palm rotation R_OH, the
+    object's centre (m) and a :class:`~drake_grasp.synthesis.criteria_planner.CriteriaSettings`."""
+    points, normals, hand_q = np.asarray(points, float), np.asarray(normals, float), np.asarray(hand_q, float)
+    jac = np.stack([contact_jacobians(f, hand_q[JOINT_SLICES[f]][None], np.asarray(R_OH, float), normals[i][None])[1][0]
+                    for i, f in enumerate(GRASP_FINGERS)])
+    U, d = twist_ellipsoid(settings.delta)
+    task = unit_force_wrenches() if settings.task_wrenches is None else settings.task_wrenches
+    jtr = joint_torque_ratio(points, normals, jac, settings.tau_max, task, mu=settings.mu,
+                             num_edges=settings.num_edges, center=center)
+    Gh = grasp_matrix(points, jac, center=center, length=settings.length_scale)
+    return {"JTR": float(jtr), "vtr_Gh": float(vtr_grasp_matrix(Gh, U[:, int(np.argmax(d))]))}

@@ -56,3 +56,16 @@ def test_bad_settings_are_refused(full_table):
         CriteriaSettings(gamma=2.0).validate()
     with pytest.raises(InvalidInputError, match="task wrenches"):
         CriteriaSettings(task_wrenches=np.zeros((2, 6))).validate()
+
+
+def test_grasp_properties_of_a_realised_grasp_match_the_planners(planner):
+    """JTR and vtr(G_h) from a record's contacts, hand configuration and palm (any planner's grasp)
+    equal the planner's own, computed from its accessible-point Jacobians."""
+    from drake_grasp.synthesis.criteria_realise import grasp_properties
+
+    result = planner.plan(np.random.default_rng(11))
+    assert result.success
+    g = result.grasp
+    props = grasp_properties(g.contacts, g.normals, g.hand_q, g.R_OH, center=planner.center, settings=planner.settings)
+    assert props["JTR"] == pytest.approx(result.criteria["JTR"], rel=1e-6)
+    assert props["vtr_Gh"] == pytest.approx(result.criteria["vtr_Gh"], rel=1e-6)
