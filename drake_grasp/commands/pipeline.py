@@ -18,8 +18,9 @@ def add_arguments(p) -> None:
     p.add_argument("--scene", type=Path, help="a reach scene YAML file (target, 2-4 obstacles; default: built-in)")
     p.add_argument("--scenario", type=Path, help="a pipeline scenario YAML file (scene, timing, adaptation)")
     add_seed_arg(p, "seed of the simulated views and IK restarts (default 0)")
-    p.add_argument("--grasp", choices=("fingertip", "hfts"),
-                   help="the scripted fingertip grasp (default) or an HFTS grasp synthesised for the object")
+    p.add_argument("--grasp", choices=("fingertip", "hfts", "criteria"),
+                   help="the scripted fingertip grasp (default), or an HFTS or criteria-based (docs/criteria.md) "
+                        "grasp synthesised for the object")
     p.add_argument("--adaptation", choices=("none", "force", "gait"), help="supervisor mode (default gait)")
     p.add_argument("--hold", type=finite_float, help="hold time in the air (s, default 2)")
     p.add_argument("--model", type=Path, metavar="NPZ",

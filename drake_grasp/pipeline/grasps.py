@@ -15,8 +15,11 @@
   closing targets replace the scripted grasp's; its index contact is the enclose planner's
   master contact. The GMM model was not trained on such grasps
   (docs/pipeline.md).
+* ``criteria``: the criteria-based planner (Hester et al., docs/criteria.md) on the arm
+  (:func:`~drake_grasp.synthesis.criteria_setup.arm_criteria_planner`: palm poses of the arm
+  map, the same finger and arm checks), its grasps chosen and executed as HFTS's.
 
-Both give a :class:`GraspChoice`; every pose is checked with the arm IK from the scene's
+All give a :class:`GraspChoice`; every pose is checked with the arm IK from the scene's
 start configuration (UnreachableTargetError otherwise).
 """
 
@@ -32,7 +35,7 @@ from drake_grasp.errors import PlanningError, UnknownNameError, UnreachableTarge
 from drake_grasp.pipeline.grasp_paths import (STANDOFF_FRACTIONS, check_ik, clear_turn, grasp_poses,
                                               obstacle_clearance, obstacle_margin_fn, path_clearance)
 
-GRASPS = ("fingertip", "hfts")
+GRASPS = ("fingertip", "hfts", "criteria")
 
 
 @dc.dataclass
@@ -40,7 +43,7 @@ class GraspChoice:
     """A grasp to execute (hand frame H = ``hand_root``; SI units).
 
     Attributes:
-        kind: ``fingertip`` or ``hfts``.
+        kind: ``fingertip``, ``hfts`` or ``criteria``.
         X_pre, X_grasp, X_lift: palm poses X_WH (pre-grasp stand-off, grasp, lifted).
         q_open: the preshape held through reach and approach (16, rad).
         q_closed: the supervisor's closing targets (16, rad).
@@ -164,8 +167,8 @@ def _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable: li
 
 
 def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, max_runs: int = 30,
-                squeeze: float = 0.001) -> GraspChoice:
-    """An HFTS grasp of the target (module docstring).
+                squeeze: float = 0.001, source: str = "hfts") -> GraspChoice:
+    """An HFTS (or, with ``source="criteria"``, a criteria-based) grasp of the target (module docstring).
 
     Raises:
         PlanningError: no stable, collision-free, reachable grasp in ``max_runs`` runs.
@@ -176,8 +179,14 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     from drake_grasp.reach.scene import object_pose
     from drake_grasp.synthesis.planning import attach_arm_map, make_planner, synthesize
 
-    planner = make_planner(station.grasp_object, scenario=station.scenario, progress=False, seed=seed)
-    arm_check = attach_arm_map(planner, station.scenario, kin, seed=seed)
+    if source == "criteria":
+        from drake_grasp.synthesis.criteria_setup import arm_criteria_planner, plan_until_found
+
+        planner, arm_check = arm_criteria_planner(station.grasp_object, station.scenario, kin, seed=seed)
+        synthesize = plan_until_found  # same call and (result, runs, seconds) as HFTS's synthesize
+    else:
+        planner = make_planner(station.grasp_object, scenario=station.scenario, progress=False, seed=seed)
+        arm_check = attach_arm_map(planner, station.scenario, kin, seed=seed)
     rng = np.random.default_rng(seed)
     X_WO = object_pose(scenario.scene.target)
     R_start = kin.palm_pose(np.asarray(scenario.scene.iiwa_q0, float)).rotation()
@@ -197,10 +206,11 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
             break
         chosen = _first_executable(scenario, station, kin, batch, X_WO, seed, unreachable, blocked)
     if not found:
-        raise PlanningError(f"HFTS found no executable grasp of {station.grasp_object.name} in {runs} runs: {reason}")
+        who = "HFTS" if source == "hfts" else "the criteria planner"
+        raise PlanningError(f"{who} found no executable grasp of {station.grasp_object.name} in {runs} runs: {reason}")
     if chosen is None:
         raise UnreachableTargetError(
-            f"none of the {len(found)} HFTS grasps ({runs} runs) of {station.grasp_object.name} is executable: "
+            f"none of the {len(found)} {source} grasps ({runs} runs) of {station.grasp_object.name} is executable: "
             f"{len(unreachable)} have no arm IK at their pre-grasp, grasp or lift pose"
             + (f" (first: {unreachable[0]})" if unreachable else "")
             + f", {len(blocked)} put the arm within the obstacles' safety distance at the grasp or lift, or at "
@@ -215,11 +225,15 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
     record = {"runs": runs, "candidates": len(found), "time_s": round(elapsed, 4), "quality": float(g.quality),
               "turn_from_start_deg": round(float(np.degrees(turn)), 1), "passed_over_unreachable": len(unreachable),
               "passed_over_blocked": len(blocked), "standoff_m": standoff}
-    return GraspChoice("hfts", X_pre, X_grasp, X_lift, q_open, q_close, master, timed, q_pre, record)
+    if source == "criteria":
+        record["eta_g"] = round(float(g.theta), 5)  # the criteria grasp's theta is η_g (Eq. 21)
+    return GraspChoice(source, X_pre, X_grasp, X_lift, q_open, q_close, master, timed, q_pre, record)
 
 
 def choose_grasp(scenario, station, kin, *, seed: int = 0) -> GraspChoice:
     """The grasp named by ``scenario.grasp``."""
     if scenario.grasp not in GRASPS:
         raise UnknownNameError("grasp", scenario.grasp, GRASPS)
-    return (fingertip_choice if scenario.grasp == "fingertip" else hfts_choice)(scenario, station, kin, seed=seed)
+    if scenario.grasp == "fingertip":
+        return fingertip_choice(scenario, station, kin, seed=seed)
+    return hfts_choice(scenario, station, kin, seed=seed, source=scenario.grasp)

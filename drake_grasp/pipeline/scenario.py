@@ -24,7 +24,7 @@ from drake_grasp.adaptation.supervisor_config import ADAPTATION_MODES
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 from drake_grasp.reach.scene import ReachScene
 
-GRASPS = ("fingertip", "hfts")
+GRASPS = ("fingertip", "hfts", "criteria")
 
 
 @dc.dataclass
@@ -72,8 +72,9 @@ class PipelineScenario:
             Its ``duration`` (the ``reach`` command's limit) is not used here:
             ``timing.reach_timeout`` is the pipeline's.
         timing: phase durations.
-        grasp: ``fingertip`` (the adaptation module's scripted grasp) or ``hfts`` (HFTS
-            synthesis for the target; :mod:`drake_grasp.pipeline.grasps`).
+        grasp: ``fingertip`` (the adaptation module's scripted grasp), ``hfts`` (HFTS
+            synthesis for the target) or ``criteria`` (criteria-based synthesis;
+            :mod:`drake_grasp.pipeline.grasps`).
         adaptation: the supervisor's mode, ``none``, ``force`` or ``gait``.
         stability_model: use a GMM stability model (False: always "stable").
         stability_model_path: that model's ``.npz`` file ("": the one shipped in
