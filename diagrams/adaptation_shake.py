@@ -3,7 +3,7 @@ condition and axis) from a runs file, and one run per condition with a Meshcat r
 and a Fig. 18-style time plot (stiffness, gaits, log-likelihood) plus the palm's
 commanded and achieved displacement along the shaking axis.
 
-    python diagrams/adaptation_shake.py --runs out/shake/p20/shake_runs.jsonl \
+    python diagrams/adaptation_shake.py --runs out/shake/p20/shake.jsonl \
         --object rivella --axis horizontal --out out/shake/figures
 """
 
@@ -73,7 +73,7 @@ def markdown_tables(summary: dict) -> str:
 def main(argv=None) -> int:
     from drake_grasp.experiments.plots import plot_time_series, score_label
     from drake_grasp.experiments.weight import seeded_scenario
-    from drake_grasp.experiments.shake import AXES, ShakeProfile, ShakeRun, shake_run
+    from drake_grasp.experiments.shake import AXES, ShakeProfile, load_runs, shake_run
     from drake_grasp.experiments.shake_report import plot_max_accelerations, summarise
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     from drake_grasp.station.replay import save_replay, start_meshcat
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=Path, nargs="*", default=[], help="shake_runs.jsonl files to plot (Fig. 20)")
+    parser.add_argument("--runs", type=Path, nargs="*", default=[], help="shake.jsonl results files to plot (Fig. 20)")
     parser.add_argument("--object", default="rivella", help="the object of the replayed runs")
     parser.add_argument("--axis", choices=AXES, default="horizontal")
     parser.add_argument("--payload", type=float, default=0.02, help="kg added to the object")
@@ -97,7 +97,7 @@ def main(argv=None) -> int:
     result: dict = {}
 
     if args.runs:
-        runs = [ShakeRun(**json.loads(line)) for f in args.runs for line in f.read_text().splitlines() if line]
+        runs = [r for f in args.runs for r in load_runs(f)]
         for axis in sorted({r.axis for r in runs}):
             chosen = [r for r in runs if r.axis == axis]
             result[f"fig20_{axis}"] = str(plot_max_accelerations(chosen, args.out / f"shake_{axis}.png"))

@@ -6,8 +6,8 @@ import json
 import sys
 from pathlib import Path
 
-from drake_grasp.commands.common import strict_json
-from drake_grasp.errors import InvalidInputError
+from drake_grasp.commands.common import add_batch_arguments, strict_json
+from drake_grasp.errors import InvalidInputError, TaskFailedError
 
 NAME = "experiment"
 HELP = ("adaptation experiments: `weight` fills the grasped object until it is unstable or drops (HFTS Fig. 15); "
@@ -25,13 +25,15 @@ def add_arguments(p) -> None:
     p.add_argument("--max-time", type=float, default=15.0,
                    help="longest hold (s, default 15: up to 1.5 kg more than the empty object at 0.1 kg/s)")
     p.add_argument("--model", type=Path, help="a stability model .npz (default: the shipped one)")
-    p.add_argument("--workers", type=int, default=1, help="weight: parallel simulation processes (default 1)")
     p.add_argument("--plot-object", help="weight: the object of the Fig. 18-style time plots (seed 0 of each "
                    "condition; default the first of --objects)")
     p.add_argument("--controller", type=Path, help="weight: the controller's YAML (a ControllerConfig; default "
                    "drake_grasp/experiments/weight.yaml)")
     p.add_argument("--out", type=Path, help="output folder (default out/<experiment>)")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
+    p.add_argument("--check", action="store_true",
+                   help="weight: exit 1 when a target of the table (weight_table.md) is NOT MET")
+    add_batch_arguments(p, "--out")
     shake = p.add_argument_group("shake (HFTS Figs. 20, 21)")
     shake.add_argument("--axis", nargs="+", default=["horizontal"],
                        help="shaking axes: horizontal (palm normal) vertical (default horizontal)")
@@ -43,44 +45,51 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from drake_grasp.batch import BatchInterrupted
+
+    try:
+        return _run(args)
+    except BatchInterrupted as exc:  # what was done is kept; the same command resumes
+        print(f"drake-grasp experiment {args.which}: {exc}", file=sys.stderr)
+        return 130
+
+
+def _run(args) -> int:
+    from drake_grasp.batch import BatchOptions
     from drake_grasp.experiments.plots import plot_time_series, plot_weights, score_label
     from drake_grasp.experiments.weight import (check_runs, gait_summary, report, run_weight_experiment, summarise,
-                                                weight_controller, weight_run)
+                                                weight_controller)
     from drake_grasp.adaptation.stability_model import StabilityModel
 
     args.out = args.out or Path("out") / args.which
+    batch = BatchOptions.from_args(args, default_results=args.out)  # InvalidInputError on a bad combination
     if args.which == "shake":
-        return _run_shake(args)
+        return _run_shake(args, batch)
     if args.seeds < 1:
         raise InvalidInputError(f"--seeds must be >= 1, got {args.seeds}")
     if not 0 < args.rate <= 1:
         raise InvalidInputError(f"--rate must be in (0, 1] kg/s, got {args.rate}")
     if not 0 < args.max_time <= 120:
         raise InvalidInputError(f"--max-time must be in (0, 120] s, got {args.max_time}")
-    if not 1 <= args.workers <= 64:
-        raise InvalidInputError(f"--workers must be in [1, 64], got {args.workers}")
     plot_object = args.plot_object or args.objects[0]
     if plot_object not in args.objects:
         raise InvalidInputError(f"--plot-object {plot_object!r} is not one of --objects {args.objects}")
     model = StabilityModel.load(args.model)
     controller = weight_controller(args.controller)  # InvalidInputError naming a bad field
-    records = {(plot_object, c, 0): None for c in args.conditions}  # for the Fig. 18-style plots
-    runs = run_weight_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), model=model,
-                                 out_dir=args.out, rate=args.rate, max_time=args.max_time, workers=args.workers,
-                                 records=records, controller=controller)
+    records = {(plot_object, c, 0): None for c in args.conditions}  # for the Fig. 18-style plots (kept, so
+    runs = run_weight_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds),  # a rerun reads them)
+                                 model=args.model, out_dir=args.out, rate=args.rate, max_time=args.max_time,
+                                 batch=batch, records=records, controller=controller)
+    args.out.mkdir(parents=True, exist_ok=True)
     figure = plot_weights(runs, args.out / "weight.png")
     for (name, condition, seed), rec in records.items():  # seed 0 of the first object
-        def plot(rec, c=condition):
-            plot_time_series(rec, args.out / f"time_{name}_{c}.png", f"{name}, {c}", model.threshold, score_label(model))
-        if rec is None:  # done in an earlier, resumed run: simulate it again
-            weight_run(name, condition, seed, model=model, rate=args.rate, max_time=args.max_time, record=plot,
-                       controller=controller)
-        else:
-            plot(rec)
+        plot_time_series(rec, args.out / f"time_{name}_{condition}.png", f"{name}, {condition}", model.threshold,
+                         score_label(model))
     table = summarise(runs)
     gaits = gait_summary(runs)  # Fig. 21 from the force + gaiting runs
     (args.out / "gait_statistics.json").write_text(json.dumps(json.loads(strict_json(gaits)), indent=2))
-    (args.out / "weight_table.md").write_text(report(runs))
+    text = report(runs)
+    (args.out / "weight_table.md").write_text(text)
     out = {"summary_g": table, "gait_statistics": gaits, "figure": str(figure), "runs": len(runs)}
     print(strict_json(out))
     if not args.json:
@@ -92,10 +101,13 @@ def run(args) -> int:
             print(f"gaiting: {g['gaits_per_run']} gaits per run, plan time median {g['plan_time_ms']['median']} ms "
                   f"(CPU {g['plan_cpu_ms']['median']} ms) over {g['plan_time_ms']['n']} plans", file=sys.stderr)
     check_runs(runs)
+    missed = [line[2:] for line in text.splitlines() if line.endswith("NOT MET")]
+    if args.check and missed:
+        raise TaskFailedError(f"{len(missed)} target(s) missed (--check): " + "; ".join(missed))
     return 0
 
 
-def _run_shake(args) -> int:
+def _run_shake(args, batch) -> int:
     from drake_grasp.experiments.shake import ShakeProfile, run_shake_experiment
     from drake_grasp.experiments.shake_report import check_runs, plot_max_accelerations, summarise
     from drake_grasp.adaptation.stability_model import StabilityModel
@@ -104,9 +116,10 @@ def _run_shake(args) -> int:
         raise InvalidInputError(f"--seeds must be >= 1, got {args.seeds}")
     levels = {"accelerations": tuple(args.accelerations)} if args.accelerations else {}
     profile = ShakeProfile(cycles=args.cycles, **levels)  # InvalidInputError on bad --cycles/--accelerations
-    model = StabilityModel.load(args.model)
+    StabilityModel.load(args.model)  # a missing file: exit 2 before any run
     runs = run_shake_experiment(args.objects, conditions=args.conditions, seeds=range(args.seeds), axes=args.axis,
-                                payloads=args.payloads, model=model, out_dir=args.out, profile=profile)
+                                payloads=args.payloads, model=args.model, out_dir=args.out, profile=profile,
+                                batch=batch)
     figure = plot_max_accelerations(runs, args.out / "shake.png")
     table = summarise(runs)
     print(strict_json({"summary": table, "figure": str(figure), "runs": len(runs)}))

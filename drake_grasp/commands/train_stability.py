@@ -7,7 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from drake_grasp.errors import InvalidInputError
+from drake_grasp.commands.common import add_batch_arguments
+from drake_grasp.errors import InvalidInputError, TaskFailedError
 
 NAME = "train-stability"
 DEFAULT_TACTILE = "centroid"
@@ -15,7 +16,9 @@ DEFAULT_HISTORY = "absdL:0.1,dL:1"
 DEFAULT_UNSTABLE = "4,8"
 DEFAULT_COMPONENTS = "6,8"
 DEFAULT_TACTILE_COMPONENTS = 12
-HELP = "simulate randomised grasps, label drops within 2 s, train the GMM stability model, report ROC AUC"
+HELP = ("simulate randomised grasps, label drops within 2 s, train the GMM stability model, report ROC AUC "
+        "(with the defaults, 200 grasps, over 20 minutes on 2 cores; --workers 2 halves the simulation)")
+AUC_TARGET = 0.9  # held-out ROC AUC (HFTS §IV)
 
 
 def _int_list(text: str, option: str = "--components", minimum: int = 1) -> list[int]:
@@ -42,7 +45,6 @@ def candidates_of(args, histories, components, unstable) -> list:
 
 def add_arguments(p) -> None:
     p.add_argument("--grasps", type=int, default=200, help="number of simulated grasps (default 200)")
-    p.add_argument("--workers", type=int, default=1, help="parallel simulation processes (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of the randomised grasps and the fit (default 0)")
     p.add_argument("--out", type=Path, default=Path("out/stability"),
                    help="folder for the episode cache, model and report (default out/stability); "
@@ -91,6 +93,9 @@ def add_arguments(p) -> None:
                    help="a model file scored on the same held-out grasps (default: the shipped model)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--json", action="store_true", help="print only the JSON line")
+    p.add_argument("--check", action="store_true",
+                   help=f"exit 1 when the held-out ROC AUC is below its {AUC_TARGET} target")
+    add_batch_arguments(p, "OUT/episodes")
 
 
 def _checked(args) -> tuple[list[int], list[int], float | None, list[str]]:
@@ -98,7 +103,7 @@ def _checked(args) -> tuple[list[int], list[int], float | None, list[str]]:
     arguments; InvalidInputError (exit 2) for anything out of range or unreadable."""
     from drake_grasp.adaptation.stability_features import parse_history
 
-    for name in ("grasps", "workers", "tactile_components", "repeats", "fits"):
+    for name in ("grasps", "tactile_components", "repeats", "fits"):
         if getattr(args, name) < 1:
             raise InvalidInputError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     if args.seed < 0:
@@ -125,14 +130,26 @@ def _checked(args) -> tuple[list[int], list[int], float | None, list[str]]:
 
 
 def run(args) -> int:
+    from drake_grasp.batch import BatchInterrupted
+
+    try:
+        return _run(args)
+    except BatchInterrupted as exc:  # the finished episodes are kept; the same command resumes
+        print(f"drake-grasp train-stability: {exc}", file=sys.stderr)
+        return 130
+
+
+def _run(args) -> int:
+    from drake_grasp.batch import BatchOptions
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.experiments.stability_training import train_selected
     from drake_grasp.experiments.stability_validation import cross_validate, score_on
     from drake_grasp.experiments.training_data import DESIGN, collect, labelled_samples
 
     components, unstable, false_alarm, histories = _checked(args)
+    batch = BatchOptions.from_args(args)  # results default: the episode folder
     baseline = StabilityModel.load(args.baseline)  # None: the shipped model
-    folder = collect(args.out, grasps=args.grasps, seed=args.seed, workers=args.workers,
+    folder = collect(args.out, grasps=args.grasps, seed=args.seed, batch=batch,
                      progress=not args.no_progress, design=args.design or DESIGN)
     data = labelled_samples([folder] + [extra / "episodes" for extra in args.include], args.grasps)
     candidates = candidates_of(args, histories, components, unstable)
@@ -172,9 +189,9 @@ def run(args) -> int:
     (Path(args.out) / "report.json").write_text(json.dumps(out, indent=2))
     print(json.dumps(out))
     if not args.json:
-        target = "meets" if cv.auc_mean >= 0.9 else "is BELOW"
+        target = "meets" if cv.auc_mean >= AUC_TARGET else "is BELOW"
         print(f"held-out ROC AUC {cv.auc_mean:.3f} ± {cv.auc_sd:.3f} over {len(cv.splits)} grasp splits, "
-              f"95% CI {cv.auc_ci[0]:.3f}-{cv.auc_ci[1]:.3f} ({target} the 0.9 target); baseline "
+              f"95% CI {cv.auc_ci[0]:.3f}-{cv.auc_ci[1]:.3f} ({target} the {AUC_TARGET} target); baseline "
               f"{cv.baseline_mean:.3f}; {report['samples']} samples of {report['episodes']} grasps; "
               f"config {model.info['config']}, score threshold {model.threshold:.2f}; model: {path}",
               file=sys.stderr)
@@ -183,4 +200,6 @@ def run(args) -> int:
             print(f"on the {t['grasps']} test grasps ({t['dropping_grasps']} dropping): ROC AUC {t['auc']:.3f}, "
                   f"95% CI {t['auc_ci95'][0]:.3f}-{t['auc_ci95'][1]:.3f}; baseline {t['baseline_auc']:.3f}",
                   file=sys.stderr)
+    if args.check and not cv.auc_mean >= AUC_TARGET:
+        raise TaskFailedError(f"held-out ROC AUC {cv.auc_mean:.3f} is below the {AUC_TARGET} target (--check)")
     return 0

@@ -7,8 +7,10 @@
   shaking (:mod:`shake`, :mod:`shake_motion`, :mod:`shake_report`; Figs. 20-21), with
   their figures (:mod:`plots`);
 - the stability model's training data (:mod:`training_data`), training
-  (:mod:`stability_training`) and validation (:mod:`stability_validation`);
-- the resumable log of finished runs (:mod:`run_log`).
+  (:mod:`stability_training`) and validation (:mod:`stability_validation`).
+
+The weight and shaking experiments and the training data run on :mod:`drake_grasp.batch`
+(their items are the jobs ``weight``, ``shake`` and ``stability-episode``).
 
 This layer sits above :mod:`drake_grasp.pipeline`: it may use every phase and the
 pipeline, and nothing below imports it.

@@ -41,7 +41,6 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.experiments.run_log import RunLog
 from drake_grasp.adaptation.stability_model import ADAPT, GAIT, StabilityModel
 from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
 from drake_grasp.experiments.shake_motion import (ACCELERATIONS, AXES, TURN, PalmPath, ShakeProfile,
@@ -49,7 +48,8 @@ from drake_grasp.experiments.shake_motion import (ACCELERATIONS, AXES, TURN, Pal
 from drake_grasp.errors import InvalidInputError, UnknownNameError
 
 __all__ = ["ACCELERATIONS", "AXES", "PAYLOADS", "PalmPath", "ShakeProfile", "ShakeRun", "gait_statistics",
-           "run_shake_experiment", "shake_arm_trajectory", "shake_direction", "shake_path", "shake_run", "turn_path"]
+           "load_runs", "run_shake_experiment", "shake_arm_trajectory", "shake_direction", "shake_item", "shake_path",
+           "shake_run", "turn_path"]
 
 PAYLOADS = (0.01, 0.02, 0.03, 0.04, 0.05)  # kg
 
@@ -340,12 +340,46 @@ def _achieved_levels(samples: dict, direction, starts, levels, profile, end: flo
     return commanded, achieved, sampled
 
 
-def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), axes=("horizontal",),
-                         payloads=(0.02,), model: StabilityModel, out_dir=None, progress: bool = True,
-                         **kwargs) -> list[ShakeRun]:
-    """All runs; appended to ``out_dir/shake_runs.jsonl`` (a rerun skips the done ones)."""
-    from tqdm import tqdm
+SHAKE_TIMING_FIELDS = ("wall_time_s", "plan_times_ms")  # vary from run to run: the batch's timing file
+_RUN_OPTIONS = ("settle", "turn", "turn_time", "feedforward", "friction", "slip_distance", "record_period",
+                "unstable_time")
 
+
+def shake_item(config: dict, seed: int, keep: bool):
+    """The batch job ``shake``: one :func:`shake_run` from a plain config (``object``,
+    ``condition``, ``axis``, ``payload``, ``model`` path or None, ``profile`` (ShakeProfile's
+    fields) and any of :func:`shake_run`'s numeric options); the EpisodeRecord's arrays if ``keep``."""
+    from drake_grasp.batch import Outcome
+    from drake_grasp.experiments.weight import episode_arrays
+
+    records: list = []
+    profile = ShakeProfile(**{k: tuple(v) if isinstance(v, list) else v for k, v in config["profile"].items()})
+    run = shake_run(config["object"], config["condition"], seed, axis=config["axis"], payload=config["payload"],
+                    model=StabilityModel.load(config["model"]), profile=profile,
+                    record=records.append if keep else None, **{k: config[k] for k in _RUN_OPTIONS if k in config})
+    result = run.to_json()
+    timing = {k: result.pop(k) for k in SHAKE_TIMING_FIELDS}
+    return Outcome(result=result, timing=timing, arrays=episode_arrays(records[0]) if records else None)
+
+
+def load_runs(path) -> list[ShakeRun]:
+    """The finished shake runs of a results file (``shake.jsonl``), with their timing."""
+    from drake_grasp.batch import read_records
+
+    path = Path(path)
+    timings = read_records(path.with_suffix(".timing.jsonl"))
+    return [ShakeRun(**r["result"], **{k: timings.get(r["key"], {}).get(k, []) for k in SHAKE_TIMING_FIELDS})
+            for r in read_records(path).values() if r.get("status") == "ok"]
+
+
+def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), axes=("horizontal",),
+                         payloads=(0.02,), model=None, out_dir=None, progress: bool = True, batch=None,
+                         profile: ShakeProfile | None = None, **options) -> list[ShakeRun]:
+    """All runs, on the batch layer: one record per run in ``shake.jsonl`` of the results folder
+    (``batch.results``, default ``out_dir``; a rerun skips the done ones). ``model``: the stability
+    model file (None: the shipped one); ``options``: :func:`shake_run`'s numeric options."""
+    from drake_grasp.batch import BatchOptions, Item, run_batch
+    from drake_grasp.experiments.weight import runs_of
     from drake_grasp.objects import get_object
 
     for name in objects:
@@ -359,17 +393,17 @@ def run_shake_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5)
     for p in payloads:
         if not (np.isfinite(p) and 0 <= p <= 0.5):
             raise InvalidInputError(f"payload must be in [0, 0.5] kg, got {p}")
-    jobs = [(o, c, s, ax, float(p)) for o in objects for ax in axes for p in payloads for c in conditions
-            for s in seeds]
-    log = RunLog(out_dir, "shake_runs.jsonl", ShakeRun, lambda r: (r.object, r.condition, r.seed, r.axis, r.payload_kg))
-    done = log.done()
-    runs = []
-    for job in tqdm(jobs, desc="shake runs", disable=not progress):
-        if job in done:
-            runs.append(done[job])
-            continue
-        o, c, s, ax, p = job
-        r = shake_run(o, c, s, axis=ax, payload=p, model=model, **kwargs)
-        runs.append(r)
-        log.append(r)
-    return runs
+    unknown = sorted(set(options) - set(_RUN_OPTIONS))
+    if unknown:
+        raise InvalidInputError(f"unknown shake options {unknown}; valid: {', '.join(_RUN_OPTIONS)}")
+    StabilityModel.load(model)  # a missing file is an InvalidInputError now, not in every worker
+    profile = profile or ShakeProfile()
+    base = {"model": None if model is None else str(Path(model).resolve()),
+            "profile": {"accelerations": list(profile.accelerations), "cycles": profile.cycles,
+                        "amplitude": profile.amplitude}, **options}
+    items = [Item("shake", {"object": o, "condition": c, "axis": ax, "payload": float(p), **base}, int(s))
+             for o in objects for ax in axes for p in payloads for c in conditions for s in seeds]
+    options_ = dataclasses.replace(batch or BatchOptions(), results=(batch.results if batch and batch.results
+                                                                     else out_dir))
+    report = run_batch(items, options=options_, progress=progress, desc="shake runs")
+    return runs_of(report, ShakeRun, SHAKE_TIMING_FIELDS)

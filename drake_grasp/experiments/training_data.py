@@ -31,15 +31,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
-from drake_grasp.errors import DrakeGraspError, InvalidInputError
+from drake_grasp.errors import DrakeGraspError, InvalidInputError, TaskFailedError
 
 __all__ = ["DESIGN", "HOLD_TIME", "HORIZON", "LAGS", "SAMPLE_PERIOD", "TRAINING_OBJECTS", "collect",
-           "episode_parameters", "labelled_samples"]
+           "episode_item", "episode_parameters", "labelled_samples"]
 
 TRAINING_OBJECTS = ("bottle1", "bottle2", "rivella", "milk", "spray", "jug", "box", "cylinder")
 DESIGN = 3  # the default design of new episodes; a cache folder holds one design
@@ -218,8 +217,19 @@ def _run_pipeline_episode(p: dict, hold_time: float):
     return records[0]
 
 
-def _run_one(args) -> tuple[int, dict]:
-    index, seed, folder, hold_time, design = args
+def episode_item(config: dict, seed: int, keep: bool):
+    """The batch job ``stability-episode``: episode ``config["index"]`` of ``seed`` (with
+    ``hold_time`` and ``design``); its cache file's arrays (always: the file is the episode)."""
+    from drake_grasp.batch import Outcome
+
+    p, rec, impedance = _simulate(int(config["index"]), seed, float(config["hold_time"]), int(config["design"]))
+    return Outcome(result={"index": int(config["index"]), "dropped": bool(rec.dropped), "finite": bool(rec.finite),
+                           "samples": int(len(rec.t))},
+                   timing={"simulated_wall_s": round(float(rec.wall_time_s), 3)}, arrays=_episode_arrays(p, rec, impedance))
+
+
+def _simulate(index: int, seed: int, hold_time: float, design: int):
+    """(parameters, EpisodeRecord, the impedance parameters it ran with) of one episode."""
     import logging
 
     from drake_grasp.adaptation.controller_config import ControllerConfig
@@ -234,7 +244,7 @@ def _run_one(args) -> tuple[int, dict]:
     p = episode_parameters(seed, index, design)
     impedance = ImpedanceParams(max_stiffness=p.get("max_stiffness", DESIGN2_MAX_STIFFNESS))
     if design == 5:
-        return _save_episode(folder, index, p, _run_pipeline_episode(p, hold_time), impedance)
+        return p, _run_pipeline_episode(p, hold_time), impedance
     overrides = {"object.name": p["object"], "plant.friction": p["friction"]}
     extra: dict = {}
     if design == 4:
@@ -260,33 +270,32 @@ def _run_one(args) -> tuple[int, dict]:
     rec = run_episode(scenario, duration=hold_time, stiffness=p["stiffness"], mass_schedule=mass, push=push,
                       record_period=SAMPLE_PERIOD, tactile_noise=noise,
                       **{"controller": ControllerConfig(impedance=impedance), **extra})
-    return _save_episode(folder, index, p, rec, impedance)
+    return p, rec, impedance
 
 
-def _save_episode(folder, index: int, p: dict, rec, impedance) -> tuple[int, dict]:
-    path = Path(folder) / f"ep_{index:05d}.npz"
-    tmp = path.with_suffix(".tmp.npz")
+def _episode_arrays(p: dict, rec, impedance) -> dict:
+    """An episode's cache file (``ep_00012.npz``) as arrays; the batch writes it atomically."""
     # K: what the controller applied (the supervisor's command, clipped by the controller's bound).
-    np.savez_compressed(tmp, t=rec.t, K=impedance.applied_stiffness(rec.stiffness), K_commanded=rec.stiffness,
-                        L=rec.rest_length, S=rec.tactile, mass=rec.mass,
-                        hold_start=rec.hold_start, drop_time=rec.drop_time, finite=rec.finite,
-                        displacement=rec.displacement, contacts=rec.contacts, params=json.dumps(p),
-                        stability=rec.stability, phase=rec.phase)
-    os.replace(tmp, path)  # atomic: a killed run leaves no half-written episode
-    return index, {"dropped": rec.dropped, "wall": rec.wall_time_s}
+    arrays = dict(t=rec.t, K=impedance.applied_stiffness(rec.stiffness), K_commanded=rec.stiffness,
+                  L=rec.rest_length, S=rec.tactile, mass=rec.mass, hold_start=rec.hold_start, drop_time=rec.drop_time,
+                  finite=rec.finite, displacement=rec.displacement, contacts=rec.contacts, params=json.dumps(p),
+                  stability=rec.stability, phase=rec.phase)
+    return {k: np.asarray(v) for k, v in arrays.items()}
 
 
-def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: bool = True,
+def collect(out_dir, *, grasps: int, seed: int = 0, batch=None, workers: int = 1, progress: bool = True,
             hold_time: float | None = None, design: int = DESIGN) -> Path:
-    """Simulates the missing episodes ``0..grasps-1`` into ``out_dir/episodes``.
+    """Simulates the missing episodes ``0..grasps-1`` into ``out_dir/episodes``, on the batch
+    layer (``batch``: a :class:`~drake_grasp.batch.BatchOptions`, default serial, or ``workers``
+    > 1 processes; its records go to ``batch.results``, default the episode folder).
 
     Returns the episode folder. Existing episode files are kept (resume); a folder holds
     one seed and one hold time.
     """
+    from drake_grasp.batch import BatchOptions, Item, run_batch
+
     if grasps < 1:
         raise InvalidInputError(f"--grasps must be >= 1, got {grasps}")
-    if workers < 1:
-        raise InvalidInputError(f"--workers must be >= 1, got {workers}")
     folder = Path(out_dir) / "episodes"
     folder.mkdir(parents=True, exist_ok=True)
     meta = folder / "seed.json"
@@ -302,22 +311,23 @@ def collect(out_dir, *, grasps: int, seed: int = 0, workers: int = 1, progress: 
             raise InvalidInputError(f"{folder} holds episodes of {stored}, not {settings}; "
                                     "use another --out or the same --seed")
     meta.write_text(json.dumps(settings))
-    todo = [i for i in range(grasps) if not (folder / f"ep_{i:05d}.npz").exists()]
-    from tqdm import tqdm
 
-    bar = tqdm(total=grasps, initial=grasps - len(todo), desc="grasps", unit="grasp", disable=not progress)
-    jobs = [(i, seed, str(folder), hold_time, design) for i in todo]
-    if workers == 1:
-        for job in jobs:
-            _run_one(job)
-            bar.update(1)
-    else:
-        import multiprocessing as mp
+    def episode_file(item, key):
+        return folder / f"ep_{item.config['index']:05d}.npz"
 
-        with mp.get_context("spawn").Pool(workers) as pool:
-            for _ in pool.imap_unordered(_run_one, jobs):
-                bar.update(1)
-    bar.close()
+    # The episode files are the cache (a folder made before the batch layer has no records): only the missing run.
+    items = [Item("stability-episode", {"index": i, "hold_time": float(hold_time), "design": int(design)}, int(seed),
+                  keep=True) for i in range(grasps)]
+    todo = [it for it in items if not episode_file(it, None).exists()]
+    options = batch or BatchOptions("process" if workers > 1 else "serial", workers)
+    options = dataclasses.replace(options, results=options.results or folder)
+    report = run_batch(todo, options=options, progress=progress, desc="grasps", arrays_path=episode_file,
+                       job="stability-episode")
+    failures = report.failures()
+    if failures:
+        raise TaskFailedError(f"{len(failures)} of {len(todo)} episodes failed, e.g. episode "
+                              f"{failures[0]['config']['index']}: {failures[0]['error']} (records in "
+                              f"{report.store.path}; --retry-failed runs them again)")
     return folder
 
 

@@ -29,11 +29,10 @@ from drake_grasp.adaptation.stability_model import StabilityModel
 from drake_grasp.adaptation.supervisor_config import ADAPTATION_MODES, SupervisorConfig
 from drake_grasp.adaptation.tactile import TactileNoise
 from drake_grasp.errors import TaskFailedError, UnknownNameError
-from drake_grasp.experiments.run_log import RunLog
 
-__all__ = ["UNSTABLE_STOP", "WEIGHT_CONTROLLER", "WeightRun", "check_runs", "gait_summary", "paired_difference",
-           "report", "run_weight_experiment", "seeded_scenario", "settings_fingerprint", "summarise",
-           "weight_controller", "weight_run"]
+__all__ = ["UNSTABLE_STOP", "WEIGHT_CONTROLLER", "WeightRun", "check_runs", "episode_arrays", "episode_from_arrays",
+           "gait_summary", "paired_difference", "report", "run_weight_experiment", "runs_of", "seeded_scenario",
+           "settings_fingerprint", "summarise", "weight_controller", "weight_item", "weight_items", "weight_run"]
 
 WEIGHT_CONTROLLER = Path(__file__).with_name("weight.yaml")
 UNSTABLE_STOP = 2.0  # s: a run ends once the estimator has predicted "unstable" this long (HFTS §VI-B.1)
@@ -181,66 +180,126 @@ def weight_run(name: str, condition: str, seed: int, *, model: StabilityModel, r
                                                    controller=controller), **stats)
 
 
-def _job(args):
-    """One run in a worker process: (WeightRun, EpisodeRecord or None)."""
-    import logging
-
-    logging.getLogger("drake").setLevel(logging.WARNING)
-    (name, condition, seed), keep, model, kwargs = args
-    records = []
-    run = weight_run(name, condition, seed, model=model, record=records.append if keep else None, **kwargs)
-    return run, (records[0] if records else None)
+TIMING_FIELDS = ("wall_time_s", "plan_times_ms", "plan_cpu_ms")  # vary from run to run: the batch's timing file
 
 
-def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), model: StabilityModel,
-                          out_dir=None, progress: bool = True, workers: int = 1, records: dict | None = None,
-                          rate: float = 0.1, max_time: float = 15.0, friction: float = 1.0,
-                          controller: ControllerConfig | None = None) -> list[WeightRun]:
-    """All runs; results are appended to ``out_dir/weight_runs.jsonl`` (a rerun skips the runs
-    done with the same settings, :func:`settings_fingerprint`; the file keeps the others).
+def controller_text(controller: ControllerConfig | None) -> str:
+    """``controller`` (default :func:`weight_controller`) as ControllerConfig YAML: how a batch item carries it."""
+    from pydrake.common.yaml import yaml_dump_typed
 
-    ``workers`` > 1 runs that many processes. ``records``: a dict whose keys are
-    (object, condition, seed) jobs; the EpisodeRecord of each such job run here is stored
-    under its key (for the time plots). ``rate``, ``max_time``, ``friction`` and ``controller``
-    (default :func:`weight_controller`) are :func:`weight_run`'s."""
-    from tqdm import tqdm
+    return yaml_dump_typed(controller or weight_controller())
 
+
+def controller_from_text(text: str) -> ControllerConfig:
+    from pydrake.common.yaml import yaml_load_typed
+
+    return yaml_load_typed(schema=ControllerConfig, data=text, defaults=ControllerConfig()).validate()
+
+
+def episode_arrays(rec) -> dict:
+    """An EpisodeRecord as arrays (the switch log as JSON text): what a batch item keeps for the plots."""
+    import json
+
+    out = {f.name: np.asarray(getattr(rec, f.name)) for f in dataclasses.fields(rec) if f.name != "switch_log"}
+    out["switch_log"] = np.asarray(json.dumps([list(e) for e in rec.switch_log], default=str))
+    return out
+
+
+def episode_from_arrays(arrays: dict):
+    """The EpisodeRecord :func:`episode_arrays` wrote."""
+    import json
+
+    from drake_grasp.pipeline.hold_record import EpisodeRecord
+
+    scalars = {"hold_start": float, "drop_time": float, "stop_time": float, "wall_time_s": float, "finite": bool}
+    fields = {f.name: (scalars[f.name](arrays[f.name]) if f.name in scalars else arrays[f.name])
+              for f in dataclasses.fields(EpisodeRecord) if f.name != "switch_log"}
+    return EpisodeRecord(switch_log=[tuple(e) for e in json.loads(str(arrays["switch_log"]))], **fields)
+
+
+def weight_item(config: dict, seed: int, keep: bool):
+    """The batch job ``weight``: one :func:`weight_run` from a plain config (``object``,
+    ``condition``, ``rate``, ``max_time``, ``friction``, ``controller`` YAML text, ``model`` path
+    or None, ``settings``); its EpisodeRecord's arrays if ``keep``."""
+    from drake_grasp.batch import Outcome
+
+    model = StabilityModel.load(config["model"])
+    records: list = []
+    run = weight_run(config["object"], config["condition"], seed, model=model, rate=config["rate"],
+                     max_time=config["max_time"], friction=config["friction"],
+                     controller=controller_from_text(config["controller"]), record=records.append if keep else None)
+    result = run.to_json()
+    if result["settings"] != config["settings"]:
+        raise RuntimeError(f"run settings {result['settings']} differ from the item's {config['settings']}")
+    timing = {k: result.pop(k) for k in TIMING_FIELDS}
+    return Outcome(result=result, timing=timing, arrays=episode_arrays(records[0]) if records else None)
+
+
+def runs_of(report, cls=WeightRun, timing_fields=TIMING_FIELDS) -> list:
+    """The runs of a finished batch (:class:`~drake_grasp.batch.BatchReport`) as ``cls``, with
+    their timing fields read back from the timing file; a failed item raises TaskFailedError."""
+    failures = report.failures()
+    if failures:
+        which = "; ".join(f"{r['config'].get('object')} {r['config'].get('condition')} seed {r['seed']}: {r['error']}"
+                          for r in failures[:5])
+        raise TaskFailedError(f"{len(failures)} of {len(report.records)} runs failed ({which})")
+    timings = report.store.timings()
+    return [cls(**r["result"], **{k: timings.get(r["key"], {}).get(k, []) for k in timing_fields})
+            for r in report.records]
+
+
+def weight_items(objects, conditions, seeds, *, model=None, rate: float = 0.1, max_time: float = 15.0,
+                 friction: float = 1.0, controller: ControllerConfig | None = None, keep=()) -> list:
+    """The batch items of a weight experiment (object-major, then condition, then seed); ``keep``:
+    the (object, condition, seed) jobs whose EpisodeRecord is kept."""
+    from drake_grasp.batch import Item
     from drake_grasp.objects import get_object
 
     for name in objects:
         get_object(name)  # raises UnknownNameError listing the valid names
-    for c in conditions:  # before any run (a worker process would only find it when that job's turn came)
+    for c in conditions:  # before any run (a worker would only find it when that item's turn came)
         if c not in ADAPTATION_MODES:
             raise UnknownNameError("condition", c, ADAPTATION_MODES)
-    jobs = [(o, c, s) for o in objects for c in conditions for s in seeds]
-    log = RunLog(out_dir, "weight_runs.jsonl", WeightRun, lambda r: (r.object, r.condition, r.seed))
-    kwargs = {"rate": rate, "max_time": max_time, "friction": friction, "controller": controller or weight_controller()}
-    fingerprint = settings_fingerprint(model, **kwargs)
-    done = log.done(lambda r: r.settings == fingerprint)  # a run made with other settings is made again
-    keep = set(records or ())
-    todo = [(job, job in keep, model, kwargs) for job in jobs if job not in done]
-    results = dict(done)
-    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="weight runs", disable=not progress)
+    controller = controller or weight_controller()
+    settings = settings_fingerprint(StabilityModel.load(model), rate=rate, max_time=max_time, friction=friction,
+                                    controller=controller)
+    base = {"rate": float(rate), "max_time": float(max_time), "friction": float(friction),
+            "controller": controller_text(controller), "model": None if model is None else str(Path(model).resolve()),
+            "settings": settings}
+    keep = set(keep)
+    return [Item("weight", {"object": o, "condition": c, **base}, int(s), keep=(o, c, s) in keep)
+            for o in objects for c in conditions for s in seeds]
 
-    def finish(r, rec):
-        results[(r.object, r.condition, r.seed)] = r
-        if rec is not None and records is not None:
-            records[(r.object, r.condition, r.seed)] = rec
-        log.append(r)
-        bar.update(1)
 
-    if workers > 1 and len(todo) > 1:
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+def run_weight_experiment(objects, *, conditions=ADAPTATION_MODES, seeds=range(5), model=None, out_dir=None,
+                          progress: bool = True, batch=None, records: dict | None = None, rate: float = 0.1,
+                          max_time: float = 15.0, friction: float = 1.0,
+                          controller: ControllerConfig | None = None) -> list[WeightRun]:
+    """All runs, on the batch layer (:mod:`drake_grasp.batch`): one record per run in
+    ``weight.jsonl`` of the results folder (``batch.results``, default ``out_dir``); a rerun
+    skips the runs made with the same code, settings and seed.
 
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            for future in as_completed([pool.submit(_job, a) for a in todo]):
-                finish(*future.result())
-    else:
-        for a in todo:
-            finish(*_job(a))
-    bar.close()
-    return [results[job] for job in jobs]
+    ``model``: the stability model file (None: the shipped one). ``batch``: a
+    :class:`~drake_grasp.batch.BatchOptions` (default serial). ``records``: a dict whose keys
+    are (object, condition, seed) jobs; their EpisodeRecords are kept in the results folder and
+    stored under their keys (for the time plots; a resumed run reads them back instead of
+    simulating again). ``rate``, ``max_time``, ``friction`` and ``controller`` (default
+    :func:`weight_controller`) are :func:`weight_run`'s."""
+    from drake_grasp.batch import BatchOptions, run_batch
+
+    items = weight_items(objects, conditions, seeds, model=model, rate=rate, max_time=max_time, friction=friction,
+                         controller=controller, keep=records or ())
+    options = dataclasses.replace(batch or BatchOptions(), results=(batch.results if batch and batch.results
+                                                                    else out_dir))
+    report = run_batch(items, options=options, progress=progress, desc="weight runs")
+    runs = runs_of(report)
+    if records is not None:
+        for item, record in zip(items, report.records):
+            if item.keep:
+                arrays = report.store.arrays(item, record["key"])
+                records[(item.config["object"], item.config["condition"], item.seed)] = (
+                    None if arrays is None else episode_from_arrays(arrays))
+    return runs
 
 
 def summarise(runs: list[WeightRun]) -> dict:

@@ -145,9 +145,7 @@ def test_an_episode_refuses_a_k0_above_the_controllers_bound_before_building_a_s
 
 def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, monkeypatch):
     import drake_grasp.experiments.weight as ex
-    from drake_grasp.adaptation.stability_model import StabilityModel
 
-    model = StabilityModel.load(None)
     calls = []
 
     def fake(name, condition, seed, *, model, controller=None, record=None, **kw):  # a row with its fingerprint
@@ -158,8 +156,7 @@ def test_a_rerun_skips_only_runs_made_with_the_same_planner_options(tmp_path, mo
 
     def run(**kw):
         calls.clear()
-        ex.run_weight_experiment(["jug"], conditions=["gait"], seeds=[0], model=model, out_dir=tmp_path,
-                                 progress=False, **kw)
+        ex.run_weight_experiment(["jug"], conditions=["gait"], seeds=[0], out_dir=tmp_path, progress=False, **kw)
         return len(calls)
     assert run() == 1 and run() == 0
     assert run(controller=_with(gait_search={"min_margin": 0.02})) == 1  # other options: made again
