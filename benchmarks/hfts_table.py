@@ -26,13 +26,18 @@ Drake's ``InverseKinematics`` from the nominal arm). For T_p = 10, the first
 lift, six-direction test) at mu = 0.6 and 1.0 (``--sim-runs 0``: none).
 
 Usage: ``python benchmarks/hfts_table.py [--runs 100] [--sim-runs 0] [--objects ...] [--arm-ik numpy|drake]
-[--no-arm-screen] [--out out/hfts]``. Writes ``hfts_table.md`` and ``hfts_table.json`` into ``--out``
-(the defaults give the table of docs/synthesis.md; ``--sim-runs 5`` adds the simulation).
+[--no-arm-screen] [--out out/hfts] [--backend serial|process|ray] [--workers N] [--address A] [--results DIR]``.
+Writes ``hfts_table.md`` and ``hfts_table.json`` into ``--out`` (the defaults give the table of
+docs/synthesis.md; ``--sim-runs 5`` adds the simulation). Each object is one batch item
+(:mod:`drake_grasp.batch`; records in ``--out``/results, so a rerun with the same code, script and
+options reuses the finished objects); the times are per worker, so with more workers than free
+cores they include the contention (the published table is serial).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import time
 from pathlib import Path
@@ -79,8 +84,19 @@ def query_times(table, count: int = 2000) -> dict:
     return out
 
 
-def main() -> None:
-    from drake_grasp.objects import PAPER_OBJECTS, get_object
+_WORKER: dict = {}  # per worker process: the reachability table, the robot kinematics
+
+
+def _timing_key(key: str) -> bool:
+    """Row fields that are times (they vary run to run: the batch's timing file)."""
+    return "_ms" in key or key.endswith("_s") or key.startswith("first_stable_ms")
+
+
+def object_rows(config: dict, seed: int, keep: bool):
+    """The batch job of this table: the T_p = 10 and 40 rows of one object (``config``: ``object``,
+    ``runs``, ``sim_runs``, ``arm_ik``, ``arm_screen``); the times in the timing, the rest the result."""
+    from drake_grasp.batch import Outcome
+    from drake_grasp.objects import get_object
     from drake_grasp.station import Scenario
     from drake_grasp.station.kinematics import RobotKinematics
     from drake_grasp.station.scenario import apply_overrides
@@ -90,32 +106,15 @@ def main() -> None:
     from drake_grasp.synthesis.planning import arm_checker, make_planner
     from drake_grasp.experiments.grasp_execution import execute_grasp
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--runs", type=int, default=100)
-    ap.add_argument("--sim-runs", type=int, default=0,
-                    help="stable grasps simulated per object at T_p = 10 (default 0: none; the simulated "
-                         "six-direction results are in docs/synthesis_sim.md, from the CLI)")
-    ap.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--arm-ik", choices=("numpy", "drake"), default="numpy",
-                    help="the arm check: numpy IK seeded from the arm map, verified with Drake FK (ArmReach.check), "
-                         "or Drake's InverseKinematics from the nominal arm (tasks.synthesize.arm_checker)")
-    ap.add_argument("--no-arm-screen", action="store_true", help="do not screen palm orientations with the arm map")
-    ap.add_argument("--out", type=Path, default=Path("out/hfts"))
-    args = ap.parse_args()
-    if args.runs < 1 or args.sim_runs < 0:
-        ap.error("--runs must be >= 1 and --sim-runs >= 0")
-
-    t = time.perf_counter()
-    table = load_or_build_table(progress=True)
-    table_info = {"samples": table.num_samples, "kept": len(table), "build_s": round(table.build_seconds, 2),
-                  "load_s": round(time.perf_counter() - t, 2)} | query_times(table)
-    print("table:", table_info)
-
-    kin = RobotKinematics()
+    if not _WORKER:
+        _WORKER["table"] = load_or_build_table(progress=False)
+        _WORKER["kin"] = RobotKinematics()
+    table, kin = _WORKER["table"], _WORKER["kin"]
+    args = argparse.Namespace(runs=config["runs"], sim_runs=config["sim_runs"], seed=seed, arm_ik=config["arm_ik"],
+                              no_arm_screen=not config["arm_screen"])
     palm_offset_H = np.median(table.centres.mean(axis=1), axis=0)
     rows = []
-    for name in args.objects:
+    for name in [config["object"]]:
         obj = get_object(name)
         scenario = apply_overrides(Scenario(), {"object.name": name})
         t = time.perf_counter()
@@ -194,8 +193,58 @@ def main() -> None:
                     row[f"sim_{key}_n"] = len(sims)
                     row[f"sim_{key}_2cm"] = round(float(np.mean([s["stable_2cm"] for s in sims])), 3) if sims else None
                     row[f"sim_{key}_10cm"] = round(float(np.mean([s["stable_10cm"] for s in sims])), 3) if sims else None
-            print(json.dumps(row), flush=True)
             rows.append(row)
+    return Outcome(result={"rows": [{k: v for k, v in r.items() if not _timing_key(k)} for r in rows]},
+                   timing={"rows": [{k: v for k, v in r.items() if _timing_key(k)} for r in rows]})
+
+
+def main() -> None:
+    from drake_grasp.batch import BatchInterrupted, BatchOptions, Item, run_batch
+    from drake_grasp.commands.common import add_batch_arguments
+    from drake_grasp.objects import PAPER_OBJECTS, get_object
+    from drake_grasp.synthesis.reachability import load_or_build_table
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=100)
+    ap.add_argument("--sim-runs", type=int, default=0,
+                    help="stable grasps simulated per object at T_p = 10 (default 0: none; the simulated "
+                         "six-direction results are in docs/synthesis_sim.md, from the CLI)")
+    ap.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--arm-ik", choices=("numpy", "drake"), default="numpy",
+                    help="the arm check: numpy IK seeded from the arm map, verified with Drake FK (ArmReach.check), "
+                         "or Drake's InverseKinematics from the nominal arm (tasks.synthesize.arm_checker)")
+    ap.add_argument("--no-arm-screen", action="store_true", help="do not screen palm orientations with the arm map")
+    ap.add_argument("--out", type=Path, default=Path("out/hfts"))
+    add_batch_arguments(ap, "OUT/results")
+    args = ap.parse_args()
+    if args.runs < 1 or args.sim_runs < 0:
+        ap.error("--runs must be >= 1 and --sim-runs >= 0")
+    for name in args.objects:
+        get_object(name)  # an unknown name lists the valid ones
+
+    t = time.perf_counter()
+    table = load_or_build_table(progress=True)
+    table_info = {"samples": table.num_samples, "kept": len(table), "build_s": round(table.build_seconds, 2),
+                  "load_s": round(time.perf_counter() - t, 2)} | query_times(table)
+    print("table:", table_info)
+
+    script = hashlib.sha1(Path(__file__).read_bytes()).hexdigest()[:12]  # an edited table is made again
+    config = {"runs": args.runs, "sim_runs": args.sim_runs, "arm_ik": args.arm_ik, "arm_screen": not args.no_arm_screen,
+              "script": script}
+    items = [Item("hfts_table:object_rows", {"object": name, **config}, args.seed) for name in args.objects]
+    try:
+        report = run_batch(items, options=BatchOptions.from_args(args, default_results=args.out / "results"),
+                           desc="hfts objects")
+    except BatchInterrupted as exc:
+        raise SystemExit(f"hfts_table: {exc}") from None
+    if report.failures():
+        raise SystemExit(f"hfts_table: failed: {[(r['config']['object'], r['error']) for r in report.failures()]}")
+    timings = report.store.timings()
+    rows = [row | extra for r in report.records for row, extra in zip(r["result"]["rows"],
+                                                                      timings.get(r["key"], {}).get("rows", []))]
+    for row in rows:
+        print(json.dumps(row), flush=True)
 
     args.out.mkdir(parents=True, exist_ok=True)
     settings = {"arm_ik": args.arm_ik, "arm_screen": not args.no_arm_screen, "runs": args.runs,
