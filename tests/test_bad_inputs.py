@@ -37,6 +37,7 @@ def make_files(d):
         "scaled_builtin.yaml": "object: {name: jug, scale: 0.5}\n",
         "unknown_key.yaml": "object: {name: jug, colour: red}\n",
         "far_scene.yaml": "target: {name: jug, position: [5.0, 0.0, 0.0]}\n",
+        "two_frames.json": '{"t": [0, 1]}\n',
     }.items():
         (d / name).write_text(text)
     return d
@@ -92,6 +93,9 @@ TABLE = [
     # criteria-study
     (["criteria-study", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
     (["criteria-study", "--object", "teapot"], 2, "unknown object 'teapot'"),
+    # map-grasp
+    (["map-grasp", "{d}/no_such_demo.npz"], 2, "demo file not found"),
+    (["map-grasp", "{d}/two_frames.json"], 2, "demo field 't' must be strictly increasing"),
     # train-stability
     (["train-stability", "--seed", "-5"], 2, "--seed: must be an integer >= 0"),
     (["train-stability", "--grasps", "0", "--out", "{d}/ts"], 2, "--grasps must be >= 1"),
