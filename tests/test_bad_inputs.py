@@ -147,8 +147,11 @@ def test_verbose_is_accepted_after_the_subcommand(capsys):
 
 
 def _cli(*argv, **kw):
+    # SIGINT back to its default in the child: a shell starts background jobs (a CI runner's
+    # `cmd &`) with SIGINT ignored, and the child would inherit that.
     return subprocess.Popen([sys.executable, "-m", "drake_grasp", *argv], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, **kw)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kw)
 
 
 def test_process_exit_codes(files):

@@ -115,8 +115,10 @@ if __name__ == "__main__":
 def test_ctrl_c_stops_cleanly_keeping_what_is_done(tmp_path, backend, workers):
     script = tmp_path / "run.py"
     script.write_text(SCRIPT)
+    # SIGINT back to its default in the child (a background job inherits it ignored)
     proc = subprocess.Popen([sys.executable, str(script), str(tmp_path / "r"), backend, str(workers)],
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     path = tmp_path / "r" / "probe.jsonl"
     deadline = time.time() + 120
     while time.time() < deadline and not (path.exists() and len(path.read_text().splitlines()) >= 2):
