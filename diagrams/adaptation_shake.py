@@ -78,7 +78,7 @@ def main(argv=None) -> int:
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
     from drake_grasp.station import make_station
-    from drake_grasp.station.replay import save_replay, start_meshcat
+    from drake_grasp.station.replay import frame_station, save_replay, start_meshcat
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=Path, nargs="*", default=[], help="shake.jsonl results files to plot (Fig. 20)")
@@ -108,7 +108,10 @@ def main(argv=None) -> int:
     profile = ShakeProfile(cycles=args.cycles)
     for condition in args.conditions:
         meshcat = None if args.no_replay else start_meshcat()
-        station = make_station(scenario=seeded_scenario(args.object, args.seed, 1.0), meshcat=meshcat)
+        scenario = seeded_scenario(args.object, args.seed, 1.0)
+        if meshcat is not None:
+            frame_station(meshcat, scenario.object.position)
+        station = make_station(scenario=scenario, meshcat=meshcat)
         tag = f"{args.object}_{args.axis}_{condition}"
 
         def start(root, ad, station=station):

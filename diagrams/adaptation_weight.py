@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     from drake_grasp.adaptation.stability_model import StabilityModel
     from drake_grasp.adaptation.supervisor import ADAPTATION_MODES
     from drake_grasp.station import load_scenario, make_station
-    from drake_grasp.station.replay import save_diagram, save_replay, start_meshcat
+    from drake_grasp.station.replay import frame_station, save_diagram, save_replay, start_meshcat
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, help="station scenario YAML (default: the built-in default)")
@@ -51,6 +51,8 @@ def main(argv=None) -> int:
         noise = TactileNoise(noise=0.01, seed=args.seed)
     model = StabilityModel.load(args.model)
     meshcat = None if args.no_replay else start_meshcat()
+    if meshcat is not None:
+        frame_station(meshcat, scenario.object.position)
     station = make_station(scenario=scenario, meshcat=meshcat)
     m0 = station.grasp_object.mass
     tag = f"{scenario.object.name}_{args.condition}"
