@@ -185,7 +185,7 @@ def hfts_choice(scenario, station, kin, *, seed: int = 0, candidates: int = 8, m
         planner, arm_check = arm_criteria_planner(station.grasp_object, station.scenario, kin, seed=seed)
         synthesize = plan_until_found  # same call and (result, runs, seconds) as HFTS's synthesize
     else:
-        planner = make_planner(station.grasp_object, scenario=station.scenario, progress=False, seed=seed)
+        planner = make_planner(station.grasp_object, scenario=station.scenario, progress=True, seed=seed)
         arm_check = attach_arm_map(planner, station.scenario, kin, seed=seed)
     rng = np.random.default_rng(seed)
     X_WO = object_pose(scenario.scene.target)
