@@ -129,7 +129,7 @@ def run_batch(items, *, options: BatchOptions | None = None, job: str | None = N
     except KeyboardInterrupt:
         backend.stop()
         bar.close()
-        where = f"kept in {store.path}" if store.path is not None else "not kept (no results folder)"
+        where = f"kept in {store.path}" if store.path is not None else "discarded (no results folder)"
         raise BatchInterrupted(f"interrupted: {len(items) - len(todo) + ran} of {len(items)} items done, {where}; "
                                "run the same command again to resume") from None
     finally:
