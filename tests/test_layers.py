@@ -15,7 +15,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grasp"
 
 # Lower number: lower layer. The package's root modules (errors, paths) are the base.
 LAYERS = {
-    "errors": 0, "paths": 0, "models": 0,
+    "errors": 0, "paths": 0, "typed_yaml": 0, "models": 0,
     "objects": 1,
     "station": 2,
     "reach": 3, "synthesis": 3, "enclose": 3, "adaptation": 3, "mapping": 3, "criteria": 3,

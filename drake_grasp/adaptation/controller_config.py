@@ -14,7 +14,6 @@ SI units throughout (N/m, N/m², s, m, N).
 # No `from __future__ import annotations`: yaml_load_typed reads the field types.
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 
@@ -57,13 +56,6 @@ def load_controller_config(path) -> ControllerConfig:
         InvalidInputError: a missing file, an unknown key or a value of the wrong type (the
             message names the field), or a value out of range.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from drake_grasp.typed_yaml import load_typed_yaml
 
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"controller configuration file {path} does not exist")
-    try:
-        config = yaml_load_typed(schema=ControllerConfig, filename=str(path), defaults=ControllerConfig())
-    except Exception as exc:  # yaml_load_typed raises RuntimeError/TypeError with a message
-        raise InvalidInputError(f"file {path} does not fit the ControllerConfig schema: {exc}") from exc
-    return config.validate()
+    return load_typed_yaml(path, ControllerConfig, kind="controller configuration file", fit_kind="file").validate()

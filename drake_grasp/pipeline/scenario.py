@@ -167,19 +167,12 @@ def load_pipeline_scenario(path=None, *, scene=None, object_name: str | None = N
         InvalidInputError: a missing file, YAML that does not fit, an unknown object, a
             target out of reach or inside an obstacle, bad timing.
     """
-    from pydrake.common.yaml import yaml_load_typed
-
     from drake_grasp.reach.scene import load_scene
+    from drake_grasp.typed_yaml import load_typed_yaml
 
     scenario = PipelineScenario()
     if path is not None:
-        path = Path(path)
-        if not path.is_file():
-            raise InvalidInputError(f"pipeline scenario file {path} does not exist")
-        try:
-            scenario = yaml_load_typed(schema=PipelineScenario, filename=str(path), defaults=PipelineScenario())
-        except Exception as exc:  # yaml_load_typed raises RuntimeError/TypeError with a message
-            raise InvalidInputError(f"file {path} does not fit the PipelineScenario schema: {exc}") from exc
+        scenario = load_typed_yaml(path, PipelineScenario, kind="pipeline scenario file", fit_kind="file")
     if scene is not None:
         scenario.scene = load_scene(scene)
     if object_name is not None:

@@ -184,16 +184,9 @@ def load_scene(path=None) -> ReachScene:
         InvalidInputError: missing file, YAML that does not fit :class:`ReachScene`, an
             unknown object, overlapping objects, a target out of reach.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from drake_grasp.typed_yaml import load_typed_yaml
 
-    path = Path(path) if path is not None else SCENE_DIR / "default.yaml"
-    if not path.is_file():
-        raise InvalidInputError(f"scene file {path} does not exist")
-    try:
-        scene = yaml_load_typed(schema=ReachScene, filename=str(path), defaults=ReachScene())
-    except Exception as exc:  # yaml_load_typed raises RuntimeError/TypeError with a message
-        raise InvalidInputError(f"scene file {path} does not fit the ReachScene schema: {exc}") from exc
-    return scene.validate()
+    return load_typed_yaml(SCENE_DIR / "default.yaml" if path is None else path, ReachScene, kind="scene file").validate()
 
 
 def station_scenario(scene: ReachScene):

@@ -169,17 +169,9 @@ def load_scenario(path=None, *, overrides=None) -> Scenario:
         InvalidInputError: the file is missing, is not valid YAML for the schema, or a
             field is out of range.
     """
-    from pydrake.common.yaml import yaml_load_typed
+    from drake_grasp.typed_yaml import load_typed_yaml
 
-    if path is None:
-        path = SCENARIO_DIR / "default.yaml"
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"scenario file {path} does not exist")
-    try:
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path), defaults=Scenario())
-    except Exception as exc:  # yaml_load_typed raises RuntimeError/TypeError with a message
-        raise InvalidInputError(f"scenario file {path} does not fit the Scenario schema: {exc}") from exc
+    scenario = load_typed_yaml(SCENARIO_DIR / "default.yaml" if path is None else path, Scenario, kind="scenario file")
     if overrides:
         scenario = apply_overrides(scenario, overrides)
     return scenario.validate()
